@@ -1,0 +1,1 @@
+//! novelty crate (placeholder until its issue lands).

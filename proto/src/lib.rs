@@ -1,0 +1,1 @@
+//! proto crate (placeholder until its issue lands).

@@ -1,0 +1,1 @@
+//! Cross-process integration and fault tests live in this crate's tests/ folder.
