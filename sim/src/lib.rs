@@ -1,1 +1,4 @@
 //! sim
+pub mod math;
+pub mod road;
+pub mod tasks;

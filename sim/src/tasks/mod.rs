@@ -1,0 +1,183 @@
+//! The five tasks of the paper, each a closed road network with numbered initial states,
+//! one goal, the ego's forward and return routes, and the routes surrounding traffic uses.
+
+mod detour;
+mod intersection;
+mod roundabout;
+
+use crate::math::Real;
+use crate::road::{LaneId, RoadMap};
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::str::FromStr;
+
+/// One of the five urban driving tasks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Task {
+    /// Pass a blocked lane through the oncoming lane.
+    Detour,
+    /// Unsignalised T-junction, left turn from the stem.
+    ThreeWay,
+    /// Unsignalised four-way crossing, straight through.
+    FourWay,
+    /// Unsignalised five-way junction.
+    FiveWay,
+    /// Single-lane roundabout, third exit.
+    Roundabout,
+}
+
+impl Task {
+    /// Every task, in the paper's order.
+    pub const ALL: [Task; 5] = [Task::Detour, Task::ThreeWay, Task::FourWay, Task::FiveWay, Task::Roundabout];
+
+    /// The command-line name (`four-way`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Task::Detour => "detour",
+            Task::ThreeWay => "three-way",
+            Task::FourWay => "four-way",
+            Task::FiveWay => "five-way",
+            Task::Roundabout => "roundabout",
+        }
+    }
+
+    /// Whether the task uses the detour reward (paper eq. 3) rather than eq. 4.
+    pub fn is_detour(self) -> bool {
+        self == Task::Detour
+    }
+}
+
+impl fmt::Display for Task {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Error for an unknown task name.
+#[derive(Debug, thiserror::Error)]
+#[error("unknown task '{0}' (expected one of: detour, three-way, four-way, five-way, roundabout)")]
+pub struct UnknownTask(pub String);
+
+impl FromStr for Task {
+    type Err = UnknownTask;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Task::ALL.into_iter().find(|t| t.name() == s).ok_or_else(|| UnknownTask(s.to_owned()))
+    }
+}
+
+/// A numbered initial state: the ego's place on the approach plus a traffic scenario.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InitialState {
+    /// Arc length of the ego on the forward route.
+    pub s: Real,
+    /// Surrounding vehicles spawned by the scenario.
+    pub npc_count: usize,
+    /// Seed word of the scenario's traffic (mixed with the episode seed).
+    pub traffic_seed: u64,
+}
+
+/// Everything static about a task.
+#[derive(Clone, Debug)]
+pub struct TaskSpec {
+    /// Which task.
+    pub task: Task,
+    /// The road network.
+    pub map: RoadMap,
+    /// Lanes of the ego's forward route (approach lane first, goal lane last).
+    pub ego_forward: Vec<LaneId>,
+    /// Arc length of the goal on the last lane of `ego_forward`.
+    pub goal_s_on_lane: Real,
+    /// Lanes of the return route, from the goal lane back to the approach lane.
+    pub ego_return: Vec<LaneId>,
+    /// The initial states.
+    pub initial_states: Vec<InitialState>,
+    /// Routes of surrounding traffic (each from a spawn lane to an exit lane).
+    pub traffic_routes: Vec<Vec<LaneId>>,
+    /// Speed limit of the map (m/s).
+    pub v_limit: Real,
+}
+
+impl TaskSpec {
+    /// Builds the task's network and scenarios.
+    pub fn build(task: Task) -> TaskSpec {
+        match task {
+            Task::Detour => detour::build(),
+            Task::ThreeWay => intersection::build(task, &[270.0, 0.0, 180.0], 0, 2, 10.0, 6),
+            Task::FourWay => intersection::build(task, &[270.0, 0.0, 90.0, 180.0], 0, 2, 10.0, 8),
+            Task::FiveWay => intersection::build(task, &[270.0, 342.0, 54.0, 126.0, 198.0], 0, 3, 13.0, 9),
+            Task::Roundabout => roundabout::build(),
+        }
+    }
+}
+
+/// Eight initial states on the approach lane (`approach_len` long, junction at its end):
+/// the ego stands `d` metres before the junction, with a scenario whose density varies.
+pub(crate) fn approach_initial_states(approach_len: Real, base_npcs: usize) -> Vec<InitialState> {
+    let dists = [12.0, 17.0, 22.0, 27.0, 32.0, 37.0, 42.0, 47.0];
+    dists
+        .iter()
+        .enumerate()
+        .map(|(i, &d)| InitialState {
+            s: approach_len - d,
+            npc_count: (base_npcs + i % 3).saturating_sub(1),
+            traffic_seed: 0x5eed_0000 + i as u64,
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_round_trip() {
+        for t in Task::ALL {
+            assert_eq!(t.name().parse::<Task>().ok(), Some(t));
+        }
+        assert!("five_way".parse::<Task>().is_err());
+    }
+
+    #[test]
+    fn every_task_is_a_closed_network() {
+        for t in Task::ALL {
+            let spec = TaskSpec::build(t);
+            assert!(spec.initial_states.len() >= 8, "{t}");
+            let m = &spec.map;
+            let approach = spec.ego_forward[0];
+            let goal = *spec.ego_forward.last().unwrap_or(&0);
+            // Forward and return routes are legal lane sequences.
+            for route in [&spec.ego_forward, &spec.ego_return] {
+                for w in route.windows(2) {
+                    assert!(m.lanes[w[0]].successors.contains(&w[1]), "{t}: {w:?}");
+                }
+            }
+            assert_eq!(spec.ego_return[0], goal);
+            assert_eq!(*spec.ego_return.last().unwrap_or(&usize::MAX), approach);
+            // From every lane there is a route back to the approach lane (closed network).
+            for l in 0..m.lanes.len() {
+                assert!(m.shortest_route(l, approach).is_some(), "{t}: lane {l} cannot return");
+            }
+            for r in &spec.traffic_routes {
+                for w in r.windows(2) {
+                    assert!(m.lanes[w[0]].successors.contains(&w[1]));
+                }
+            }
+            // Lanes are continuous: each successor starts where its predecessor ends.
+            for (i, lane) in m.lanes.iter().enumerate() {
+                let (end, h) = m.lane_end(i);
+                for &s in &lane.successors {
+                    let (start, h2) = m.lane_start(s);
+                    assert!((end - start).norm() < 0.05, "{t}: gap between lanes {i} and {s}");
+                    assert!(crate::math::wrap_angle(h - h2).abs() < 0.05, "{t}: kink between lanes {i} and {s}");
+                }
+            }
+            // No curve tighter than a car can drive.
+            for lane in &m.lanes {
+                for seg in &lane.segments {
+                    assert!(seg.curvature().abs() < 1.0 / 5.0, "{t}: radius {}", 1.0 / seg.curvature().abs());
+                }
+            }
+        }
+    }
+}
