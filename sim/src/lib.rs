@@ -1,4 +1,58 @@
-//! sim
+//! A deterministic 2-D urban driving simulator for the paper's five tasks.
+//!
+//! Lanes are centre lines of straight and arc segments joined in a lane graph; the ego is a
+//! kinematic bicycle driven by a high-level action (go, crawl, stop) through pure pursuit
+//! and a speed controller; surrounding vehicles follow their routes with IDM and ignore
+//! right of way at conflict points; collisions are parry2d footprint intersections. The
+//! policy reads a fixed-length vector, RND reads a bird's-eye-view mask; both are written
+//! into caller buffers. No wall clock, no global randomness: seed in, same trajectory out.
+//!
+//! ```
+//! use sim::{Action, Env, EnvConfig, Task, POLICY_OBS_LEN};
+//! let mut env = Env::new(Task::FourWay, EnvConfig::default());
+//! env.reset(0, 42).unwrap();
+//! let mut obs = [0.0f32; POLICY_OBS_LEN];
+//! loop {
+//!     let action = env.rule_based_action();
+//!     let r = env.step(action);
+//!     env.write_policy_obs(&mut obs).unwrap();
+//!     if r.done || r.truncated { break; }
+//! }
+//! ```
+
+/// The rule-based driving agent.
+pub mod agent;
+/// Environment configuration and reward weights.
+pub mod config;
+/// Conflict zones between pairs of paths.
+pub mod conflict;
+/// The environment: reset, step, phases.
+pub mod env;
+/// Simulator errors.
+pub mod error;
+/// Episode loops behind the `sim` commands.
+pub mod eval;
+/// Events, step results and actions.
+pub mod events;
+/// Math aliases and the deterministic RNG.
 pub mod math;
+/// Observations: policy vector and BEV mask.
+pub mod obs;
+/// Drawing a task to an RGB image.
+pub mod render;
+/// Road networks and paths.
 pub mod road;
+/// The five tasks.
 pub mod tasks;
+/// Surrounding traffic.
+pub mod traffic;
+/// The ego vehicle and its controllers.
+pub mod vehicle;
+
+pub use agent::AgentParams;
+pub use config::{EnvConfig, RewardConfig};
+pub use env::{Env, Phase};
+pub use error::SimError;
+pub use events::{Action, Events, StepResult};
+pub use obs::{BEV_CHANNELS, BEV_LEN, BEV_SIZE, K_NEAREST, POLICY_OBS_LEN};
+pub use tasks::{Task, UnknownTask};

@@ -6,9 +6,9 @@ use super::{InitialState, Task, TaskSpec};
 use crate::math::{Real, deg, pt, vec2};
 use crate::road::{CentreLine, LANE_WIDTH, LaneKind, Obstacle, RoadMap, Segment, biarc};
 
-const HALF_LEN: Real = 90.0;
-const BYPASS_START: Real = -32.0;
-const BYPASS_FULL: Real = -12.0;
+const HALF_LEN: Real = 120.0;
+const BYPASS_START: Real = -22.0;
+const BYPASS_FULL: Real = -8.0;
 
 pub(crate) fn build() -> TaskSpec {
     let mut map = RoadMap::default();
@@ -37,7 +37,7 @@ pub(crate) fn build() -> TaskSpec {
     let initial_states = [10.0, 15.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0]
         .iter()
         .enumerate()
-        .map(|(i, &d)| InitialState { s: e1_len - d, npc_count: 3 + i % 3, traffic_seed: 0xde70_0000 + i as u64 })
+        .map(|(i, &d)| InitialState { s: e1_len - d, npc_count: 2 + i % 2, traffic_seed: 0xde70_0000 + i as u64 })
         .collect();
     TaskSpec {
         task: Task::Detour,
@@ -48,5 +48,6 @@ pub(crate) fn build() -> TaskSpec {
         initial_states,
         traffic_routes: vec![vec![w]],
         v_limit: 10.0,
+        respawn_delay: (50, 250),
     }
 }

@@ -96,6 +96,8 @@ pub struct TaskSpec {
     pub traffic_routes: Vec<Vec<LaneId>>,
     /// Speed limit of the map (m/s).
     pub v_limit: Real,
+    /// Range of steps a traffic slot waits before a vehicle respawns at a route start.
+    pub respawn_delay: (u32, u32),
 }
 
 impl TaskSpec {

@@ -1,0 +1,237 @@
+//! The rule-based driving agent (the paper's reset policy), after CARLA's BasicAgent /
+//! BehaviorAgent: it follows the global route with the same low-level controllers as every
+//! other action, keeps a time gap to leaders, and accepts gaps at conflict points
+//! defensively — surrounding vehicles do not yield, so it assumes they will not brake,
+//! stops before a conflict cluster if any vehicle could reach it while the ego is inside,
+//! and never stops once its nose is in a cluster. Safe first, slow if it must.
+
+use crate::conflict::{Conflict, ConflictKind};
+use crate::env::{Env, Phase};
+use crate::events::Action;
+use crate::math::Real;
+
+/// Tuning of the rule-based agent.
+#[derive(Clone, Copy, Debug)]
+pub struct AgentParams {
+    /// Safety margin between the ego's and another vehicle's occupancy of a zone (s).
+    pub time_margin: Real,
+    /// Acceleration the ego is assumed to manage when it goes (m/s²).
+    pub go_accel: Real,
+    /// Acceleration surrounding vehicles are assumed capable of (m/s²).
+    pub npc_accel: Real,
+    /// Deceleration used to plan stops (m/s²).
+    pub plan_decel: Real,
+    /// Standstill distance to a leader (m).
+    pub follow_gap: Real,
+    /// Time gap to a leader (s).
+    pub time_gap: Real,
+    /// How far ahead conflict zones are considered (m).
+    pub horizon: Real,
+    /// Length of the entry of a merge that must be clear (m).
+    pub merge_len: Real,
+}
+
+impl Default for AgentParams {
+    fn default() -> Self {
+        Self { time_margin: 1.5, go_accel: 1.8, npc_accel: 2.0, plan_decel: 3.0, follow_gap: 3.0, time_gap: 1.2, horizon: 60.0, merge_len: 8.0 }
+    }
+}
+
+/// Time to cover `d` metres from speed `v` accelerating at `a` up to `vmax`.
+#[inline]
+pub(crate) fn time_to_cover(d: Real, v: Real, a: Real, vmax: Real) -> Real {
+    if d <= 0.0 {
+        return 0.0;
+    }
+    let vmax = vmax.max(0.1);
+    let v = v.min(vmax);
+    if a <= 1e-6 {
+        return d / v.max(0.05);
+    }
+    let t_acc = (vmax - v) / a;
+    let d_acc = v * t_acc + 0.5 * a * t_acc * t_acc;
+    if d <= d_acc {
+        ((v * v + 2.0 * a * d).sqrt() - v) / a
+    } else {
+        t_acc + (d - d_acc) / vmax
+    }
+}
+
+impl Env {
+    /// The rule-based agent's high-level action for the current state.
+    pub fn rule_based_action(&mut self) -> Action {
+        self.rule_based_action_with(&AgentParams::default())
+    }
+
+    /// The rule-based agent's action with explicit tuning.
+    pub fn rule_based_action_with(&self, p: &AgentParams) -> Action {
+        let len = self.cfg.car.length;
+        let s = self.ego_s;
+        let v = self.ego.v;
+        let path = &self.paths[self.ego_path];
+        let mut stop_at = Real::INFINITY;
+        if self.phase == Phase::Return {
+            stop_at = self.target_s();
+        }
+        // Leaders on shared lanes.
+        let mut leader = |pj: usize, sj: Real, vj: Real| {
+            for c in self.conflicts.get(self.ego_path, pj) {
+                if c.kind == ConflictKind::Follow && sj >= c.b0 - len && sj <= c.b1 + len {
+                    let m = c.map_b_to_a(sj);
+                    if m > s + 0.01 && m - s < p.horizon {
+                        let keep = p.follow_gap + len + vj * p.time_gap * 0.5;
+                        let stop = m - keep + vj * vj / (2.0 * p.plan_decel);
+                        stop_at = stop_at.min(stop);
+                    }
+                }
+            }
+        };
+        for n in self.npcs.iter().filter(|n| n.active) {
+            leader(n.path, n.s, n.v);
+        }
+        // Gap acceptance: group the zones ahead into clusters the ego must clear at once.
+        let v_go = self.cfg.v_go;
+        let mut cluster_start = Real::INFINITY;
+        let mut blocked = false;
+        let mut committed_any = false;
+        // Scan zones ahead in order of their start on the ego's path; a cluster is a run of
+        // zones separated by less than a car length.
+        let mut cursor = s - len;
+        loop {
+            // Next zone (of any vehicle) starting after `cursor`, the earliest one.
+            let mut next: Option<(Real, Real)> = None;
+            self.for_each_zone(p, |c, _, _, _| {
+                let (a0, a1) = zone_on_ego(c, p);
+                if a0 > cursor && a0 < s + p.horizon && next.is_none_or(|(b, _)| a0 < b) {
+                    next = Some((a0, a1));
+                }
+            });
+            let Some((a0, mut a1)) = next else { break };
+            // Extend the cluster with zones that overlap or nearly touch it.
+            loop {
+                let mut grown = false;
+                self.for_each_zone(p, |c, _, _, _| {
+                    let (b0, b1) = zone_on_ego(c, p);
+                    if b0 >= a0 && b0 <= a1 + len + 2.0 && b1 > a1 {
+                        a1 = b1;
+                        grown = true;
+                    }
+                });
+                if !grown {
+                    break;
+                }
+            }
+            let inside = s + len / 2.0 > a0 + 0.5;
+            if s - len / 2.0 > a1 {
+                cursor = a1;
+                continue;
+            }
+            if inside {
+                committed_any = true;
+                cursor = a1;
+                continue;
+            }
+            // Times for the ego to enter and clear the cluster if it goes now.
+            let vmax = v_go.min(path.vmax_at(a0));
+            let t_in = time_to_cover(a0 - len / 2.0 - s, v, p.go_accel, vmax);
+            let t_out = time_to_cover(a1 + len / 2.0 - s, v, p.go_accel, vmax);
+            let mut conflict = false;
+            self.for_each_zone(p, |c, sj, vj, v0j| {
+                let (b0, _) = zone_on_ego(c, p);
+                if b0 < a0 || b0 > a1 {
+                    return;
+                }
+                let (z0, z1) = zone_on_other(c, p);
+                if sj - len / 2.0 > z1 {
+                    return;
+                }
+                let (tj_in, tj_out) = if sj + len / 2.0 > z0 {
+                    (0.0, if vj > 0.3 { (z1 + len / 2.0 - sj) / vj } else { Real::INFINITY })
+                } else {
+                    let d_in = z0 - (sj + len / 2.0);
+                    let d_out = z1 + len / 2.0 - sj;
+                    (time_to_cover(d_in, vj, p.npc_accel, v0j), time_to_cover(d_out, vj, 0.0, vj.max(0.5)))
+                };
+                if tj_in < t_out + p.time_margin && tj_out + p.time_margin > t_in {
+                    conflict = true;
+                    if std::env::var("DBG").is_ok() { eprintln!("block cluster [{a0:.1},{a1:.1}] s {s:.1} t_in {t_in:.1} t_out {t_out:.1} zone {c:?} sj {sj:.1} vj {vj:.1} tj {tj_in:.1} {tj_out:.1}"); }
+                }
+            });
+            if conflict {
+                cluster_start = a0;
+                blocked = true;
+                break;
+            }
+            cursor = a1;
+        }
+        if blocked {
+            stop_at = stop_at.min(cluster_start - len / 2.0 - 1.0);
+        }
+        let _ = committed_any;
+        let dist = stop_at - s;
+        if !dist.is_finite() {
+            return Action::Go;
+        }
+        let brake = v * v / (2.0 * p.plan_decel) + v * self.cfg.dt * 2.0;
+        if dist <= brake + 0.3 {
+            Action::Stop
+        } else if dist <= brake + 8.0 + v {
+            Action::Crawl
+        } else {
+            Action::Go
+        }
+    }
+
+    /// Calls `f(zone, s_other, v_other, v0_other)` for every crossing, oncoming or merge
+    /// zone between the ego's route and an active vehicle's route.
+    fn for_each_zone(&self, p: &AgentParams, mut f: impl FnMut(&Conflict, Real, Real, Real)) {
+        let len = self.cfg.car.length;
+        for n in self.npcs.iter().filter(|n| n.active) {
+            for c in self.conflicts.get(self.ego_path, n.path) {
+                match c.kind {
+                    ConflictKind::Cross | ConflictKind::Opposite => f(c, n.s, n.v, n.v0),
+                    ConflictKind::Follow => {
+                        // A merge: the other vehicle has not reached the shared lane yet and
+                        // the shared lane starts ahead of the ego.
+                        if n.s + len / 2.0 < c.b0 + p.merge_len * 0.5 && c.a0 > self.ego_s - len {
+                            f(c, n.s, n.v, n.v0)
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// The part of a zone on the ego's path that matters for gap acceptance.
+#[inline]
+fn zone_on_ego(c: &Conflict, p: &AgentParams) -> (Real, Real) {
+    match c.kind {
+        ConflictKind::Follow => (c.a0, c.a0 + p.merge_len.min(c.a1 - c.a0)),
+        _ => (c.a0, c.a1),
+    }
+}
+
+/// The part of a zone on the other vehicle's path that matters.
+#[inline]
+fn zone_on_other(c: &Conflict, p: &AgentParams) -> (Real, Real) {
+    match c.kind {
+        ConflictKind::Follow => (c.b0, c.b0 + p.merge_len.min(c.b1 - c.b0)),
+        _ => (c.b0, c.b1),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn time_to_cover_kinematics() {
+        assert_eq!(time_to_cover(0.0, 5.0, 1.0, 10.0), 0.0);
+        assert!((time_to_cover(10.0, 5.0, 0.0, 5.0) - 2.0).abs() < 1e-6);
+        // From rest at 2 m/s² over 4 m: t = 2 s.
+        assert!((time_to_cover(4.0, 0.0, 2.0, 10.0) - 2.0).abs() < 1e-5);
+        // Accelerate to 4 m/s (2 s, 4 m), then cruise 8 m (2 s).
+        assert!((time_to_cover(12.0, 0.0, 2.0, 4.0) - 4.0).abs() < 1e-5);
+    }
+}

@@ -1,0 +1,82 @@
+//! Configuration of an environment (serde, every field defaulted, unknown keys refused).
+
+use crate::math::Real;
+use crate::traffic::Idm;
+use crate::vehicle::CarParams;
+use serde::{Deserialize, Serialize};
+
+/// Reward weights of the paper's equations (3) (detour) and (4) (the other tasks).
+///
+/// Eq. (3): `r = λg·1g − λp·1p − λc·1c − λs·1s`; eq. (4): `r = λv·v/vmax − λc·1c − λs·1s`,
+/// where `1g` = reached the goal, `1p` = crossed the centre line, `1c` = collided or failed
+/// to keep a safe distance, `1s` = survived the step (a time penalty).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields, rename_all = "kebab-case")]
+pub struct RewardConfig {
+    /// λg: reaching the goal (detour).
+    pub goal: Real,
+    /// λp: per step with the ego over the centre line (detour).
+    pub centre_line: Real,
+    /// λc: collision or unsafe distance.
+    pub collision: Real,
+    /// λs: per surviving step.
+    pub survive: Real,
+    /// λv: speed term (intersections, roundabout).
+    pub speed: Real,
+}
+
+impl Default for RewardConfig {
+    fn default() -> Self {
+        Self { goal: 10.0, centre_line: 0.1, collision: 10.0, survive: 0.05, speed: 0.2 }
+    }
+}
+
+/// Everything configurable about an environment.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields, rename_all = "kebab-case")]
+pub struct EnvConfig {
+    /// Simulation step (s).
+    pub dt: Real,
+    /// Step limit of a forward episode (then `TIMEOUT`).
+    pub max_steps: u32,
+    /// Step limit of driving on to the goal after an abort, and of a return drive.
+    pub reset_max_steps: u32,
+    /// Target speed of `go` (capped by the route's curve speed limits).
+    pub v_go: Real,
+    /// Target speed of `crawl`.
+    pub v_crawl: Real,
+    /// Multiplier on every scenario's number of surrounding vehicles.
+    pub traffic_scale: Real,
+    /// Footprint separation below which the ego "fails to keep a safe distance" (m).
+    pub safe_distance: Real,
+    /// BEV resolution (metres per pixel).
+    pub bev_resolution: Real,
+    /// Reward weights.
+    pub reward: RewardConfig,
+    /// The ego car.
+    pub car: CarParams,
+    /// Car-following model of surrounding vehicles.
+    pub idm: Idm,
+    /// Initial states made non-informative: no surrounding vehicles, shuffled BEV
+    /// (the paper's FIVE-WAY ablation).
+    pub non_informative: Vec<usize>,
+}
+
+impl Default for EnvConfig {
+    fn default() -> Self {
+        Self {
+            dt: 0.1,
+            max_steps: 600,
+            reset_max_steps: 1500,
+            v_go: 9.0,
+            v_crawl: 2.5,
+            traffic_scale: 1.0,
+            safe_distance: 1.0,
+            bev_resolution: 0.5,
+            reward: RewardConfig::default(),
+            car: CarParams::default(),
+            idm: Idm::default(),
+            non_informative: Vec::new(),
+        }
+    }
+}

@@ -1,0 +1,505 @@
+//! The environment: one task's world (ego, surrounding traffic, static obstacles), stepped
+//! at a fixed rate. Reset (a teleport — in training, a manual reset), step with a
+//! high-level action, switch the ego between its forward and return routes, and read
+//! events, rewards and observations.
+
+use crate::config::EnvConfig;
+use crate::conflict::{ConflictKind, ConflictTable};
+use crate::error::SimError;
+use crate::events::{Action, Events, StepResult};
+use crate::math::{Iso2, Point2, Real, Rng, cross, mix_seed, unit};
+use crate::obs::raster::MapRaster;
+use crate::road::{LANE_WIDTH, Path, SpeedProfile};
+use crate::tasks::{Task, TaskSpec};
+use crate::traffic::Npc;
+use crate::vehicle::{EgoState, corners, pure_pursuit, speed_control};
+use parry2d::shape::Cuboid;
+
+/// Index of the ego's forward path in [`Env::paths`].
+pub const FORWARD: usize = 0;
+/// Index of the ego's return path.
+pub const RETURN: usize = 1;
+/// Index of the first traffic path.
+pub(crate) const TRAFFIC0: usize = 2;
+
+/// Which route the ego is on and who is expected to drive.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Phase {
+    /// A forward episode from an initial state towards the goal.
+    Forward,
+    /// Driving on to the goal after an abort (same route, reset step budget).
+    ToGoal,
+    /// Returning from the goal to an initial state.
+    Return,
+}
+
+/// One task's world.
+#[derive(Debug)]
+pub struct Env {
+    pub(crate) spec: TaskSpec,
+    pub(crate) cfg: EnvConfig,
+    pub(crate) paths: Vec<Path>,
+    pub(crate) conflicts: ConflictTable,
+    pub(crate) raster: MapRaster,
+    pub(crate) ego: EgoState,
+    pub(crate) ego_path: usize,
+    pub(crate) ego_s: Real,
+    pub(crate) goal_s: Real,
+    pub(crate) return_base: Real,
+    pub(crate) return_target: usize,
+    pub(crate) npcs: Vec<Npc>,
+    pub(crate) episode_npcs: usize,
+    pub(crate) rng: Rng,
+    pub(crate) initial_state: usize,
+    pub(crate) informative: bool,
+    pub(crate) phase: Phase,
+    pub(crate) steps_in_phase: u32,
+    pub(crate) step_count: u64,
+    pub(crate) npc_half: nalgebra::Vector2<Real>,
+}
+
+impl Env {
+    /// Builds the task's world. All static precomputation (paths, conflict zones, the map
+    /// raster) happens here, so steps allocate nothing.
+    pub fn new(task: Task, cfg: EnvConfig) -> Env {
+        let spec = TaskSpec::build(task);
+        let prof = SpeedProfile { v_limit: spec.v_limit, a_lat: 2.5, decel: 2.5 };
+        let m = &spec.map;
+        let fwd_last = *spec.ego_forward.last().unwrap_or(&0);
+        let forward = m.route_path(&spec.ego_forward, 0.0, m.lanes[fwd_last].length, prof);
+        let ret_last = *spec.ego_return.last().unwrap_or(&0);
+        let first_ret = spec.ego_return[0];
+        let ret = m.route_path(&spec.ego_return, spec.goal_s_on_lane.min(m.lanes[first_ret].length), m.lanes[ret_last].length, prof);
+        let before_goal: Real = spec.ego_forward[..spec.ego_forward.len() - 1].iter().map(|&l| m.lanes[l].length).sum();
+        let goal_s = before_goal + spec.goal_s_on_lane;
+        // Arc length on the return path where the approach lane begins.
+        let return_base = spec.ego_return[..spec.ego_return.len() - 1].iter().map(|&l| m.lanes[l].length).sum::<Real>() - spec.goal_s_on_lane;
+        let mut paths = vec![forward, ret];
+        for r in &spec.traffic_routes {
+            let last = *r.last().unwrap_or(&0);
+            paths.push(m.route_path(r, 0.0, m.lanes[last].length, prof));
+        }
+        let conflicts = ConflictTable::new(&paths.iter().collect::<Vec<_>>());
+        let raster = MapRaster::new(&spec.map, 0.25);
+        let max_npcs = spec.initial_states.iter().map(|s| scaled(s.npc_count, cfg.traffic_scale)).max().unwrap_or(0);
+        let npc_half = cfg.car.half_extents();
+        let mut env = Env {
+            spec,
+            cfg,
+            paths,
+            conflicts,
+            raster,
+            ego: EgoState::default(),
+            ego_path: FORWARD,
+            ego_s: 0.0,
+            goal_s,
+            return_base,
+            return_target: 0,
+            npcs: vec![Npc::default(); max_npcs],
+            episode_npcs: 0,
+            rng: Rng::new(0),
+            initial_state: 0,
+            informative: true,
+            phase: Phase::Forward,
+            steps_in_phase: 0,
+            step_count: 0,
+            npc_half,
+        };
+        // A valid state from the start; index 0 always exists.
+        let _ = env.reset(0, 0);
+        env
+    }
+
+    /// The task.
+    pub fn task(&self) -> Task {
+        self.spec.task
+    }
+
+    /// The static description of the task.
+    pub fn spec(&self) -> &TaskSpec {
+        &self.spec
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &EnvConfig {
+        &self.cfg
+    }
+
+    /// Number of numbered initial states.
+    pub fn num_initial_states(&self) -> usize {
+        self.spec.initial_states.len()
+    }
+
+    /// Whether initial state `i` is marked non-informative in the configuration.
+    pub fn is_non_informative(&self, i: usize) -> bool {
+        self.cfg.non_informative.contains(&i)
+    }
+
+    /// The initial state the current episode started from (or the return is heading to).
+    pub fn initial_state(&self) -> usize {
+        self.initial_state
+    }
+
+    /// Current phase.
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    /// Steps since the phase began.
+    pub fn steps_in_phase(&self) -> u32 {
+        self.steps_in_phase
+    }
+
+    /// Ego speed (m/s).
+    pub fn ego_speed(&self) -> Real {
+        self.ego.v
+    }
+
+    /// Ego body centre and heading.
+    pub fn ego_pose(&self) -> (Point2, Real) {
+        (self.ego.centre(&self.cfg.car), self.ego.heading)
+    }
+
+    /// Ego arc length on its current route, and that route's length.
+    pub fn ego_progress(&self) -> (Real, Real) {
+        (self.ego_s, self.paths[self.ego_path].length())
+    }
+
+    fn check_index(&self, i: usize) -> Result<(), SimError> {
+        let count = self.num_initial_states();
+        if i >= count {
+            return Err(SimError::InitialStateOutOfRange { index: i, count });
+        }
+        Ok(())
+    }
+
+    fn initial_pose(&self, i: usize) -> (Point2, Real) {
+        let s = self.spec.initial_states[i].s;
+        (self.paths[FORWARD].point_at(s), self.paths[FORWARD].heading_at(s))
+    }
+
+    /// Teleports the ego to initial state `i` at rest and spawns the state's traffic
+    /// scenario from `seed`. In training this is a manual reset.
+    pub fn reset(&mut self, i: usize, seed: u64) -> Result<(), SimError> {
+        self.check_index(i)?;
+        let (p, h) = self.initial_pose(i);
+        self.ego = EgoState::at_centre(p, h, &self.cfg.car);
+        self.start_forward(i, seed);
+        Ok(())
+    }
+
+    /// Starts a forward episode from initial state `i` where the ego already stands (after
+    /// a return drive; no teleport). Respawns the scenario's traffic from `seed`.
+    pub fn begin_episode(&mut self, i: usize, seed: u64) -> Result<(), SimError> {
+        self.check_index(i)?;
+        let (p, _) = self.initial_pose(i);
+        let distance = (self.ego.centre(&self.cfg.car) - p).norm();
+        if distance > 3.0 {
+            return Err(SimError::NotAtInitialState { index: i, distance });
+        }
+        self.start_forward(i, seed);
+        Ok(())
+    }
+
+    fn start_forward(&mut self, i: usize, seed: u64) {
+        let st = self.spec.initial_states[i];
+        self.initial_state = i;
+        self.informative = !self.is_non_informative(i);
+        self.ego_path = FORWARD;
+        self.ego_s = self.paths[FORWARD].project(self.ego.centre(&self.cfg.car), st.s, 4.0).0;
+        self.phase = Phase::Forward;
+        self.steps_in_phase = 0;
+        self.rng = Rng::new(mix_seed(&[seed, st.traffic_seed, self.spec.task as u64]));
+        self.episode_npcs = if self.informative { scaled(st.npc_count, self.cfg.traffic_scale) } else { 0 };
+        self.spawn_scenario();
+    }
+
+    /// After an abort: the same route on to the goal, with the reset step budget.
+    pub fn continue_to_goal(&mut self) {
+        self.phase = Phase::ToGoal;
+        self.steps_in_phase = 0;
+    }
+
+    /// Switches the ego onto the return route towards initial state `i` (it should be at
+    /// the goal). Traffic keeps running.
+    pub fn begin_return(&mut self, i: usize) -> Result<(), SimError> {
+        self.check_index(i)?;
+        self.return_target = i;
+        self.initial_state = i;
+        self.ego_path = RETURN;
+        self.ego_s = self.paths[RETURN].project(self.ego.centre(&self.cfg.car), 0.0, 8.0).0;
+        self.phase = Phase::Return;
+        self.steps_in_phase = 0;
+        Ok(())
+    }
+
+    /// Arc length on the current route where the ego must stop (goal or initial state).
+    pub(crate) fn target_s(&self) -> Real {
+        match self.phase {
+            Phase::Return => self.return_base + self.spec.initial_states[self.return_target].s,
+            _ => self.goal_s,
+        }
+    }
+
+    fn spawn_scenario(&mut self) {
+        for n in self.npcs.iter_mut() {
+            *n = Npc::default();
+        }
+        let routes = self.paths.len() - TRAFFIC0;
+        for k in 0..self.episode_npcs {
+            for _attempt in 0..12 {
+                let path = TRAFFIC0 + self.rng.below(routes);
+                let entry = self.spec.map.lanes[self.spec.traffic_routes[path - TRAFFIC0][0]].length;
+                let s = self.rng.range(0.0, entry + 4.0);
+                let p = self.paths[path].point_at(s);
+                if self.clear_of_vehicles(p, 14.0) {
+                    let v0 = self.rng.range(7.0, 10.0);
+                    let v = v0 * self.rng.range(0.6, 1.0);
+                    self.npcs[k] = Npc { active: true, path, s, v, a: 0.0, v0, respawn_in: 0 };
+                    break;
+                }
+            }
+            if !self.npcs[k].active {
+                let (lo, hi) = self.spec.respawn_delay;
+                self.npcs[k].respawn_in = lo + self.rng.below((hi - lo + 1) as usize) as u32;
+            }
+        }
+    }
+
+    fn clear_of_vehicles(&self, p: Point2, radius: Real) -> bool {
+        let r2 = radius * radius;
+        if (self.ego.centre(&self.cfg.car) - p).norm_squared() < r2 {
+            return false;
+        }
+        self.npcs.iter().filter(|n| n.active).all(|n| (self.npc_centre(n) - p).norm_squared() >= r2)
+    }
+
+    #[inline]
+    pub(crate) fn npc_centre(&self, n: &Npc) -> Point2 {
+        self.paths[n.path].point_at(n.s)
+    }
+
+    #[inline]
+    pub(crate) fn npc_heading(&self, n: &Npc) -> Real {
+        self.paths[n.path].heading_at(n.s)
+    }
+
+    /// Target speed of a high-level action at the ego's position.
+    pub(crate) fn action_speed(&self, action: Action) -> Real {
+        let path = &self.paths[self.ego_path];
+        let v_curve = path.vmax_at(self.ego_s + self.ego.v * 1.0);
+        match action {
+            Action::Go => self.cfg.v_go.min(v_curve),
+            Action::Crawl => self.cfg.v_crawl.min(v_curve),
+            Action::Stop => 0.0,
+        }
+    }
+
+    /// Advances the world by one step with the ego commanded by `action`.
+    pub fn step(&mut self, action: Action) -> StepResult {
+        let dt = self.cfg.dt;
+        // Ego: low-level controllers track the route at the action's target speed.
+        let v_target = self.action_speed(action);
+        let accel = speed_control(self.ego.v, v_target);
+        let steer = pure_pursuit(&self.ego, &self.cfg.car, &self.paths[self.ego_path], self.ego_s);
+        self.ego.integrate(&self.cfg.car, accel, steer, dt);
+        let c = self.ego.centre(&self.cfg.car);
+        self.ego_s = self.paths[self.ego_path].project(c, self.ego_s, 6.0).0;
+        // Traffic: accelerations from the current state (Jacobi), then integrate.
+        for i in 0..self.npcs.len() {
+            if self.npcs[i].active {
+                self.npcs[i].a = self.npc_accel(i);
+            }
+        }
+        for i in 0..self.npcs.len() {
+            let n = &mut self.npcs[i];
+            if n.active {
+                let v_new = (n.v + n.a * dt).max(0.0);
+                n.s += 0.5 * (n.v + v_new) * dt;
+                n.v = v_new;
+                if n.s >= self.paths[n.path].length() {
+                    n.active = false;
+                    let (lo, hi) = self.spec.respawn_delay;
+                    n.respawn_in = lo + self.rng.below((hi - lo + 1) as usize) as u32;
+                }
+            } else if i < self.episode_npcs {
+                if n.respawn_in > 0 {
+                    n.respawn_in -= 1;
+                } else {
+                    self.try_respawn(i);
+                }
+            }
+        }
+        self.step_count += 1;
+        self.steps_in_phase += 1;
+        let events = self.detect_events();
+        self.finish_step(events)
+    }
+
+    fn try_respawn(&mut self, i: usize) {
+        let routes = self.paths.len() - TRAFFIC0;
+        let path = TRAFFIC0 + self.rng.below(routes);
+        let p = self.paths[path].point_at(0.0);
+        if self.clear_of_vehicles(p, 20.0) {
+            let v0 = self.rng.range(7.0, 10.0);
+            self.npcs[i] = Npc { active: true, path, s: 0.0, v: v0 * 0.8, a: 0.0, v0, respawn_in: 0 };
+        } else {
+            self.npcs[i].respawn_in = 5;
+        }
+    }
+
+    /// IDM acceleration of surrounding vehicle `i` against everything in its path.
+    fn npc_accel(&self, i: usize) -> Real {
+        let me = self.npcs[i];
+        let len = self.cfg.car.length;
+        let path = &self.paths[me.path];
+        let v_des = me.v0.min(path.vmax_at(me.s + me.v));
+        let mut gap = Real::INFINITY;
+        let mut dv = 0.0;
+        let mut consider = |pj: usize, sj: Real, vj: Real| {
+            for c in self.conflicts.get(me.path, pj) {
+                match c.kind {
+                    ConflictKind::Follow => {
+                        // A leader once its nose is inside the shared stretch (the same
+                        // rule by which the rule-based agent considers itself committed).
+                        if sj + len / 2.0 > c.b0 + 0.5 && sj - len / 2.0 <= c.b1 {
+                            let m = c.map_b_to_a(sj);
+                            if m > me.s + 0.01 {
+                                let g = m - me.s - len;
+                                if g < gap {
+                                    gap = g;
+                                    dv = me.v - vj;
+                                }
+                            }
+                        }
+                    }
+                    ConflictKind::Cross | ConflictKind::Opposite => {
+                        let occupied = sj + len / 2.0 > c.b0 && sj - len / 2.0 < c.b1;
+                        let before = me.s + len / 2.0 < c.a0 + 0.5;
+                        if occupied && before {
+                            let g = c.a0 - (me.s + len / 2.0) - 1.0;
+                            if g < gap {
+                                gap = g;
+                                dv = me.v;
+                            }
+                        }
+                    }
+                }
+            }
+        };
+        for (j, o) in self.npcs.iter().enumerate() {
+            if j != i && o.active {
+                consider(o.path, o.s, o.v);
+            }
+        }
+        consider(self.ego_path, self.ego_s, self.ego.v);
+        self.cfg.idm.accel(me.v, v_des, gap, dv)
+    }
+
+    fn detect_events(&self) -> Events {
+        let mut ev = Events::empty();
+        let car = &self.cfg.car;
+        let ego_iso = self.ego.iso(car);
+        let ego_shape = Cuboid::new(car.half_extents());
+        let reach = car.half_extents().norm() * 2.0 + self.cfg.safe_distance;
+        let mut check = |iso: Iso2, half: nalgebra::Vector2<Real>| {
+            let d2 = (iso.translation.vector - ego_iso.translation.vector).norm_squared();
+            if d2 > reach * reach {
+                return;
+            }
+            let other = Cuboid::new(half);
+            if parry2d::query::intersection_test(&ego_iso, &ego_shape, &iso, &other).unwrap_or(false) {
+                ev.insert(Events::COLLISION);
+            } else if parry2d::query::distance(&ego_iso, &ego_shape, &iso, &other).unwrap_or(Real::INFINITY) < self.cfg.safe_distance {
+                ev.insert(Events::UNSAFE_DISTANCE);
+            }
+        };
+        for n in self.npcs.iter().filter(|n| n.active) {
+            let c = self.npc_centre(n);
+            check(Iso2::new(c.coords, self.npc_heading(n)), self.npc_half);
+        }
+        for o in &self.spec.map.obstacles {
+            check(Iso2::new(o.centre.coords, o.heading), o.half);
+        }
+        if self.over_centre_line() {
+            ev.insert(Events::CENTRE_LINE);
+        }
+        let target = self.target_s();
+        match self.phase {
+            Phase::Forward | Phase::ToGoal => {
+                if self.ego_s >= target {
+                    ev.insert(Events::GOAL);
+                }
+            }
+            Phase::Return => {
+                if self.ego_s >= target - 1.5 && self.ego.v < 0.3 {
+                    ev.insert(Events::ARRIVED);
+                }
+            }
+        }
+        let budget = if self.phase == Phase::Forward { self.cfg.max_steps } else { self.cfg.reset_max_steps };
+        if self.steps_in_phase >= budget {
+            ev.insert(Events::TIMEOUT);
+        }
+        ev
+    }
+
+    /// Whether any corner of the ego is over a centre line on the side of oncoming traffic.
+    pub(crate) fn over_centre_line(&self) -> bool {
+        let car = &self.cfg.car;
+        let cs = corners(self.ego.centre(car), self.ego.heading, car.half_extents());
+        let fwd = unit(self.ego.heading);
+        self.spec.map.centre_lines.iter().any(|cl| {
+            let d = cl.b - cl.a;
+            let len = d.norm();
+            let dir = d / len.max(1e-6);
+            let oncoming_left = fwd.dot(&dir) > 0.0;
+            cs.iter().any(|p| {
+                let o = p - cl.a;
+                let t = o.dot(&dir);
+                let lat = cross(dir, o);
+                t > 0.5 && t < len - 0.5 && lat.abs() < LANE_WIDTH && (lat > 0.0) == oncoming_left
+            })
+        })
+    }
+
+    fn finish_step(&self, ev: Events) -> StepResult {
+        let r = &self.cfg.reward;
+        let collided = ev.contains(Events::COLLISION);
+        let c = if collided || ev.contains(Events::UNSAFE_DISTANCE) { 1.0 } else { 0.0 };
+        let terminal_ok = match self.phase {
+            Phase::Return => ev.contains(Events::ARRIVED),
+            _ => ev.contains(Events::GOAL),
+        };
+        let done = collided || terminal_ok;
+        let survive = if done { 0.0 } else { 1.0 };
+        let reward = if self.spec.task.is_detour() {
+            let g = if ev.contains(Events::GOAL) { 1.0 } else { 0.0 };
+            let p = if ev.contains(Events::CENTRE_LINE) { 1.0 } else { 0.0 };
+            r.goal * g - r.centre_line * p - r.collision * c - r.survive * survive
+        } else {
+            r.speed * self.ego.v / self.spec.v_limit - r.collision * c - r.survive * survive
+        };
+        StepResult { reward, events: ev, done, truncated: !done && ev.contains(Events::TIMEOUT) }
+    }
+
+    /// A digest of the whole dynamic state (for determinism checks).
+    pub fn state_digest(&self) -> u64 {
+        let mut words: Vec<u64> = vec![
+            self.ego.rear.x.to_bits() as u64,
+            self.ego.rear.y.to_bits() as u64,
+            self.ego.heading.to_bits() as u64,
+            self.ego.v.to_bits() as u64,
+            self.ego.steer.to_bits() as u64,
+            self.ego_s.to_bits() as u64,
+        ];
+        for n in &self.npcs {
+            words.extend([n.active as u64, n.path as u64, n.s.to_bits() as u64, n.v.to_bits() as u64]);
+        }
+        mix_seed(&words)
+    }
+}
+
+fn scaled(n: usize, scale: Real) -> usize {
+    (n as Real * scale).round().max(0.0) as usize
+}

@@ -1,0 +1,32 @@
+//! The crate's error type.
+
+/// Errors of the simulator's API (bad arguments; the simulation itself cannot fail).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimError {
+    /// An initial-state index past the task's list.
+    #[error("initial state {index} does not exist (the task has {count}: 0..{count})")]
+    InitialStateOutOfRange {
+        /// Requested index.
+        index: usize,
+        /// Number of initial states.
+        count: usize,
+    },
+    /// `begin_episode` without a teleport while the ego is not at the initial state.
+    #[error("the ego is {distance:.1} m from initial state {index}; drive there first or reset (teleport)")]
+    NotAtInitialState {
+        /// Requested index.
+        index: usize,
+        /// Distance to its pose.
+        distance: f32,
+    },
+    /// An output buffer of the wrong length.
+    #[error("{what} buffer has length {got}, expected {expected}")]
+    BufferLength {
+        /// Which buffer.
+        what: &'static str,
+        /// Expected length.
+        expected: usize,
+        /// Given length.
+        got: usize,
+    },
+}

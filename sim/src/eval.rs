@@ -1,0 +1,189 @@
+//! Episode loops behind the `sim` commands: driving many episodes with a fixed agent, and
+//! round trips of the rule-based agent without teleports.
+
+use crate::config::EnvConfig;
+use crate::env::Env;
+use crate::error::SimError;
+use crate::events::{Action, Events};
+use crate::math::{Rng, mix_seed};
+use crate::tasks::Task;
+use serde::Serialize;
+use std::fmt;
+use std::str::FromStr;
+
+/// A fixed driving agent for `sim drive`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AgentKind {
+    /// The rule-based driving agent.
+    RuleBased,
+    /// Always `go`.
+    AlwaysGo,
+    /// Always `stop`.
+    AlwaysStop,
+    /// Uniformly random actions.
+    Random,
+}
+
+impl AgentKind {
+    /// Command-line name.
+    pub fn name(self) -> &'static str {
+        match self {
+            AgentKind::RuleBased => "rule-based",
+            AgentKind::AlwaysGo => "always-go",
+            AgentKind::AlwaysStop => "always-stop",
+            AgentKind::Random => "random",
+        }
+    }
+}
+
+impl fmt::Display for AgentKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Error for an unknown agent name.
+#[derive(Debug, thiserror::Error)]
+#[error("unknown agent '{0}' (expected one of: rule-based, always-go, always-stop, random)")]
+pub struct UnknownAgent(pub String);
+
+impl FromStr for AgentKind {
+    type Err = UnknownAgent;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        [AgentKind::RuleBased, AgentKind::AlwaysGo, AgentKind::AlwaysStop, AgentKind::Random]
+            .into_iter()
+            .find(|a| a.name() == s)
+            .ok_or_else(|| UnknownAgent(s.to_owned()))
+    }
+}
+
+/// Outcome counts of `sim drive` (wall-clock rates are the caller's).
+#[derive(Clone, Debug, Default, Serialize, PartialEq)]
+pub struct DriveReport {
+    /// Task name.
+    pub task: String,
+    /// Agent name.
+    pub agent: String,
+    /// Episodes driven.
+    pub episodes: usize,
+    /// Episodes that reached the goal.
+    pub successes: usize,
+    /// Episodes that ended in a collision.
+    pub collisions: usize,
+    /// Episodes that hit the step limit.
+    pub timeouts: usize,
+    /// Total steps.
+    pub steps: u64,
+}
+
+/// Drives `episodes` episodes, initial states in turn, each reset with its own seed.
+pub fn drive(task: Task, agent: AgentKind, episodes: usize, seed: u64, cfg: EnvConfig) -> Result<DriveReport, SimError> {
+    let mut env = Env::new(task, cfg);
+    let mut rng = Rng::new(mix_seed(&[seed, 0xa9e7]));
+    let mut rep = DriveReport { task: task.name().into(), agent: agent.name().into(), episodes, ..Default::default() };
+    for ep in 0..episodes {
+        let i = ep % env.num_initial_states();
+        env.reset(i, mix_seed(&[seed, ep as u64]))?;
+        loop {
+            let a = match agent {
+                AgentKind::RuleBased => env.rule_based_action(),
+                AgentKind::AlwaysGo => Action::Go,
+                AgentKind::AlwaysStop => Action::Stop,
+                AgentKind::Random => Action::ALL[rng.below(Action::COUNT)],
+            };
+            let r = env.step(a);
+            rep.steps += 1;
+            if r.done || r.truncated {
+                if r.events.contains(Events::COLLISION) {
+                    rep.collisions += 1;
+                } else if r.events.contains(Events::GOAL) {
+                    rep.successes += 1;
+                } else {
+                    rep.timeouts += 1;
+                }
+                break;
+            }
+        }
+    }
+    Ok(rep)
+}
+
+/// Outcome counts of `sim roundtrip`.
+#[derive(Clone, Debug, Default, Serialize, PartialEq)]
+pub struct RoundtripReport {
+    /// Task name.
+    pub task: String,
+    /// Round trips attempted.
+    pub trips: usize,
+    /// Trips that reached the goal.
+    pub reached_goal: usize,
+    /// Trips that then arrived at the drawn initial state.
+    pub returned: usize,
+    /// Collisions (each followed by a teleport to a drawn initial state).
+    pub collisions: usize,
+    /// Total steps.
+    pub steps: u64,
+}
+
+/// The rule-based agent drives initial state → goal → a uniformly drawn next initial
+/// state, `trips` times, teleporting only after a failure.
+pub fn roundtrip(task: Task, trips: usize, seed: u64, cfg: EnvConfig) -> Result<RoundtripReport, SimError> {
+    let mut env = Env::new(task, cfg);
+    let mut rng = Rng::new(mix_seed(&[seed, 0x7e7]));
+    let n = env.num_initial_states();
+    let mut rep = RoundtripReport { task: task.name().into(), trips, ..Default::default() };
+    let mut i = rng.below(n);
+    env.reset(i, mix_seed(&[seed, 0]))?;
+    for trip in 0..trips {
+        let ep_seed = mix_seed(&[seed, trip as u64 + 1]);
+        if trip > 0 {
+            env.begin_episode(i, ep_seed)?;
+        }
+        let goal = drive_phase(&mut env, &mut rep.steps);
+        let next = rng.below(n);
+        if goal != Outcome::Done {
+            if goal == Outcome::Collision {
+                rep.collisions += 1;
+            }
+            env.reset(next, ep_seed)?;
+            i = next;
+            continue;
+        }
+        rep.reached_goal += 1;
+        env.begin_return(next)?;
+        match drive_phase(&mut env, &mut rep.steps) {
+            Outcome::Done => rep.returned += 1,
+            Outcome::Collision => {
+                rep.collisions += 1;
+                env.reset(next, ep_seed)?;
+            }
+            Outcome::Timeout => env.reset(next, ep_seed)?,
+        }
+        i = next;
+    }
+    Ok(rep)
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Outcome {
+    Done,
+    Collision,
+    Timeout,
+}
+
+fn drive_phase(env: &mut Env, steps: &mut u64) -> Outcome {
+    loop {
+        let a = env.rule_based_action();
+        let r = env.step(a);
+        *steps += 1;
+        if r.events.contains(Events::COLLISION) {
+            return Outcome::Collision;
+        }
+        if r.done {
+            return Outcome::Done;
+        }
+        if r.truncated {
+            return Outcome::Timeout;
+        }
+    }
+}

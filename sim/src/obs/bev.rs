@@ -1,0 +1,217 @@
+//! The bird's-eye-view segmentation mask: ego-centred, heading up, `BEV_SIZE`² pixels,
+//! `BEV_CHANNELS` u8 channels (0 or 255), channels interleaved (HWC):
+//! 0 drivable area, 1 the ego's planned route, 2 other vehicles and obstacles, 3 the ego.
+
+use crate::env::Env;
+use crate::error::SimError;
+use crate::math::{Point2, Real, Rng, Vec2, mix_seed, unit, vec2};
+
+/// Pixels per side.
+pub const BEV_SIZE: usize = 84;
+/// Channels per pixel.
+pub const BEV_CHANNELS: usize = 4;
+/// Bytes of one mask.
+pub const BEV_LEN: usize = BEV_SIZE * BEV_SIZE * BEV_CHANNELS;
+
+const CH_ROAD: usize = 0;
+const CH_ROUTE: usize = 1;
+const CH_VEH: usize = 2;
+const CH_EGO: usize = 3;
+
+/// Maps world points to BEV pixels and back.
+#[derive(Clone, Copy, Debug)]
+struct View {
+    centre: Point2,
+    fwd: Vec2,
+    left: Vec2,
+    res: Real,
+}
+
+impl View {
+    const C: Real = BEV_SIZE as Real / 2.0;
+
+    /// World point at the centre of pixel (row, col).
+    #[inline]
+    fn world(&self, row: Real, col: Real) -> Point2 {
+        let f = (Self::C - row - 0.5) * self.res;
+        let l = (Self::C - col - 0.5) * self.res;
+        self.centre + self.fwd * f + self.left * l
+    }
+
+    /// Pixel coordinates (row, col) of a world point.
+    #[inline]
+    fn pixel(&self, p: Point2) -> (Real, Real) {
+        let d = p - self.centre;
+        (Self::C - 0.5 - d.dot(&self.fwd) / self.res, Self::C - 0.5 - d.dot(&self.left) / self.res)
+    }
+}
+
+impl Env {
+    /// Writes the BEV mask of the current state into `out` (`BEV_LEN` bytes, HWC).
+    pub fn write_bev(&self, out: &mut [u8]) -> Result<(), SimError> {
+        if out.len() != BEV_LEN {
+            return Err(SimError::BufferLength { what: "BEV", expected: BEV_LEN, got: out.len() });
+        }
+        out.fill(0);
+        let (centre, heading) = self.ego_pose();
+        let fwd = unit(heading);
+        let view = View { centre, fwd, left: vec2(-fwd.y, fwd.x), res: self.cfg.bev_resolution };
+        // Drivable area: sample the map raster under every pixel (incremental rotation).
+        let row_step = -view.fwd * view.res;
+        let col_step = -view.left * view.res;
+        let mut row_start = view.world(0.0, 0.0);
+        for r in 0..BEV_SIZE {
+            let mut p = row_start;
+            let base = r * BEV_SIZE * BEV_CHANNELS;
+            for c in 0..BEV_SIZE {
+                if self.raster.at(p.x, p.y) != 0 {
+                    out[base + c * BEV_CHANNELS + CH_ROAD] = 255;
+                }
+                p += col_step;
+            }
+            row_start += row_step;
+        }
+        // Route ahead: dots every 0.5 m, 3 px wide.
+        let path = &self.paths[self.ego_path];
+        let end = (self.ego_s + 40.0).min(path.length());
+        let mut s = (self.ego_s - 5.0).max(0.0);
+        while s <= end {
+            let (pr, pc) = view.pixel(path.point_at(s));
+            let (pr, pc) = (pr.round() as isize, pc.round() as isize);
+            for dr in -1..=1 {
+                for dc in -1..=1 {
+                    put(out, pr + dr, pc + dc, CH_ROUTE);
+                }
+            }
+            s += 0.5;
+        }
+        // Vehicles and obstacles, then the ego.
+        let reach = BEV_SIZE as Real * view.res * 0.75 + 5.0;
+        for n in self.npcs.iter().filter(|n| n.active) {
+            let c = self.npc_centre(n);
+            if (c - centre).norm() < reach {
+                fill_box(out, &view, c, self.npc_heading(n), self.npc_half, CH_VEH);
+            }
+        }
+        for o in &self.spec.map.obstacles {
+            if (o.centre - centre).norm() < reach {
+                fill_box(out, &view, o.centre, o.heading, o.half, CH_VEH);
+            }
+        }
+        fill_box(out, &view, centre, heading, self.cfg.car.half_extents(), CH_EGO);
+        if !self.informative {
+            shuffle_pixels(out, mix_seed(&[self.step_count, self.initial_state as u64]));
+        }
+        Ok(())
+    }
+}
+
+#[inline]
+fn put(out: &mut [u8], r: isize, c: isize, ch: usize) {
+    if r >= 0 && c >= 0 && (r as usize) < BEV_SIZE && (c as usize) < BEV_SIZE {
+        out[(r as usize * BEV_SIZE + c as usize) * BEV_CHANNELS + ch] = 255;
+    }
+}
+
+/// Fills the pixels whose centres lie inside a rotated rectangle.
+fn fill_box(out: &mut [u8], view: &View, centre: Point2, heading: Real, half: Vec2, ch: usize) {
+    let f = unit(heading);
+    let l = vec2(-f.y, f.x);
+    let mut rmin = Real::INFINITY;
+    let mut rmax = -Real::INFINITY;
+    let mut cmin = Real::INFINITY;
+    let mut cmax = -Real::INFINITY;
+    for (a, b) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+        let (r, c) = view.pixel(centre + f * (a * half.x) + l * (b * half.y));
+        rmin = rmin.min(r);
+        rmax = rmax.max(r);
+        cmin = cmin.min(c);
+        cmax = cmax.max(c);
+    }
+    let r0 = rmin.floor().max(0.0) as usize;
+    let r1 = (rmax.ceil().max(-1.0) as isize).min(BEV_SIZE as isize - 1);
+    let c0 = cmin.floor().max(0.0) as usize;
+    let c1 = (cmax.ceil().max(-1.0) as isize).min(BEV_SIZE as isize - 1);
+    if r1 < 0 || c1 < 0 {
+        return;
+    }
+    for r in r0..=r1 as usize {
+        for c in c0..=c1 as usize {
+            let d = view.world(r as Real, c as Real) - centre;
+            if d.dot(&f).abs() <= half.x && d.dot(&l).abs() <= half.y {
+                out[(r * BEV_SIZE + c) * BEV_CHANNELS + ch] = 255;
+            }
+        }
+    }
+}
+
+/// Fisher–Yates shuffle of whole pixels (the ablation's non-informative input).
+fn shuffle_pixels(out: &mut [u8], seed: u64) {
+    let mut rng = Rng::new(seed);
+    let n = BEV_SIZE * BEV_SIZE;
+    for i in (1..n).rev() {
+        let j = rng.below(i + 1);
+        for ch in 0..BEV_CHANNELS {
+            out.swap(i * BEV_CHANNELS + ch, j * BEV_CHANNELS + ch);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::EnvConfig;
+    use crate::tasks::Task;
+
+    fn channel_count(bev: &[u8], ch: usize) -> usize {
+        bev.chunks(BEV_CHANNELS).filter(|p| p[ch] == 255).count()
+    }
+
+    #[test]
+    fn ego_is_centred_heading_up_and_roads_are_drawn() {
+        let mut env = Env::new(Task::FourWay, EnvConfig::default());
+        env.reset(3, 1).unwrap_or_default();
+        let mut bev = vec![0u8; BEV_LEN];
+        env.write_bev(&mut bev).unwrap_or_default();
+        let car = env.config().car;
+        let res = env.config().bev_resolution;
+        let ego_px = channel_count(&bev, CH_EGO) as Real;
+        let expected = car.length * car.width / (res * res);
+        assert!((ego_px - expected).abs() / expected < 0.2, "ego pixels {ego_px} vs {expected}");
+        // Heading up: the ego's pixels span more rows than columns.
+        let rows: Vec<usize> = (0..BEV_SIZE * BEV_SIZE).filter(|i| bev[i * BEV_CHANNELS + CH_EGO] == 255).map(|i| i / BEV_SIZE).collect();
+        let cols: Vec<usize> = (0..BEV_SIZE * BEV_SIZE).filter(|i| bev[i * BEV_CHANNELS + CH_EGO] == 255).map(|i| i % BEV_SIZE).collect();
+        let span = |v: &[usize]| v.iter().max().unwrap_or(&0) - v.iter().min().unwrap_or(&0);
+        assert!(span(&rows) > span(&cols));
+        let mid = BEV_SIZE / 2;
+        assert!(rows.contains(&mid) && cols.contains(&mid), "ego covers the centre");
+        // The ego stands on the road, and the route leads up (ahead) from it.
+        assert_eq!(bev[(mid * BEV_SIZE + mid) * BEV_CHANNELS + CH_ROAD], 255);
+        assert_eq!(bev[(5 * BEV_SIZE + mid) * BEV_CHANNELS + CH_ROUTE], 255, "route ahead");
+        assert_eq!(bev[((BEV_SIZE - 5) * BEV_SIZE + mid) * BEV_CHANNELS + CH_ROUTE], 0, "no route far behind");
+        // Off-road pixels exist to the sides of an approach road.
+        let road = channel_count(&bev, CH_ROAD);
+        assert!(road > 500 && road < BEV_SIZE * BEV_SIZE - 500, "road {road}");
+    }
+
+    #[test]
+    fn box_rasterisation_area_matches_geometry() {
+        let mut out = vec![0u8; BEV_LEN];
+        let view = View { centre: Point2::origin(), fwd: vec2(1.0, 0.0), left: vec2(0.0, 1.0), res: 0.5 };
+        fill_box(&mut out, &view, Point2::new(5.0, 3.0), 0.7, vec2(2.3, 0.95), CH_VEH);
+        let n = channel_count(&out, CH_VEH) as Real;
+        let area = 4.6 * 1.9 / 0.25;
+        assert!((n - area).abs() / area < 0.15, "{n} vs {area}");
+        // A box entirely outside the view draws nothing and does not panic.
+        let mut out2 = vec![0u8; BEV_LEN];
+        fill_box(&mut out2, &view, Point2::new(500.0, -300.0), 0.0, vec2(2.3, 0.95), CH_VEH);
+        assert_eq!(channel_count(&out2, CH_VEH), 0);
+    }
+
+    #[test]
+    fn wrong_buffer_is_refused() {
+        let env = Env::new(Task::Detour, EnvConfig::default());
+        let mut small = vec![0u8; 10];
+        assert!(matches!(env.write_bev(&mut small), Err(SimError::BufferLength { .. })));
+    }
+}
