@@ -12,7 +12,7 @@ fn main() {
         let r = env.step(a);
         let (s, l) = env.ego_progress();
         if t % 20 == 0 || r.done || r.truncated {
-            println!("t {t} s {s:.1}/{l:.1} v {:.2} a {a:?} ev {:?} pos {:?}", env.ego_speed(), r.events, env.ego_pose().0);
+            println!("t {t} s {s:.1}/{l:.1} v {:.2} a {a:?} ev {:?} pos {:?} npcs {:?}", env.ego_speed(), r.events, env.ego_pose().0, env.traffic().map(|v| (v.route, v.s as i32, (v.speed*10.0) as i32)).collect::<Vec<_>>());
         }
         if r.done && !phase_ret && ret && r.events.contains(Events::GOAL) {
             env.begin_return((i + 3) % env.num_initial_states()).unwrap();

@@ -33,7 +33,7 @@ pub struct AgentParams {
 
 impl Default for AgentParams {
     fn default() -> Self {
-        Self { time_margin: 1.5, go_accel: 1.8, npc_accel: 2.0, plan_decel: 3.0, follow_gap: 3.0, time_gap: 1.2, horizon: 60.0, merge_len: 8.0 }
+        Self { time_margin: 1.0, go_accel: 1.8, npc_accel: 2.0, plan_decel: 3.0, follow_gap: 3.0, time_gap: 1.2, horizon: 60.0, merge_len: 8.0 }
     }
 }
 
@@ -60,11 +60,15 @@ pub(crate) fn time_to_cover(d: Real, v: Real, a: Real, vmax: Real) -> Real {
 impl Env {
     /// The rule-based agent's high-level action for the current state.
     pub fn rule_based_action(&mut self) -> Action {
-        self.rule_based_action_with(&AgentParams::default())
+        let (a, commit) = self.rule_based_decision(&AgentParams::default());
+        self.agent_commit = commit;
+        a
     }
 
-    /// The rule-based agent's action with explicit tuning.
-    pub fn rule_based_action_with(&self, p: &AgentParams) -> Action {
+    /// The rule-based agent's action with explicit tuning, and the arc length up to which
+    /// it is then committed (it has entered a conflict cluster it found clear).
+    pub fn rule_based_decision(&self, p: &AgentParams) -> (Action, Real) {
+        let mut commit = self.agent_commit;
         let len = self.cfg.car.length;
         let s = self.ego_s;
         let v = self.ego.v;
@@ -89,46 +93,19 @@ impl Env {
         for n in self.npcs.iter().filter(|n| n.active) {
             leader(n.path, n.s, n.v);
         }
-        // Gap acceptance: group the zones ahead into clusters the ego must clear at once.
+        // Gap acceptance over the static conflict clusters of the ego's route.
         let v_go = self.cfg.v_go;
         let mut cluster_start = Real::INFINITY;
         let mut blocked = false;
-        let mut committed_any = false;
-        // Scan zones ahead in order of their start on the ego's path; a cluster is a run of
-        // zones separated by less than a car length.
-        let mut cursor = s - len;
-        loop {
-            // Next zone (of any vehicle) starting after `cursor`, the earliest one.
-            let mut next: Option<(Real, Real)> = None;
-            self.for_each_zone(p, |c, _, _, _| {
-                let (a0, a1) = zone_on_ego(c, p);
-                if a0 > cursor && a0 < s + p.horizon && next.is_none_or(|(b, _)| a0 < b) {
-                    next = Some((a0, a1));
-                }
-            });
-            let Some((a0, mut a1)) = next else { break };
-            // Extend the cluster with zones that overlap or nearly touch it.
-            loop {
-                let mut grown = false;
-                self.for_each_zone(p, |c, _, _, _| {
-                    let (b0, b1) = zone_on_ego(c, p);
-                    if b0 >= a0 && b0 <= a1 + len + 2.0 && b1 > a1 {
-                        a1 = b1;
-                        grown = true;
-                    }
-                });
-                if !grown {
-                    break;
-                }
-            }
-            let inside = s + len / 2.0 > a0 + 0.5;
+        for &(a0, a1) in &self.ego_clusters[self.ego_path] {
             if s - len / 2.0 > a1 {
-                cursor = a1;
                 continue;
             }
-            if inside {
-                committed_any = true;
-                cursor = a1;
+            if a0 > s + p.horizon {
+                break;
+            }
+            let inside = s + len / 2.0 > a0 + 0.5;
+            if inside && a1 <= commit + 0.01 {
                 continue;
             }
             // Times for the ego to enter and clear the cluster if it goes now.
@@ -138,7 +115,7 @@ impl Env {
             let mut conflict = false;
             self.for_each_zone(p, |c, sj, vj, v0j| {
                 let (b0, _) = zone_on_ego(c, p);
-                if b0 < a0 || b0 > a1 {
+                if b0 < a0 - 0.01 || b0 > a1 + 0.01 {
                     return;
                 }
                 let (z0, z1) = zone_on_other(c, p);
@@ -149,37 +126,44 @@ impl Env {
                     (0.0, if vj > 0.3 { (z1 + len / 2.0 - sj) / vj } else { Real::INFINITY })
                 } else {
                     let d_in = z0 - (sj + len / 2.0);
+                    if inside && c.kind != ConflictKind::Follow && d_in > vj * vj / (2.0 * 6.0) + vj * self.cfg.dt + 1.0 {
+                        // The ego occupies the zone: this vehicle can still stop for it.
+                        return;
+                    }
                     let d_out = z1 + len / 2.0 - sj;
                     (time_to_cover(d_in, vj, p.npc_accel, v0j), time_to_cover(d_out, vj, 0.0, vj.max(0.5)))
                 };
                 if tj_in < t_out + p.time_margin && tj_out + p.time_margin > t_in {
                     conflict = true;
-                    if std::env::var("DBG").is_ok() { eprintln!("block cluster [{a0:.1},{a1:.1}] s {s:.1} t_in {t_in:.1} t_out {t_out:.1} zone {c:?} sj {sj:.1} vj {vj:.1} tj {tj_in:.1} {tj_out:.1}"); }
                 }
             });
             if conflict {
-                cluster_start = a0;
+                // Before the cluster: stop short of it. Caught inside a cluster it never
+                // committed to (it overshot a stop): stop where it is.
+                cluster_start = if inside { s + len / 2.0 + 1.0 } else { a0 };
                 blocked = true;
                 break;
             }
-            cursor = a1;
+            if inside {
+                commit = commit.max(a1);
+            }
         }
         if blocked {
             stop_at = stop_at.min(cluster_start - len / 2.0 - 1.0);
         }
-        let _ = committed_any;
         let dist = stop_at - s;
         if !dist.is_finite() {
-            return Action::Go;
+            return (Action::Go, commit);
         }
         let brake = v * v / (2.0 * p.plan_decel) + v * self.cfg.dt * 2.0;
-        if dist <= brake + 0.3 {
+        let action = if dist <= brake + 0.3 {
             Action::Stop
         } else if dist <= brake + 8.0 + v {
             Action::Crawl
         } else {
             Action::Go
-        }
+        };
+        (action, commit)
     }
 
     /// Calls `f(zone, s_other, v_other, v0_other)` for every crossing, oncoming or merge
@@ -193,7 +177,7 @@ impl Env {
                     ConflictKind::Follow => {
                         // A merge: the other vehicle has not reached the shared lane yet and
                         // the shared lane starts ahead of the ego.
-                        if n.s + len / 2.0 < c.b0 + p.merge_len * 0.5 && c.a0 > self.ego_s - len {
+                        if n.s + len / 2.0 < c.b0 + p.merge_len * 0.5 && c.a0 > self.ego_s + len / 2.0 {
                             f(c, n.s, n.v, n.v0)
                         }
                     }
@@ -201,6 +185,23 @@ impl Env {
             }
         }
     }
+}
+
+/// Merges the gap-acceptance parts of every zone between the ego's path `ego` and any
+/// traffic path into ordered clusters that the ego must clear in one go (zones closer
+/// than a car length plus 2 m cannot be stopped between).
+pub(crate) fn static_clusters(table: &crate::conflict::ConflictTable, ego: usize, traffic: std::ops::Range<usize>, car_len: Real) -> Vec<(Real, Real)> {
+    let p = AgentParams::default();
+    let mut zones: Vec<(Real, Real)> = traffic.flat_map(|t| table.get(ego, t).iter().map(|c| zone_on_ego(c, &p))).collect();
+    zones.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut out: Vec<(Real, Real)> = Vec::new();
+    for (a0, a1) in zones {
+        match out.last_mut() {
+            Some(last) if a0 <= last.1 + car_len + 2.0 => last.1 = last.1.max(a1),
+            _ => out.push((a0, a1)),
+        }
+    }
+    out
 }
 
 /// The part of a zone on the ego's path that matters for gap acceptance.

@@ -66,7 +66,7 @@ impl Default for EnvConfig {
     fn default() -> Self {
         Self {
             dt: 0.1,
-            max_steps: 600,
+            max_steps: 1000,
             reset_max_steps: 1500,
             v_go: 9.0,
             v_crawl: 2.5,

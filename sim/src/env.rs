@@ -3,6 +3,7 @@
 //! high-level action, switch the ego between its forward and return routes, and read
 //! events, rewards and observations.
 
+use crate::agent::static_clusters;
 use crate::config::EnvConfig;
 use crate::conflict::{ConflictKind, ConflictTable};
 use crate::error::SimError;
@@ -33,6 +34,21 @@ pub enum Phase {
     Return,
 }
 
+/// A read-only view of a surrounding vehicle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VehicleView {
+    /// Body centre.
+    pub centre: Point2,
+    /// Heading.
+    pub heading: Real,
+    /// Speed.
+    pub speed: Real,
+    /// Index into the task's traffic routes.
+    pub route: usize,
+    /// Arc length along the route.
+    pub s: Real,
+}
+
 /// One task's world.
 #[derive(Debug)]
 pub struct Env {
@@ -56,6 +72,10 @@ pub struct Env {
     pub(crate) steps_in_phase: u32,
     pub(crate) step_count: u64,
     pub(crate) npc_half: nalgebra::Vector2<Real>,
+    /// Arc length up to which the rule-based agent has committed to a conflict cluster.
+    pub(crate) agent_commit: Real,
+    /// Static conflict clusters of the forward and return routes.
+    pub(crate) ego_clusters: [Vec<(Real, Real)>; 2],
 }
 
 impl Env {
@@ -80,6 +100,8 @@ impl Env {
             paths.push(m.route_path(r, 0.0, m.lanes[last].length, prof));
         }
         let conflicts = ConflictTable::new(&paths.iter().collect::<Vec<_>>());
+        let n_paths = paths.len();
+        let ego_clusters = [FORWARD, RETURN].map(|e| static_clusters(&conflicts, e, TRAFFIC0..n_paths, cfg.car.length));
         let raster = MapRaster::new(&spec.map, 0.25);
         let max_npcs = spec.initial_states.iter().map(|s| scaled(s.npc_count, cfg.traffic_scale)).max().unwrap_or(0);
         let npc_half = cfg.car.half_extents();
@@ -104,6 +126,8 @@ impl Env {
             steps_in_phase: 0,
             step_count: 0,
             npc_half,
+            agent_commit: Real::NEG_INFINITY,
+            ego_clusters,
         };
         // A valid state from the start; index 0 always exists.
         let _ = env.reset(0, 0);
@@ -165,6 +189,22 @@ impl Env {
         (self.ego_s, self.paths[self.ego_path].length())
     }
 
+    /// The surrounding vehicles on the road now.
+    pub fn traffic(&self) -> impl Iterator<Item = VehicleView> + '_ {
+        self.npcs.iter().filter(|n| n.active).map(|n| VehicleView {
+            centre: self.npc_centre(n),
+            heading: self.npc_heading(n),
+            speed: n.v,
+            route: n.path - TRAFFIC0,
+            s: n.s,
+        })
+    }
+
+    /// The sampled paths: 0 forward, 1 return, then one per traffic route.
+    pub fn paths(&self) -> &[Path] {
+        &self.paths
+    }
+
     fn check_index(&self, i: usize) -> Result<(), SimError> {
         let count = self.num_initial_states();
         if i >= count {
@@ -209,6 +249,7 @@ impl Env {
         self.ego_s = self.paths[FORWARD].project(self.ego.centre(&self.cfg.car), st.s, 4.0).0;
         self.phase = Phase::Forward;
         self.steps_in_phase = 0;
+        self.agent_commit = Real::NEG_INFINITY;
         self.rng = Rng::new(mix_seed(&[seed, st.traffic_seed, self.spec.task as u64]));
         self.episode_npcs = if self.informative { scaled(st.npc_count, self.cfg.traffic_scale) } else { 0 };
         self.spawn_scenario();
@@ -230,6 +271,7 @@ impl Env {
         self.ego_s = self.paths[RETURN].project(self.ego.centre(&self.cfg.car), 0.0, 8.0).0;
         self.phase = Phase::Return;
         self.steps_in_phase = 0;
+        self.agent_commit = Real::NEG_INFINITY;
         Ok(())
     }
 

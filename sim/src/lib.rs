@@ -51,7 +51,7 @@ pub mod vehicle;
 
 pub use agent::AgentParams;
 pub use config::{EnvConfig, RewardConfig};
-pub use env::{Env, Phase};
+pub use env::{Env, Phase, VehicleView};
 pub use error::SimError;
 pub use events::{Action, Events, StepResult};
 pub use obs::{BEV_CHANNELS, BEV_LEN, BEV_SIZE, K_NEAREST, POLICY_OBS_LEN};

@@ -85,7 +85,7 @@ pub(crate) fn build(task: Task, angles: &[Real], approach: usize, goal_arm: usiz
         }
     }
     let initial_states: Vec<InitialState> = approach_initial_states(ARM_LEN, base_npcs);
-    TaskSpec { task, map, ego_forward, goal_s_on_lane: 25.0, ego_return, initial_states, traffic_routes, v_limit: 10.0, respawn_delay: (1, 30) }
+    TaskSpec { task, map, ego_forward, goal_s_on_lane: 25.0, ego_return, initial_states, traffic_routes, v_limit: 10.0, respawn_delay: (10, 70) }
 }
 
 #[cfg(test)]

@@ -72,5 +72,5 @@ pub(crate) fn build() -> TaskSpec {
         }
     }
     let initial_states = approach_initial_states(ARM_LEN, 7);
-    TaskSpec { task: Task::Roundabout, map, ego_forward, goal_s_on_lane: 25.0, ego_return, initial_states, traffic_routes, v_limit: 10.0, respawn_delay: (1, 30) }
+    TaskSpec { task: Task::Roundabout, map, ego_forward, goal_s_on_lane: 25.0, ego_return, initial_states, traffic_routes, v_limit: 10.0, respawn_delay: (10, 70) }
 }
