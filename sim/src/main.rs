@@ -1,1 +1,239 @@
-fn main() {}
+//! `sim`: drive, round-trip, benchmark and render the simulator's tasks.
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use serde_json::json;
+use sim::eval::{AgentKind, drive, roundtrip};
+use sim::{Action, BEV_LEN, Env, EnvConfig, POLICY_OBS_LEN, Task};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
+
+/// Counts allocations so that `sim bench` can report allocations per step.
+struct CountingAlloc;
+static ALLOCS: AtomicU64 = AtomicU64::new(0);
+
+// SAFETY: forwards to the system allocator unchanged; only counts calls.
+unsafe impl GlobalAlloc for CountingAlloc {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: CountingAlloc = CountingAlloc;
+
+/// The driving simulator of the reset-free training system.
+#[derive(Parser, Debug)]
+#[command(name = "sim", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand, Debug)]
+enum Cmd {
+    /// Drive N episodes of a task with a fixed agent and report outcomes.
+    Drive {
+        #[arg(long)]
+        task: Task,
+        #[arg(long, default_value = "rule-based")]
+        agent: AgentKind,
+        #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..))]
+        episodes: u64,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// The rule-based agent drives initial state → goal → a drawn initial state, N times.
+    Roundtrip {
+        #[arg(long)]
+        task: Task,
+        #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..))]
+        episodes: u64,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Single-thread simulation speed, with and without the BEV mask.
+    Bench {
+        #[arg(long, default_value = "four-way")]
+        task: Task,
+        #[arg(long, default_value_t = 200_000, value_parser = clap::value_parser!(u64).range(1..))]
+        steps: u64,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Draw the map, routes, initial states, goal and vehicles, with the BEV beside it.
+    Render {
+        #[arg(long)]
+        task: Task,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Initial state to show.
+        #[arg(long, default_value_t = 0)]
+        initial_state: usize,
+        /// Steps to simulate (rule-based agent) before drawing.
+        #[arg(long, default_value_t = 60)]
+        steps: u32,
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+fn main() {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) if !e.use_stderr() => {
+            let _ = e.print();
+            return;
+        }
+        Err(e) => {
+            let msg = e.to_string();
+            let first = msg.lines().next().unwrap_or("invalid arguments").trim_start_matches("error: ");
+            eprintln!("sim: {first}");
+            std::process::exit(2);
+        }
+    };
+    if let Err(e) = run(cli) {
+        eprintln!("sim: {e:#}");
+        std::process::exit(2);
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.cmd {
+        Cmd::Drive { task, agent, episodes, seed, json } => {
+            let t0 = Instant::now();
+            let r = drive(task, agent, episodes as usize, seed, EnvConfig::default())?;
+            let secs = t0.elapsed().as_secs_f64();
+            let n = r.episodes as f64;
+            let out = json!({
+                "task": r.task, "agent": r.agent, "episodes": r.episodes,
+                "success_rate": r.successes as f64 / n, "collision_rate": r.collisions as f64 / n,
+                "timeout_rate": r.timeouts as f64 / n, "avg_steps": r.steps as f64 / n,
+                "steps_per_sec": r.steps as f64 / secs,
+            });
+            print_report(&out, json);
+        }
+        Cmd::Roundtrip { task, episodes, seed, json } => {
+            let r = roundtrip(task, episodes as usize, seed, EnvConfig::default())?;
+            let out = json!({
+                "task": r.task, "trips": r.trips,
+                "return_success_rate": r.returned as f64 / r.trips as f64,
+                "goal_success_rate": r.reached_goal as f64 / r.trips as f64,
+                "collisions": r.collisions, "avg_steps": r.steps as f64 / r.trips as f64,
+            });
+            print_report(&out, json);
+        }
+        Cmd::Bench { task, steps, json } => {
+            let (plain, _) = bench(task, steps, false)?;
+            let (with_bev, allocs) = bench(task, steps, true)?;
+            let (rule, _) = bench_rule_based(task, steps / 4)?;
+            let out = json!({
+                "task": task.name(), "steps": steps,
+                "steps_per_sec": plain, "steps_per_sec_bev": with_bev,
+                "allocs_per_step": allocs, "rule_based_steps_per_sec": rule,
+            });
+            print_report(&out, json);
+        }
+        Cmd::Render { task, seed, initial_state, steps, out } => {
+            let mut env = Env::new(task, EnvConfig::default());
+            env.reset(initial_state, seed)?;
+            for _ in 0..steps {
+                let a = env.rule_based_action();
+                if env.step(a).done {
+                    break;
+                }
+            }
+            let img = sim::render::render(&env, 720, 4);
+            write_png(&out, &img).with_context(|| format!("cannot write {}", out.display()))?;
+            println!("wrote {} ({}x{})", out.display(), img.width, img.height);
+        }
+    }
+    Ok(())
+}
+
+fn print_report(v: &serde_json::Value, json: bool) {
+    if json {
+        println!("{v}");
+    } else if let Some(obj) = v.as_object() {
+        let parts: Vec<String> = obj.iter().map(|(k, v)| format!("{k}={v}")).collect();
+        println!("{}", parts.join("  "));
+    }
+}
+
+/// Steps per second of `step` + policy observation (+ BEV), cycling actions, resetting at
+/// episode ends; allocations counted after a warm-up.
+fn bench(task: Task, steps: u64, with_bev: bool) -> Result<(f64, f64)> {
+    let mut env = Env::new(task, EnvConfig::default());
+    let n_init = env.num_initial_states();
+    let mut obs = vec![0.0f32; POLICY_OBS_LEN];
+    let mut bev = vec![0u8; BEV_LEN];
+    let mut episode = 0u64;
+    env.reset(0, 0)?;
+    let pattern = [Action::Go, Action::Go, Action::Crawl, Action::Go, Action::Stop, Action::Go, Action::Go];
+    let mut run = |n: u64, env: &mut Env| -> Result<()> {
+        for k in 0..n {
+            let r = env.step(pattern[(k % pattern.len() as u64) as usize]);
+            env.write_policy_obs(&mut obs)?;
+            if with_bev {
+                env.write_bev(&mut bev)?;
+            }
+            if r.done || r.truncated {
+                episode += 1;
+                env.reset((episode % n_init as u64) as usize, episode)?;
+            }
+        }
+        Ok(())
+    };
+    run(steps / 10 + 1, &mut env)?;
+    let a0 = ALLOCS.load(Ordering::Relaxed);
+    let t0 = Instant::now();
+    run(steps, &mut env)?;
+    let secs = t0.elapsed().as_secs_f64();
+    let allocs = ALLOCS.load(Ordering::Relaxed) - a0;
+    Ok((steps as f64 / secs, allocs as f64 / steps as f64))
+}
+
+fn bench_rule_based(task: Task, steps: u64) -> Result<(f64, f64)> {
+    let mut env = Env::new(task, EnvConfig::default());
+    let n_init = env.num_initial_states();
+    let mut episode = 0u64;
+    env.reset(0, 0)?;
+    let t0 = Instant::now();
+    for _ in 0..steps {
+        let a = env.rule_based_action();
+        let r = env.step(a);
+        if r.done || r.truncated {
+            episode += 1;
+            env.reset((episode % n_init as u64) as usize, episode)?;
+        }
+    }
+    Ok((steps as f64 / t0.elapsed().as_secs_f64(), 0.0))
+}
+
+fn write_png(path: &PathBuf, img: &sim::render::Image) -> Result<()> {
+    let file = std::fs::File::create(path)?;
+    let mut enc = png::Encoder::new(std::io::BufWriter::new(file), img.width as u32, img.height as u32);
+    enc.set_color(png::ColorType::Rgb);
+    enc.set_depth(png::BitDepth::Eight);
+    let mut w = enc.write_header()?;
+    w.write_image_data(&img.rgb)?;
+    Ok(())
+}

@@ -73,7 +73,7 @@ impl MapRaster {
     }
 
     /// Bounds (origin, width and height in metres).
-    pub fn extent(&self) -> (Point2, Real, Real) {
+    pub(crate) fn extent(&self) -> (Point2, Real, Real) {
         (self.origin, self.width as Real * self.res, self.height as Real * self.res)
     }
 }
