@@ -33,7 +33,16 @@ pub struct AgentParams {
 
 impl Default for AgentParams {
     fn default() -> Self {
-        Self { time_margin: 1.0, go_accel: 1.8, npc_accel: 2.0, plan_decel: 3.0, follow_gap: 3.0, time_gap: 1.2, horizon: 60.0, merge_len: 8.0 }
+        Self {
+            time_margin: 1.0,
+            go_accel: 1.8,
+            npc_accel: 2.0,
+            plan_decel: 3.0,
+            follow_gap: 3.0,
+            time_gap: 1.2,
+            horizon: 60.0,
+            merge_len: 8.0,
+        }
     }
 }
 
@@ -123,15 +132,28 @@ impl Env {
                     return;
                 }
                 let (tj_in, tj_out) = if sj + len / 2.0 > z0 {
-                    (0.0, if vj > 0.3 { (z1 + len / 2.0 - sj) / vj } else { Real::INFINITY })
+                    (
+                        0.0,
+                        if vj > 0.3 {
+                            (z1 + len / 2.0 - sj) / vj
+                        } else {
+                            Real::INFINITY
+                        },
+                    )
                 } else {
                     let d_in = z0 - (sj + len / 2.0);
-                    if inside && c.kind != ConflictKind::Follow && d_in > vj * vj / (2.0 * 6.0) + vj * self.cfg.dt + 1.0 {
+                    if inside
+                        && c.kind != ConflictKind::Follow
+                        && d_in > vj * vj / (2.0 * 6.0) + vj * self.cfg.dt + 1.0
+                    {
                         // The ego occupies the zone: this vehicle can still stop for it.
                         return;
                     }
                     let d_out = z1 + len / 2.0 - sj;
-                    (time_to_cover(d_in, vj, p.npc_accel, v0j), time_to_cover(d_out, vj, 0.0, vj.max(0.5)))
+                    (
+                        time_to_cover(d_in, vj, p.npc_accel, v0j),
+                        time_to_cover(d_out, vj, 0.0, vj.max(0.5)),
+                    )
                 };
                 if tj_in < t_out + p.time_margin && tj_out + p.time_margin > t_in {
                     conflict = true;
@@ -177,7 +199,9 @@ impl Env {
                     ConflictKind::Follow => {
                         // A merge: the other vehicle has not reached the shared lane yet and
                         // the shared lane starts ahead of the ego.
-                        if n.s + len / 2.0 < c.b0 + p.merge_len * 0.5 && c.a0 > self.ego_s + len / 2.0 {
+                        if n.s + len / 2.0 < c.b0 + p.merge_len * 0.5
+                            && c.a0 > self.ego_s + len / 2.0
+                        {
                             f(c, n.s, n.v, n.v0)
                         }
                     }
@@ -190,9 +214,16 @@ impl Env {
 /// Merges the gap-acceptance parts of every zone between the ego's path `ego` and any
 /// traffic path into ordered clusters that the ego must clear in one go (zones closer
 /// than a car length plus 2 m cannot be stopped between).
-pub(crate) fn static_clusters(table: &crate::conflict::ConflictTable, ego: usize, traffic: std::ops::Range<usize>, car_len: Real) -> Vec<(Real, Real)> {
+pub(crate) fn static_clusters(
+    table: &crate::conflict::ConflictTable,
+    ego: usize,
+    traffic: std::ops::Range<usize>,
+    car_len: Real,
+) -> Vec<(Real, Real)> {
     let p = AgentParams::default();
-    let mut zones: Vec<(Real, Real)> = traffic.flat_map(|t| table.get(ego, t).iter().map(|c| zone_on_ego(c, &p))).collect();
+    let mut zones: Vec<(Real, Real)> = traffic
+        .flat_map(|t| table.get(ego, t).iter().map(|c| zone_on_ego(c, &p)))
+        .collect();
     zones.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut out: Vec<(Real, Real)> = Vec::new();
     for (a0, a1) in zones {

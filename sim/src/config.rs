@@ -27,7 +27,13 @@ pub struct RewardConfig {
 
 impl Default for RewardConfig {
     fn default() -> Self {
-        Self { goal: 10.0, centre_line: 0.1, collision: 10.0, survive: 0.05, speed: 0.2 }
+        Self {
+            goal: 10.0,
+            centre_line: 0.1,
+            collision: 10.0,
+            survive: 0.05,
+            speed: 0.2,
+        }
     }
 }
 

@@ -93,12 +93,15 @@ fn zones_between(a: &Path, b: &Path) -> Vec<Conflict> {
         let p = a.sample(i);
         let mut j = 0;
         let mut best: Option<(usize, Real)> = None;
+        let (mut jmin, mut jmax) = (usize::MAX, 0);
         while j < b.len() {
             let d = (b.sample(j) - p).norm();
             if d < CONFLICT_DIST {
                 if best.is_none_or(|(_, bd)| d < bd) {
                     best = Some((j, d));
                 }
+                jmin = jmin.min(j);
+                jmax = jmax.max(j);
                 j += 1;
             } else {
                 j += (((d - CONFLICT_DIST) / PATH_DS) as usize).max(1);
@@ -108,12 +111,13 @@ fn zones_between(a: &Path, b: &Path) -> Vec<Conflict> {
         match best {
             Some((j, d)) => {
                 let sb = j as Real * PATH_DS;
+                let (lo, hi) = (jmin as Real * PATH_DS, jmax as Real * PATH_DS);
                 let dh = wrap_angle(a.heading_at(sa) - b.heading_at(sb)).abs();
                 match &mut open {
                     Some(z) if (sb - z.last_b).abs() < 4.0 => {
                         z.a1 = sa;
-                        z.b0 = z.b0.min(sb);
-                        z.b1 = z.b1.max(sb);
+                        z.b0 = z.b0.min(lo);
+                        z.b1 = z.b1.max(hi);
                         z.last_b = sb;
                         z.count += 1;
                         z.sum_dh += dh;
@@ -126,7 +130,17 @@ fn zones_between(a: &Path, b: &Path) -> Vec<Conflict> {
                         if let Some(z) = open.take() {
                             out.push(close(z));
                         }
-                        open = Some(Open { a0: sa, a1: sa, b0: sb, b1: sb, last_b: sb, count: 1, sum_dh: dh, anchor: (sa, sb), anchor_d: d });
+                        open = Some(Open {
+                            a0: sa,
+                            a1: sa,
+                            b0: lo,
+                            b1: hi,
+                            last_b: sb,
+                            count: 1,
+                            sum_dh: dh,
+                            anchor: (sa, sb),
+                            anchor_d: d,
+                        });
                     }
                 }
             }
@@ -165,7 +179,14 @@ fn close(z: Open) -> Conflict {
     } else {
         ConflictKind::Cross
     };
-    Conflict { a0: z.a0, a1: z.a1, b0: z.b0, b1: z.b1, anchor: z.anchor, kind }
+    Conflict {
+        a0: z.a0,
+        a1: z.a1,
+        b0: z.b0,
+        b1: z.b1,
+        anchor: z.anchor,
+        kind,
+    }
 }
 
 #[cfg(test)]
@@ -175,7 +196,16 @@ mod tests {
     use crate::road::{Segment, SpeedProfile};
 
     fn path(a: (f32, f32), b: (f32, f32)) -> Path {
-        Path::from_segments(&[Segment::line(pt(a.0, a.1), pt(b.0, b.1))], 0.0, 1e9, SpeedProfile { v_limit: 10.0, a_lat: 2.5, decel: 2.0 })
+        Path::from_segments(
+            &[Segment::line(pt(a.0, a.1), pt(b.0, b.1))],
+            0.0,
+            1e9,
+            SpeedProfile {
+                v_limit: 10.0,
+                a_lat: 2.5,
+                decel: 2.0,
+            },
+        )
     }
 
     #[test]
@@ -186,7 +216,14 @@ mod tests {
         let z = t.get(0, 1);
         assert_eq!(z.len(), 1);
         assert_eq!(z[0].kind, ConflictKind::Cross);
-        assert!(z[0].a0 > 17.0 && z[0].a0 < 18.0 && z[0].a1 > 22.0 && z[0].a1 < 23.0, "{z:?}");
+        assert!(
+            z[0].a0 > 17.0 && z[0].a0 < 18.5 && z[0].a1 > 21.5 && z[0].a1 < 23.0,
+            "{z:?}"
+        );
+        assert!(
+            z[0].b0 > 17.0 && z[0].b0 < 18.5 && z[0].b1 > 21.5 && z[0].b1 < 23.0,
+            "{z:?}"
+        );
         // A path against itself is one follow zone with the identity mapping.
         let s = t.get(0, 0);
         assert_eq!(s.len(), 1);

@@ -83,17 +83,33 @@ impl Env {
     /// raster) happens here, so steps allocate nothing.
     pub fn new(task: Task, cfg: EnvConfig) -> Env {
         let spec = TaskSpec::build(task);
-        let prof = SpeedProfile { v_limit: spec.v_limit, a_lat: 2.5, decel: 2.5 };
+        let prof = SpeedProfile {
+            v_limit: spec.v_limit,
+            a_lat: 2.5,
+            decel: 2.5,
+        };
         let m = &spec.map;
         let fwd_last = *spec.ego_forward.last().unwrap_or(&0);
         let forward = m.route_path(&spec.ego_forward, 0.0, m.lanes[fwd_last].length, prof);
         let ret_last = *spec.ego_return.last().unwrap_or(&0);
         let first_ret = spec.ego_return[0];
-        let ret = m.route_path(&spec.ego_return, spec.goal_s_on_lane.min(m.lanes[first_ret].length), m.lanes[ret_last].length, prof);
-        let before_goal: Real = spec.ego_forward[..spec.ego_forward.len() - 1].iter().map(|&l| m.lanes[l].length).sum();
+        let ret = m.route_path(
+            &spec.ego_return,
+            spec.goal_s_on_lane.min(m.lanes[first_ret].length),
+            m.lanes[ret_last].length,
+            prof,
+        );
+        let before_goal: Real = spec.ego_forward[..spec.ego_forward.len() - 1]
+            .iter()
+            .map(|&l| m.lanes[l].length)
+            .sum();
         let goal_s = before_goal + spec.goal_s_on_lane;
         // Arc length on the return path where the approach lane begins.
-        let return_base = spec.ego_return[..spec.ego_return.len() - 1].iter().map(|&l| m.lanes[l].length).sum::<Real>() - spec.goal_s_on_lane;
+        let return_base = spec.ego_return[..spec.ego_return.len() - 1]
+            .iter()
+            .map(|&l| m.lanes[l].length)
+            .sum::<Real>()
+            - spec.goal_s_on_lane;
         let mut paths = vec![forward, ret];
         for r in &spec.traffic_routes {
             let last = *r.last().unwrap_or(&0);
@@ -101,9 +117,15 @@ impl Env {
         }
         let conflicts = ConflictTable::new(&paths.iter().collect::<Vec<_>>());
         let n_paths = paths.len();
-        let ego_clusters = [FORWARD, RETURN].map(|e| static_clusters(&conflicts, e, TRAFFIC0..n_paths, cfg.car.length));
+        let ego_clusters = [FORWARD, RETURN]
+            .map(|e| static_clusters(&conflicts, e, TRAFFIC0..n_paths, cfg.car.length));
         let raster = MapRaster::new(&spec.map, 0.25);
-        let max_npcs = spec.initial_states.iter().map(|s| scaled(s.npc_count, cfg.traffic_scale)).max().unwrap_or(0);
+        let max_npcs = spec
+            .initial_states
+            .iter()
+            .map(|s| scaled(s.npc_count, cfg.traffic_scale))
+            .max()
+            .unwrap_or(0);
         let npc_half = cfg.car.half_extents();
         let mut env = Env {
             spec,
@@ -200,6 +222,41 @@ impl Env {
         })
     }
 
+    /// Removes every surrounding vehicle and stops respawning (for constructed scenarios).
+    pub fn clear_traffic(&mut self) {
+        for n in self.npcs.iter_mut() {
+            *n = Npc::default();
+        }
+        self.episode_npcs = 0;
+    }
+
+    /// Puts a surrounding vehicle on traffic route `route` at arc length `s` with speed `v`
+    /// (for constructed scenarios). Fails when every vehicle slot is taken.
+    pub fn place_traffic(&mut self, route: usize, s: Real, v: Real) -> Result<(), SimError> {
+        let count = self.paths.len() - TRAFFIC0;
+        if route >= count {
+            return Err(SimError::RouteOutOfRange {
+                index: route,
+                count,
+            });
+        }
+        if self.npcs.iter().all(|n| n.active) {
+            self.npcs.push(Npc::default());
+        }
+        if let Some(slot) = self.npcs.iter_mut().find(|n| !n.active) {
+            *slot = Npc {
+                active: true,
+                path: TRAFFIC0 + route,
+                s,
+                v,
+                a: 0.0,
+                v0: v.max(1.0),
+                respawn_in: u32::MAX,
+            };
+        }
+        Ok(())
+    }
+
     /// The sampled paths: 0 forward, 1 return, then one per traffic route.
     pub fn paths(&self) -> &[Path] {
         &self.paths
@@ -215,7 +272,10 @@ impl Env {
 
     fn initial_pose(&self, i: usize) -> (Point2, Real) {
         let s = self.spec.initial_states[i].s;
-        (self.paths[FORWARD].point_at(s), self.paths[FORWARD].heading_at(s))
+        (
+            self.paths[FORWARD].point_at(s),
+            self.paths[FORWARD].heading_at(s),
+        )
     }
 
     /// Teleports the ego to initial state `i` at rest and spawns the state's traffic
@@ -246,12 +306,18 @@ impl Env {
         self.initial_state = i;
         self.informative = !self.is_non_informative(i);
         self.ego_path = FORWARD;
-        self.ego_s = self.paths[FORWARD].project(self.ego.centre(&self.cfg.car), st.s, 4.0).0;
+        self.ego_s = self.paths[FORWARD]
+            .project(self.ego.centre(&self.cfg.car), st.s, 4.0)
+            .0;
         self.phase = Phase::Forward;
         self.steps_in_phase = 0;
         self.agent_commit = Real::NEG_INFINITY;
         self.rng = Rng::new(mix_seed(&[seed, st.traffic_seed, self.spec.task as u64]));
-        self.episode_npcs = if self.informative { scaled(st.npc_count, self.cfg.traffic_scale) } else { 0 };
+        self.episode_npcs = if self.informative {
+            scaled(st.npc_count, self.cfg.traffic_scale)
+        } else {
+            0
+        };
         self.spawn_scenario();
     }
 
@@ -268,7 +334,9 @@ impl Env {
         self.return_target = i;
         self.initial_state = i;
         self.ego_path = RETURN;
-        self.ego_s = self.paths[RETURN].project(self.ego.centre(&self.cfg.car), 0.0, 8.0).0;
+        self.ego_s = self.paths[RETURN]
+            .project(self.ego.centre(&self.cfg.car), 0.0, 8.0)
+            .0;
         self.phase = Phase::Return;
         self.steps_in_phase = 0;
         self.agent_commit = Real::NEG_INFINITY;
@@ -291,13 +359,22 @@ impl Env {
         for k in 0..self.episode_npcs {
             for _attempt in 0..12 {
                 let path = TRAFFIC0 + self.rng.below(routes);
-                let entry = self.spec.map.lanes[self.spec.traffic_routes[path - TRAFFIC0][0]].length;
+                let entry =
+                    self.spec.map.lanes[self.spec.traffic_routes[path - TRAFFIC0][0]].length;
                 let s = self.rng.range(0.0, entry + 4.0);
                 let p = self.paths[path].point_at(s);
                 if self.clear_of_vehicles(p, 14.0) {
                     let v0 = self.rng.range(7.0, 10.0);
                     let v = v0 * self.rng.range(0.6, 1.0);
-                    self.npcs[k] = Npc { active: true, path, s, v, a: 0.0, v0, respawn_in: 0 };
+                    self.npcs[k] = Npc {
+                        active: true,
+                        path,
+                        s,
+                        v,
+                        a: 0.0,
+                        v0,
+                        respawn_in: 0,
+                    };
                     break;
                 }
             }
@@ -313,7 +390,10 @@ impl Env {
         if (self.ego.centre(&self.cfg.car) - p).norm_squared() < r2 {
             return false;
         }
-        self.npcs.iter().filter(|n| n.active).all(|n| (self.npc_centre(n) - p).norm_squared() >= r2)
+        self.npcs
+            .iter()
+            .filter(|n| n.active)
+            .all(|n| (self.npc_centre(n) - p).norm_squared() >= r2)
     }
 
     #[inline]
@@ -343,7 +423,12 @@ impl Env {
         // Ego: low-level controllers track the route at the action's target speed.
         let v_target = self.action_speed(action);
         let accel = speed_control(self.ego.v, v_target);
-        let steer = pure_pursuit(&self.ego, &self.cfg.car, &self.paths[self.ego_path], self.ego_s);
+        let steer = pure_pursuit(
+            &self.ego,
+            &self.cfg.car,
+            &self.paths[self.ego_path],
+            self.ego_s,
+        );
         self.ego.integrate(&self.cfg.car, accel, steer, dt);
         let c = self.ego.centre(&self.cfg.car);
         self.ego_s = self.paths[self.ego_path].project(c, self.ego_s, 6.0).0;
@@ -384,7 +469,15 @@ impl Env {
         let p = self.paths[path].point_at(0.0);
         if self.clear_of_vehicles(p, 20.0) {
             let v0 = self.rng.range(7.0, 10.0);
-            self.npcs[i] = Npc { active: true, path, s: 0.0, v: v0 * 0.8, a: 0.0, v0, respawn_in: 0 };
+            self.npcs[i] = Npc {
+                active: true,
+                path,
+                s: 0.0,
+                v: v0 * 0.8,
+                a: 0.0,
+                v0,
+                respawn_in: 0,
+            };
         } else {
             self.npcs[i].respawn_in = 5;
         }
@@ -450,9 +543,14 @@ impl Env {
                 return;
             }
             let other = Cuboid::new(half);
-            if parry2d::query::intersection_test(&ego_iso, &ego_shape, &iso, &other).unwrap_or(false) {
+            if parry2d::query::intersection_test(&ego_iso, &ego_shape, &iso, &other)
+                .unwrap_or(false)
+            {
                 ev.insert(Events::COLLISION);
-            } else if parry2d::query::distance(&ego_iso, &ego_shape, &iso, &other).unwrap_or(Real::INFINITY) < self.cfg.safe_distance {
+            } else if parry2d::query::distance(&ego_iso, &ego_shape, &iso, &other)
+                .unwrap_or(Real::INFINITY)
+                < self.cfg.safe_distance
+            {
                 ev.insert(Events::UNSAFE_DISTANCE);
             }
         };
@@ -479,7 +577,11 @@ impl Env {
                 }
             }
         }
-        let budget = if self.phase == Phase::Forward { self.cfg.max_steps } else { self.cfg.reset_max_steps };
+        let budget = if self.phase == Phase::Forward {
+            self.cfg.max_steps
+        } else {
+            self.cfg.reset_max_steps
+        };
         if self.steps_in_phase >= budget {
             ev.insert(Events::TIMEOUT);
         }
@@ -508,7 +610,11 @@ impl Env {
     fn finish_step(&self, ev: Events) -> StepResult {
         let r = &self.cfg.reward;
         let collided = ev.contains(Events::COLLISION);
-        let c = if collided || ev.contains(Events::UNSAFE_DISTANCE) { 1.0 } else { 0.0 };
+        let c = if collided || ev.contains(Events::UNSAFE_DISTANCE) {
+            1.0
+        } else {
+            0.0
+        };
         let terminal_ok = match self.phase {
             Phase::Return => ev.contains(Events::ARRIVED),
             _ => ev.contains(Events::GOAL),
@@ -517,12 +623,21 @@ impl Env {
         let survive = if done { 0.0 } else { 1.0 };
         let reward = if self.spec.task.is_detour() {
             let g = if ev.contains(Events::GOAL) { 1.0 } else { 0.0 };
-            let p = if ev.contains(Events::CENTRE_LINE) { 1.0 } else { 0.0 };
+            let p = if ev.contains(Events::CENTRE_LINE) {
+                1.0
+            } else {
+                0.0
+            };
             r.goal * g - r.centre_line * p - r.collision * c - r.survive * survive
         } else {
             r.speed * self.ego.v / self.spec.v_limit - r.collision * c - r.survive * survive
         };
-        StepResult { reward, events: ev, done, truncated: !done && ev.contains(Events::TIMEOUT) }
+        StepResult {
+            reward,
+            events: ev,
+            done,
+            truncated: !done && ev.contains(Events::TIMEOUT),
+        }
     }
 
     /// A digest of the whole dynamic state (for determinism checks).
@@ -536,7 +651,12 @@ impl Env {
             self.ego_s.to_bits() as u64,
         ];
         for n in &self.npcs {
-            words.extend([n.active as u64, n.path as u64, n.s.to_bits() as u64, n.v.to_bits() as u64]);
+            words.extend([
+                n.active as u64,
+                n.path as u64,
+                n.s.to_bits() as u64,
+                n.v.to_bits() as u64,
+            ]);
         }
         mix_seed(&words)
     }

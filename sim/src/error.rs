@@ -11,8 +11,18 @@ pub enum SimError {
         /// Number of initial states.
         count: usize,
     },
+    /// A traffic route index past the task's list.
+    #[error("traffic route {index} does not exist (the task has {count})")]
+    RouteOutOfRange {
+        /// Requested index.
+        index: usize,
+        /// Number of routes.
+        count: usize,
+    },
     /// `begin_episode` without a teleport while the ego is not at the initial state.
-    #[error("the ego is {distance:.1} m from initial state {index}; drive there first or reset (teleport)")]
+    #[error(
+        "the ego is {distance:.1} m from initial state {index}; drive there first or reset (teleport)"
+    )]
     NotAtInitialState {
         /// Requested index.
         index: usize,

@@ -50,10 +50,15 @@ pub struct UnknownAgent(pub String);
 impl FromStr for AgentKind {
     type Err = UnknownAgent;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        [AgentKind::RuleBased, AgentKind::AlwaysGo, AgentKind::AlwaysStop, AgentKind::Random]
-            .into_iter()
-            .find(|a| a.name() == s)
-            .ok_or_else(|| UnknownAgent(s.to_owned()))
+        [
+            AgentKind::RuleBased,
+            AgentKind::AlwaysGo,
+            AgentKind::AlwaysStop,
+            AgentKind::Random,
+        ]
+        .into_iter()
+        .find(|a| a.name() == s)
+        .ok_or_else(|| UnknownAgent(s.to_owned()))
     }
 }
 
@@ -77,10 +82,21 @@ pub struct DriveReport {
 }
 
 /// Drives `episodes` episodes, initial states in turn, each reset with its own seed.
-pub fn drive(task: Task, agent: AgentKind, episodes: usize, seed: u64, cfg: EnvConfig) -> Result<DriveReport, SimError> {
+pub fn drive(
+    task: Task,
+    agent: AgentKind,
+    episodes: usize,
+    seed: u64,
+    cfg: EnvConfig,
+) -> Result<DriveReport, SimError> {
     let mut env = Env::new(task, cfg);
     let mut rng = Rng::new(mix_seed(&[seed, 0xa9e7]));
-    let mut rep = DriveReport { task: task.name().into(), agent: agent.name().into(), episodes, ..Default::default() };
+    let mut rep = DriveReport {
+        task: task.name().into(),
+        agent: agent.name().into(),
+        episodes,
+        ..Default::default()
+    };
     for ep in 0..episodes {
         let i = ep % env.num_initial_states();
         env.reset(i, mix_seed(&[seed, ep as u64]))?;
@@ -127,11 +143,20 @@ pub struct RoundtripReport {
 
 /// The rule-based agent drives initial state → goal → a uniformly drawn next initial
 /// state, `trips` times, teleporting only after a failure.
-pub fn roundtrip(task: Task, trips: usize, seed: u64, cfg: EnvConfig) -> Result<RoundtripReport, SimError> {
+pub fn roundtrip(
+    task: Task,
+    trips: usize,
+    seed: u64,
+    cfg: EnvConfig,
+) -> Result<RoundtripReport, SimError> {
     let mut env = Env::new(task, cfg);
     let mut rng = Rng::new(mix_seed(&[seed, 0x7e7]));
     let n = env.num_initial_states();
-    let mut rep = RoundtripReport { task: task.name().into(), trips, ..Default::default() };
+    let mut rep = RoundtripReport {
+        task: task.name().into(),
+        trips,
+        ..Default::default()
+    };
     let mut i = rng.below(n);
     env.reset(i, mix_seed(&[seed, 0]))?;
     for trip in 0..trips {

@@ -52,8 +52,19 @@ impl std::ops::BitOr for Events {
 
 impl fmt::Debug for Events {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let names = [(Events::GOAL, "GOAL"), (Events::COLLISION, "COLLISION"), (Events::UNSAFE_DISTANCE, "UNSAFE_DISTANCE"), (Events::CENTRE_LINE, "CENTRE_LINE"), (Events::TIMEOUT, "TIMEOUT"), (Events::ARRIVED, "ARRIVED")];
-        let set: Vec<&str> = names.iter().filter(|(e, _)| self.contains(*e)).map(|(_, n)| *n).collect();
+        let names = [
+            (Events::GOAL, "GOAL"),
+            (Events::COLLISION, "COLLISION"),
+            (Events::UNSAFE_DISTANCE, "UNSAFE_DISTANCE"),
+            (Events::CENTRE_LINE, "CENTRE_LINE"),
+            (Events::TIMEOUT, "TIMEOUT"),
+            (Events::ARRIVED, "ARRIVED"),
+        ];
+        let set: Vec<&str> = names
+            .iter()
+            .filter(|(e, _)| self.contains(*e))
+            .map(|(_, n)| *n)
+            .collect();
         write!(f, "Events({})", set.join("|"))
     }
 }
@@ -109,7 +120,11 @@ mod tests {
         let mut e = Events::empty();
         e.insert(Events::GOAL);
         e.insert(Events::CENTRE_LINE);
-        assert!(e.contains(Events::GOAL) && e.contains(Events::CENTRE_LINE) && !e.contains(Events::COLLISION));
+        assert!(
+            e.contains(Events::GOAL)
+                && e.contains(Events::CENTRE_LINE)
+                && !e.contains(Events::COLLISION)
+        );
         assert_eq!(format!("{e:?}"), "Events(GOAL|CENTRE_LINE)");
         assert_eq!(Action::from_index(2), Some(Action::Stop));
         assert_eq!(Action::from_index(3), None);

@@ -105,7 +105,11 @@ fn main() {
         }
         Err(e) => {
             let msg = e.to_string();
-            let first = msg.lines().next().unwrap_or("invalid arguments").trim_start_matches("error: ");
+            let first = msg
+                .lines()
+                .next()
+                .unwrap_or("invalid arguments")
+                .trim_start_matches("error: ");
             eprintln!("sim: {first}");
             std::process::exit(2);
         }
@@ -118,7 +122,13 @@ fn main() {
 
 fn run(cli: Cli) -> Result<()> {
     match cli.cmd {
-        Cmd::Drive { task, agent, episodes, seed, json } => {
+        Cmd::Drive {
+            task,
+            agent,
+            episodes,
+            seed,
+            json,
+        } => {
             let t0 = Instant::now();
             let r = drive(task, agent, episodes as usize, seed, EnvConfig::default())?;
             let secs = t0.elapsed().as_secs_f64();
@@ -131,7 +141,12 @@ fn run(cli: Cli) -> Result<()> {
             });
             print_report(&out, json);
         }
-        Cmd::Roundtrip { task, episodes, seed, json } => {
+        Cmd::Roundtrip {
+            task,
+            episodes,
+            seed,
+            json,
+        } => {
             let r = roundtrip(task, episodes as usize, seed, EnvConfig::default())?;
             let out = json!({
                 "task": r.task, "trips": r.trips,
@@ -152,7 +167,13 @@ fn run(cli: Cli) -> Result<()> {
             });
             print_report(&out, json);
         }
-        Cmd::Render { task, seed, initial_state, steps, out } => {
+        Cmd::Render {
+            task,
+            seed,
+            initial_state,
+            steps,
+            out,
+        } => {
             let mut env = Env::new(task, EnvConfig::default());
             env.reset(initial_state, seed)?;
             for _ in 0..steps {
@@ -187,7 +208,15 @@ fn bench(task: Task, steps: u64, with_bev: bool) -> Result<(f64, f64)> {
     let mut bev = vec![0u8; BEV_LEN];
     let mut episode = 0u64;
     env.reset(0, 0)?;
-    let pattern = [Action::Go, Action::Go, Action::Crawl, Action::Go, Action::Stop, Action::Go, Action::Go];
+    let pattern = [
+        Action::Go,
+        Action::Go,
+        Action::Crawl,
+        Action::Go,
+        Action::Stop,
+        Action::Go,
+        Action::Go,
+    ];
     let mut run = |n: u64, env: &mut Env| -> Result<()> {
         for k in 0..n {
             let r = env.step(pattern[(k % pattern.len() as u64) as usize]);
@@ -230,7 +259,11 @@ fn bench_rule_based(task: Task, steps: u64) -> Result<(f64, f64)> {
 
 fn write_png(path: &PathBuf, img: &sim::render::Image) -> Result<()> {
     let file = std::fs::File::create(path)?;
-    let mut enc = png::Encoder::new(std::io::BufWriter::new(file), img.width as u32, img.height as u32);
+    let mut enc = png::Encoder::new(
+        std::io::BufWriter::new(file),
+        img.width as u32,
+        img.height as u32,
+    );
     enc.set_color(png::ColorType::Rgb);
     enc.set_depth(png::BitDepth::Eight);
     let mut w = enc.write_header()?;

@@ -47,10 +47,26 @@ impl Image {
     }
 
     fn polygon(&mut self, pts: &[(Real, Real); 4], c: [u8; 3]) {
-        let ymin = pts.iter().map(|p| p.1).fold(Real::INFINITY, Real::min).floor() as isize;
-        let ymax = pts.iter().map(|p| p.1).fold(-Real::INFINITY, Real::max).ceil() as isize;
-        let xmin = pts.iter().map(|p| p.0).fold(Real::INFINITY, Real::min).floor() as isize;
-        let xmax = pts.iter().map(|p| p.0).fold(-Real::INFINITY, Real::max).ceil() as isize;
+        let ymin = pts
+            .iter()
+            .map(|p| p.1)
+            .fold(Real::INFINITY, Real::min)
+            .floor() as isize;
+        let ymax = pts
+            .iter()
+            .map(|p| p.1)
+            .fold(-Real::INFINITY, Real::max)
+            .ceil() as isize;
+        let xmin = pts
+            .iter()
+            .map(|p| p.0)
+            .fold(Real::INFINITY, Real::min)
+            .floor() as isize;
+        let xmax = pts
+            .iter()
+            .map(|p| p.0)
+            .fold(-Real::INFINITY, Real::max)
+            .ceil() as isize;
         for y in ymin..=ymax {
             for x in xmin..=xmax {
                 let (px, py) = (x as Real + 0.5, y as Real + 0.5);
@@ -80,7 +96,11 @@ impl Image {
                         if bits >> (2 - col) & 1 == 1 {
                             for sy in 0..scale {
                                 for sx in 0..scale {
-                                    self.put(cx + col * scale + sx, y + row as isize * scale + sy, c);
+                                    self.put(
+                                        cx + col * scale + sx,
+                                        y + row as isize * scale + sy,
+                                        c,
+                                    );
                                 }
                             }
                         }
@@ -128,13 +148,22 @@ pub fn render(env: &Env, map_px: usize, bev_scale: usize) -> Image {
     let width = map_px + pad * 3 + bev_px;
     let height = map_px.max(bev_px) + pad * 2;
     let mut img = Image::new(width, height, [18, 18, 22]);
-    let to_px = |p: Point2| -> (Real, Real) { (pad as Real + (p.x - lo.x) * px_per_m, pad as Real + (lo.y + side - p.y) * px_per_m) };
+    let to_px = |p: Point2| -> (Real, Real) {
+        (
+            pad as Real + (p.x - lo.x) * px_per_m,
+            pad as Real + (lo.y + side - p.y) * px_per_m,
+        )
+    };
     // Drivable area.
     for y in 0..map_px {
         for x in 0..map_px {
             let wx = lo.x + (x as Real + 0.5) / px_per_m;
             let wy = lo.y + side - (y as Real + 0.5) / px_per_m;
-            let c = if env.raster.at(wx, wy) != 0 { ROAD } else { OFFROAD };
+            let c = if env.raster.at(wx, wy) != 0 {
+                ROAD
+            } else {
+                OFFROAD
+            };
             img.put((pad + x) as isize, (pad + y) as isize, c);
         }
     }
@@ -176,7 +205,13 @@ pub fn render(env: &Env, map_px: usize, bev_scale: usize) -> Image {
         let (x, y) = to_px(p);
         img.dot(x, y, 3, INIT);
         let side_off = to_px(p + unit(hd - std::f32::consts::FRAC_PI_2) * 5.0);
-        img.text(side_off.0 as isize - 2, side_off.1 as isize - 5, &i.to_string(), 2, INIT);
+        img.text(
+            side_off.0 as isize - 2,
+            side_off.1 as isize - 5,
+            &i.to_string(),
+            2,
+            INIT,
+        );
     }
     let (gx, gy) = to_px(env.paths[FORWARD].point_at(env.goal_s));
     for d in -5..=5 {
@@ -188,8 +223,17 @@ pub fn render(env: &Env, map_px: usize, bev_scale: usize) -> Image {
     }
     img.dot(gx, gy, 2, GOAL);
     // Vehicles.
-    let mut boxes: Vec<(Point2, Real, Vec2, [u8; 3])> = env.traffic().map(|v| (v.centre, v.heading, env.npc_half, NPC)).collect();
-    boxes.extend(env.spec.map.obstacles.iter().map(|o| (o.centre, o.heading, o.half, OBST)));
+    let mut boxes: Vec<(Point2, Real, Vec2, [u8; 3])> = env
+        .traffic()
+        .map(|v| (v.centre, v.heading, env.npc_half, NPC))
+        .collect();
+    boxes.extend(
+        env.spec
+            .map
+            .obstacles
+            .iter()
+            .map(|o| (o.centre, o.heading, o.half, OBST)),
+    );
     let (ec, eh) = env.ego_pose();
     boxes.push((ec, eh, env.cfg.car.half_extents(), EGO));
     for (c, hd, half, color) in boxes {
@@ -203,7 +247,8 @@ pub fn render(env: &Env, map_px: usize, bev_scale: usize) -> Image {
         let x0 = map_px + pad * 2;
         for r in 0..BEV_SIZE {
             for c in 0..BEV_SIZE {
-                let p = &bev[(r * BEV_SIZE + c) * BEV_CHANNELS..(r * BEV_SIZE + c + 1) * BEV_CHANNELS];
+                let p =
+                    &bev[(r * BEV_SIZE + c) * BEV_CHANNELS..(r * BEV_SIZE + c + 1) * BEV_CHANNELS];
                 let color = if p[3] != 0 {
                     EGO
                 } else if p[2] != 0 {
@@ -217,7 +262,11 @@ pub fn render(env: &Env, map_px: usize, bev_scale: usize) -> Image {
                 };
                 for dy in 0..bev_scale {
                     for dx in 0..bev_scale {
-                        img.put((x0 + c * bev_scale + dx) as isize, (pad + r * bev_scale + dy) as isize, color);
+                        img.put(
+                            (x0 + c * bev_scale + dx) as isize,
+                            (pad + r * bev_scale + dy) as isize,
+                            color,
+                        );
                     }
                 }
             }

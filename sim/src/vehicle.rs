@@ -28,7 +28,15 @@ pub struct CarParams {
 
 impl Default for CarParams {
     fn default() -> Self {
-        Self { wheelbase: 2.7, length: 4.6, width: 1.9, max_steer: 0.6, max_steer_rate: 1.0, max_accel: 2.5, max_brake: 6.0 }
+        Self {
+            wheelbase: 2.7,
+            length: 4.6,
+            width: 1.9,
+            max_steer: 0.6,
+            max_steer_rate: 1.0,
+            max_accel: 2.5,
+            max_brake: 6.0,
+        }
     }
 }
 
@@ -57,7 +65,11 @@ pub struct EgoState {
 impl EgoState {
     /// Places the car with its body centre at `centre`.
     pub fn at_centre(centre: Point2, heading: Real, params: &CarParams) -> Self {
-        Self { rear: centre - unit(heading) * (params.wheelbase / 2.0), heading, ..Default::default() }
+        Self {
+            rear: centre - unit(heading) * (params.wheelbase / 2.0),
+            heading,
+            ..Default::default()
+        }
     }
 
     /// Body centre (midway between the axles).
@@ -153,7 +165,11 @@ mod tests {
     #[test]
     fn constant_steer_drives_the_bicycle_circle() {
         let p = CarParams::default();
-        let mut e = EgoState { v: 5.0, steer: 0.3, ..Default::default() };
+        let mut e = EgoState {
+            v: 5.0,
+            steer: 0.3,
+            ..Default::default()
+        };
         let r = p.wheelbase / 0.3f32.tan();
         for _ in 0..2000 {
             e.integrate(&p, 0.0, 0.3, 0.01);
@@ -165,8 +181,20 @@ mod tests {
     #[test]
     fn pure_pursuit_tracks_a_curve() {
         let p = CarParams::default();
-        let segs = [Segment::line(pt(0.0, 0.0), pt(20.0, 0.0)), Segment::arc_from_pose(pt(20.0, 0.0), 0.0, 15.0, 1.5)];
-        let path = Path::from_segments(&segs, 0.0, 1e9, SpeedProfile { v_limit: 8.0, a_lat: 2.5, decel: 2.0 });
+        let segs = [
+            Segment::line(pt(0.0, 0.0), pt(20.0, 0.0)),
+            Segment::arc_from_pose(pt(20.0, 0.0), 0.0, 15.0, 1.5),
+        ];
+        let path = Path::from_segments(
+            &segs,
+            0.0,
+            1e9,
+            SpeedProfile {
+                v_limit: 8.0,
+                a_lat: 2.5,
+                decel: 2.0,
+            },
+        );
         let mut e = EgoState::at_centre(pt(0.0, 0.5), 0.0, &p);
         let mut s = 0.0;
         let mut worst: Real = 0.0;

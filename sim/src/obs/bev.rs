@@ -42,7 +42,10 @@ impl View {
     #[inline]
     fn pixel(&self, p: Point2) -> (Real, Real) {
         let d = p - self.centre;
-        (Self::C - 0.5 - d.dot(&self.fwd) / self.res, Self::C - 0.5 - d.dot(&self.left) / self.res)
+        (
+            Self::C - 0.5 - d.dot(&self.fwd) / self.res,
+            Self::C - 0.5 - d.dot(&self.left) / self.res,
+        )
     }
 }
 
@@ -50,12 +53,21 @@ impl Env {
     /// Writes the BEV mask of the current state into `out` (`BEV_LEN` bytes, HWC).
     pub fn write_bev(&self, out: &mut [u8]) -> Result<(), SimError> {
         if out.len() != BEV_LEN {
-            return Err(SimError::BufferLength { what: "BEV", expected: BEV_LEN, got: out.len() });
+            return Err(SimError::BufferLength {
+                what: "BEV",
+                expected: BEV_LEN,
+                got: out.len(),
+            });
         }
         out.fill(0);
         let (centre, heading) = self.ego_pose();
         let fwd = unit(heading);
-        let view = View { centre, fwd, left: vec2(-fwd.y, fwd.x), res: self.cfg.bev_resolution };
+        let view = View {
+            centre,
+            fwd,
+            left: vec2(-fwd.y, fwd.x),
+            res: self.cfg.bev_resolution,
+        };
         // Drivable area: sample the map raster under every pixel (incremental rotation).
         let row_step = -view.fwd * view.res;
         let col_step = -view.left * view.res;
@@ -98,7 +110,14 @@ impl Env {
                 fill_box(out, &view, o.centre, o.heading, o.half, CH_VEH);
             }
         }
-        fill_box(out, &view, centre, heading, self.cfg.car.half_extents(), CH_EGO);
+        fill_box(
+            out,
+            &view,
+            centre,
+            heading,
+            self.cfg.car.half_extents(),
+            CH_EGO,
+        );
         if !self.informative {
             shuffle_pixels(out, mix_seed(&[self.step_count, self.initial_state as u64]));
         }
@@ -177,34 +196,76 @@ mod tests {
         let res = env.config().bev_resolution;
         let ego_px = channel_count(&bev, CH_EGO) as Real;
         let expected = car.length * car.width / (res * res);
-        assert!((ego_px - expected).abs() / expected < 0.2, "ego pixels {ego_px} vs {expected}");
+        assert!(
+            (ego_px - expected).abs() / expected < 0.2,
+            "ego pixels {ego_px} vs {expected}"
+        );
         // Heading up: the ego's pixels span more rows than columns.
-        let rows: Vec<usize> = (0..BEV_SIZE * BEV_SIZE).filter(|i| bev[i * BEV_CHANNELS + CH_EGO] == 255).map(|i| i / BEV_SIZE).collect();
-        let cols: Vec<usize> = (0..BEV_SIZE * BEV_SIZE).filter(|i| bev[i * BEV_CHANNELS + CH_EGO] == 255).map(|i| i % BEV_SIZE).collect();
+        let rows: Vec<usize> = (0..BEV_SIZE * BEV_SIZE)
+            .filter(|i| bev[i * BEV_CHANNELS + CH_EGO] == 255)
+            .map(|i| i / BEV_SIZE)
+            .collect();
+        let cols: Vec<usize> = (0..BEV_SIZE * BEV_SIZE)
+            .filter(|i| bev[i * BEV_CHANNELS + CH_EGO] == 255)
+            .map(|i| i % BEV_SIZE)
+            .collect();
         let span = |v: &[usize]| v.iter().max().unwrap_or(&0) - v.iter().min().unwrap_or(&0);
         assert!(span(&rows) > span(&cols));
         let mid = BEV_SIZE / 2;
-        assert!(rows.contains(&mid) && cols.contains(&mid), "ego covers the centre");
+        assert!(
+            rows.contains(&mid) && cols.contains(&mid),
+            "ego covers the centre"
+        );
         // The ego stands on the road, and the route leads up (ahead) from it.
         assert_eq!(bev[(mid * BEV_SIZE + mid) * BEV_CHANNELS + CH_ROAD], 255);
-        assert_eq!(bev[(5 * BEV_SIZE + mid) * BEV_CHANNELS + CH_ROUTE], 255, "route ahead");
-        assert_eq!(bev[((BEV_SIZE - 5) * BEV_SIZE + mid) * BEV_CHANNELS + CH_ROUTE], 0, "no route far behind");
+        assert_eq!(
+            bev[(5 * BEV_SIZE + mid) * BEV_CHANNELS + CH_ROUTE],
+            255,
+            "route ahead"
+        );
+        assert_eq!(
+            bev[((BEV_SIZE - 5) * BEV_SIZE + mid) * BEV_CHANNELS + CH_ROUTE],
+            0,
+            "no route far behind"
+        );
         // Off-road pixels exist to the sides of an approach road.
         let road = channel_count(&bev, CH_ROAD);
-        assert!(road > 500 && road < BEV_SIZE * BEV_SIZE - 500, "road {road}");
+        assert!(
+            road > 500 && road < BEV_SIZE * BEV_SIZE - 500,
+            "road {road}"
+        );
     }
 
     #[test]
     fn box_rasterisation_area_matches_geometry() {
         let mut out = vec![0u8; BEV_LEN];
-        let view = View { centre: Point2::origin(), fwd: vec2(1.0, 0.0), left: vec2(0.0, 1.0), res: 0.5 };
-        fill_box(&mut out, &view, Point2::new(5.0, 3.0), 0.7, vec2(2.3, 0.95), CH_VEH);
+        let view = View {
+            centre: Point2::origin(),
+            fwd: vec2(1.0, 0.0),
+            left: vec2(0.0, 1.0),
+            res: 0.5,
+        };
+        fill_box(
+            &mut out,
+            &view,
+            Point2::new(5.0, 3.0),
+            0.7,
+            vec2(2.3, 0.95),
+            CH_VEH,
+        );
         let n = channel_count(&out, CH_VEH) as Real;
         let area = 4.6 * 1.9 / 0.25;
         assert!((n - area).abs() / area < 0.15, "{n} vs {area}");
         // A box entirely outside the view draws nothing and does not panic.
         let mut out2 = vec![0u8; BEV_LEN];
-        fill_box(&mut out2, &view, Point2::new(500.0, -300.0), 0.0, vec2(2.3, 0.95), CH_VEH);
+        fill_box(
+            &mut out2,
+            &view,
+            Point2::new(500.0, -300.0),
+            0.0,
+            vec2(2.3, 0.95),
+            CH_VEH,
+        );
         assert_eq!(channel_count(&out2, CH_VEH), 0);
     }
 
@@ -212,6 +273,9 @@ mod tests {
     fn wrong_buffer_is_refused() {
         let env = Env::new(Task::Detour, EnvConfig::default());
         let mut small = vec![0u8; 10];
-        assert!(matches!(env.write_bev(&mut small), Err(SimError::BufferLength { .. })));
+        assert!(matches!(
+            env.write_bev(&mut small),
+            Err(SimError::BufferLength { .. })
+        ));
     }
 }

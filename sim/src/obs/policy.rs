@@ -24,13 +24,20 @@ impl Env {
     /// Writes the policy vector of the current state into `out` (`POLICY_OBS_LEN` floats).
     pub fn write_policy_obs(&self, out: &mut [f32]) -> Result<(), SimError> {
         if out.len() != POLICY_OBS_LEN {
-            return Err(SimError::BufferLength { what: "policy observation", expected: POLICY_OBS_LEN, got: out.len() });
+            return Err(SimError::BufferLength {
+                what: "policy observation",
+                expected: POLICY_OBS_LEN,
+                got: out.len(),
+            });
         }
         out.fill(0.0);
         let (c, h) = self.ego_pose();
         let local = |p: Point2| {
             let v = to_local(p - c, h);
-            ((v.x / POS_SCALE).clamp(-3.0, 3.0), (v.y / POS_SCALE).clamp(-3.0, 3.0))
+            (
+                (v.x / POS_SCALE).clamp(-3.0, 3.0),
+                (v.y / POS_SCALE).clamp(-3.0, 3.0),
+            )
         };
         let path = &self.paths[self.ego_path];
         out[0] = self.ego.v / 10.0;
@@ -112,15 +119,27 @@ mod tests {
         // The route ahead is straight ahead at the start (x grows, y ~ 0).
         assert!(o[4] > 0.0 && o[14] > o[4] && o[5].abs() < 0.05);
         // Some vehicles are present, nearest first, absent slots all zero.
-        let present: Vec<f32> = (0..K_NEAREST).map(|k| o[EGO_BLOCK + k * VEH_BLOCK]).collect();
+        let present: Vec<f32> = (0..K_NEAREST)
+            .map(|k| o[EGO_BLOCK + k * VEH_BLOCK])
+            .collect();
         assert!(present[0] == 1.0);
-        let dist = |k: usize| (o[EGO_BLOCK + k * VEH_BLOCK + 4].powi(2) + o[EGO_BLOCK + k * VEH_BLOCK + 5].powi(2)).sqrt();
+        let dist = |k: usize| {
+            (o[EGO_BLOCK + k * VEH_BLOCK + 4].powi(2) + o[EGO_BLOCK + k * VEH_BLOCK + 5].powi(2))
+                .sqrt()
+        };
         let n = present.iter().filter(|p| **p == 1.0).count();
         for k in 1..n {
-            assert!(dist(k) >= dist(k - 1) - 1e-5 || dist(k) >= 2.9, "sorted by distance");
+            assert!(
+                dist(k) >= dist(k - 1) - 1e-5 || dist(k) >= 2.9,
+                "sorted by distance"
+            );
         }
         for k in n..K_NEAREST {
-            assert!(o[EGO_BLOCK + k * VEH_BLOCK..EGO_BLOCK + (k + 1) * VEH_BLOCK].iter().all(|x| *x == 0.0));
+            assert!(
+                o[EGO_BLOCK + k * VEH_BLOCK..EGO_BLOCK + (k + 1) * VEH_BLOCK]
+                    .iter()
+                    .all(|x| *x == 0.0)
+            );
         }
         assert!(env.write_policy_obs(&mut [0.0; 3]).is_err());
     }

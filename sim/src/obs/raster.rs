@@ -20,7 +20,13 @@ impl MapRaster {
         let (lo, hi) = map.bounds(10.0);
         let width = ((hi.x - lo.x) / res).ceil() as usize + 1;
         let height = ((hi.y - lo.y) / res).ceil() as usize + 1;
-        let mut r = Self { origin: lo, res, width, height, data: vec![0; width * height] };
+        let mut r = Self {
+            origin: lo,
+            res,
+            width,
+            height,
+            data: vec![0; width * height],
+        };
         for (c, rad) in &map.paved_discs {
             r.disc(*c, *rad, 1);
         }
@@ -74,6 +80,10 @@ impl MapRaster {
 
     /// Bounds (origin, width and height in metres).
     pub(crate) fn extent(&self) -> (Point2, Real, Real) {
-        (self.origin, self.width as Real * self.res, self.height as Real * self.res)
+        (
+            self.origin,
+            self.width as Real * self.res,
+            self.height as Real * self.res,
+        )
     }
 }

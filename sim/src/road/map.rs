@@ -97,7 +97,12 @@ impl RoadMap {
     /// Adds a lane and returns its id.
     pub fn add_lane(&mut self, segments: Vec<Segment>, kind: LaneKind) -> LaneId {
         let length = segments.iter().map(Segment::length).sum();
-        self.lanes.push(Lane { segments, length, successors: Vec::new(), kind });
+        self.lanes.push(Lane {
+            segments,
+            length,
+            successors: Vec::new(),
+            kind,
+        });
         self.lanes.len() - 1
     }
 
@@ -151,14 +156,26 @@ impl RoadMap {
 
     /// The centre-line segments of a lane sequence.
     pub fn route_segments(&self, route: &[LaneId]) -> Vec<Segment> {
-        route.iter().flat_map(|&l| self.lanes[l].segments.iter().copied()).collect()
+        route
+            .iter()
+            .flat_map(|&l| self.lanes[l].segments.iter().copied())
+            .collect()
     }
 
     /// A sampled path along `route`, from `s0` on its first lane to `s_end_on_last` on its
     /// last lane.
-    pub fn route_path(&self, route: &[LaneId], s0: Real, s_end_on_last: Real, profile: SpeedProfile) -> Path {
+    pub fn route_path(
+        &self,
+        route: &[LaneId],
+        s0: Real,
+        s_end_on_last: Real,
+        profile: SpeedProfile,
+    ) -> Path {
         let segs = self.route_segments(route);
-        let before_last: Real = route[..route.len() - 1].iter().map(|&l| self.lanes[l].length).sum();
+        let before_last: Real = route[..route.len() - 1]
+            .iter()
+            .map(|&l| self.lanes[l].length)
+            .sum();
         Path::from_segments(&segs, s0, before_last + s_end_on_last, profile)
     }
 
@@ -187,7 +204,10 @@ impl RoadMap {
                 }
             }
         }
-        (Point2::new(lo.x - margin, lo.y - margin), Point2::new(hi.x + margin, hi.y + margin))
+        (
+            Point2::new(lo.x - margin, lo.y - margin),
+            Point2::new(hi.x + margin, hi.y + margin),
+        )
     }
 }
 
@@ -199,10 +219,25 @@ mod tests {
     #[test]
     fn shortest_route_prefers_the_shorter_branch() {
         let mut m = RoadMap::default();
-        let a = m.add_lane(vec![Segment::line(pt(0.0, 0.0), pt(10.0, 0.0))], LaneKind::Inbound);
-        let long = m.add_lane(vec![Segment::line(pt(10.0, 0.0), pt(10.0, 50.0)), Segment::line(pt(10.0, 50.0), pt(20.0, 0.0))], LaneKind::Connector);
-        let short = m.add_lane(vec![Segment::line(pt(10.0, 0.0), pt(20.0, 0.0))], LaneKind::Connector);
-        let b = m.add_lane(vec![Segment::line(pt(20.0, 0.0), pt(30.0, 0.0))], LaneKind::Outbound);
+        let a = m.add_lane(
+            vec![Segment::line(pt(0.0, 0.0), pt(10.0, 0.0))],
+            LaneKind::Inbound,
+        );
+        let long = m.add_lane(
+            vec![
+                Segment::line(pt(10.0, 0.0), pt(10.0, 50.0)),
+                Segment::line(pt(10.0, 50.0), pt(20.0, 0.0)),
+            ],
+            LaneKind::Connector,
+        );
+        let short = m.add_lane(
+            vec![Segment::line(pt(10.0, 0.0), pt(20.0, 0.0))],
+            LaneKind::Connector,
+        );
+        let b = m.add_lane(
+            vec![Segment::line(pt(20.0, 0.0), pt(30.0, 0.0))],
+            LaneKind::Outbound,
+        );
         m.connect(a, long);
         m.connect(a, short);
         m.connect(long, b);

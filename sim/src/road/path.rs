@@ -71,8 +71,14 @@ impl Path {
             .map(|i| {
                 let lo = i.saturating_sub(w);
                 let hi = (i + w).min(n - 1);
-                let k = self.ks[lo..=hi].iter().fold(0.0 as Real, |m, k| m.max(k.abs()));
-                if k > 1e-4 { (prof.a_lat / k).sqrt().min(prof.v_limit) } else { prof.v_limit }
+                let k = self.ks[lo..=hi]
+                    .iter()
+                    .fold(0.0 as Real, |m, k| m.max(k.abs()));
+                if k > 1e-4 {
+                    (prof.a_lat / k).sqrt().min(prof.v_limit)
+                } else {
+                    prof.v_limit
+                }
             })
             .collect();
         for i in (0..n.saturating_sub(1)).rev() {
@@ -114,7 +120,10 @@ impl Path {
             return pt(self.xs[last], self.ys[last]) + unit(self.hs[last]) * (s - self.length);
         }
         let (i, t) = self.index(s);
-        pt(self.xs[i] + (self.xs[i + 1] - self.xs[i]) * t, self.ys[i] + (self.ys[i + 1] - self.ys[i]) * t)
+        pt(
+            self.xs[i] + (self.xs[i + 1] - self.xs[i]) * t,
+            self.ys[i] + (self.ys[i + 1] - self.ys[i]) * t,
+        )
     }
 
     /// Heading at arc length `s`.
@@ -186,12 +195,19 @@ mod tests {
     use crate::math::deg;
 
     fn prof() -> SpeedProfile {
-        SpeedProfile { v_limit: 10.0, a_lat: 2.5, decel: 2.0 }
+        SpeedProfile {
+            v_limit: 10.0,
+            a_lat: 2.5,
+            decel: 2.0,
+        }
     }
 
     #[test]
     fn uniform_sampling_and_lookup() {
-        let segs = [Segment::line(pt(0.0, 0.0), pt(10.0, 0.0)), Segment::arc_from_pose(pt(10.0, 0.0), 0.0, 10.0, deg(90.0))];
+        let segs = [
+            Segment::line(pt(0.0, 0.0), pt(10.0, 0.0)),
+            Segment::arc_from_pose(pt(10.0, 0.0), 0.0, 10.0, deg(90.0)),
+        ];
         let p = Path::from_segments(&segs, 0.0, 1000.0, prof());
         let total = 10.0 + 10.0 * std::f32::consts::FRAC_PI_2;
         assert!((p.length() - total).abs() < PATH_DS);

@@ -10,7 +10,12 @@ pub enum Segment {
     Line { start: Point2, dir: Vec2, len: Real },
     /// A circular arc around `centre`; `start_angle` is the angle of the radius vector at
     /// the start, `sweep` the signed swept angle (positive = counter-clockwise = left turn).
-    Arc { centre: Point2, radius: Real, start_angle: Real, sweep: Real },
+    Arc {
+        centre: Point2,
+        radius: Real,
+        start_angle: Real,
+        sweep: Real,
+    },
 }
 
 impl Segment {
@@ -18,7 +23,11 @@ impl Segment {
     pub fn line(a: Point2, b: Point2) -> Self {
         let d = b - a;
         let len = d.norm();
-        let dir = if len > 0.0 { d / len } else { Vec2::new(1.0, 0.0) };
+        let dir = if len > 0.0 {
+            d / len
+        } else {
+            Vec2::new(1.0, 0.0)
+        };
         Segment::Line { start: a, dir, len }
     }
 
@@ -27,10 +36,20 @@ impl Segment {
         let left = perp(unit(heading));
         if sweep >= 0.0 {
             let centre = start + left * radius;
-            Segment::Arc { centre, radius, start_angle: heading - std::f32::consts::FRAC_PI_2, sweep }
+            Segment::Arc {
+                centre,
+                radius,
+                start_angle: heading - std::f32::consts::FRAC_PI_2,
+                sweep,
+            }
         } else {
             let centre = start - left * radius;
-            Segment::Arc { centre, radius, start_angle: heading + std::f32::consts::FRAC_PI_2, sweep }
+            Segment::Arc {
+                centre,
+                radius,
+                start_angle: heading + std::f32::consts::FRAC_PI_2,
+                sweep,
+            }
         }
     }
 
@@ -58,7 +77,12 @@ impl Segment {
     pub fn pose_at(&self, u: Real) -> (Point2, Real) {
         match *self {
             Segment::Line { start, dir, len } => (start + dir * u.clamp(0.0, len), heading_of(dir)),
-            Segment::Arc { centre, radius, start_angle, sweep } => {
+            Segment::Arc {
+                centre,
+                radius,
+                start_angle,
+                sweep,
+            } => {
                 let u = u.clamp(0.0, radius * sweep.abs());
                 let sign = sweep.signum();
                 let ang = start_angle + sign * u / radius;

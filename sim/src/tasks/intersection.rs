@@ -25,8 +25,14 @@ pub(crate) fn add_arm(map: &mut RoadMap, centre: Point2, axis: Real, r0: Real) -
     let off_in = -off_out;
     let near = centre + u * r0;
     let far = centre + u * (r0 + ARM_LEN);
-    let outbound = map.add_lane(vec![Segment::line(near + off_out, far + off_out)], LaneKind::Outbound);
-    let inbound = map.add_lane(vec![Segment::line(far + off_in, near + off_in)], LaneKind::Inbound);
+    let outbound = map.add_lane(
+        vec![Segment::line(near + off_out, far + off_out)],
+        LaneKind::Outbound,
+    );
+    let inbound = map.add_lane(
+        vec![Segment::line(far + off_in, near + off_in)],
+        LaneKind::Inbound,
+    );
     let lp = map.add_lane(turnaround(far + off_out, axis), LaneKind::Loop);
     map.connect(outbound, lp);
     map.connect(lp, inbound);
@@ -49,10 +55,20 @@ pub(crate) fn turnaround(start: Point2, axis: Real) -> Vec<Segment> {
 
 /// Builds an intersection task with arms at `angles` (degrees), the ego approaching on arm
 /// `approach` and leaving on arm `goal_arm`.
-pub(crate) fn build(task: Task, angles: &[Real], approach: usize, goal_arm: usize, r_junction: Real, base_npcs: usize) -> TaskSpec {
+pub(crate) fn build(
+    task: Task,
+    angles: &[Real],
+    approach: usize,
+    goal_arm: usize,
+    r_junction: Real,
+    base_npcs: usize,
+) -> TaskSpec {
     let mut map = RoadMap::default();
     let centre = Point2::origin();
-    let arms: Vec<Arm> = angles.iter().map(|&a| add_arm(&mut map, centre, deg(a), r_junction)).collect();
+    let arms: Vec<Arm> = angles
+        .iter()
+        .map(|&a| add_arm(&mut map, centre, deg(a), r_junction))
+        .collect();
     let mut connector = vec![vec![usize::MAX; arms.len()]; arms.len()];
     for (i, from) in arms.iter().enumerate() {
         for (j, to) in arms.iter().enumerate() {
@@ -68,8 +84,14 @@ pub(crate) fn build(task: Task, angles: &[Real], approach: usize, goal_arm: usiz
         }
     }
     map.paved_discs.push((centre, r_junction + 2.5));
-    let ego_forward = vec![arms[approach].inbound, connector[approach][goal_arm], arms[goal_arm].outbound];
-    let mut ego_return = map.shortest_route(arms[goal_arm].outbound, arms[approach].inbound).unwrap_or_default();
+    let ego_forward = vec![
+        arms[approach].inbound,
+        connector[approach][goal_arm],
+        arms[goal_arm].outbound,
+    ];
+    let mut ego_return = map
+        .shortest_route(arms[goal_arm].outbound, arms[approach].inbound)
+        .unwrap_or_default();
     if ego_return.is_empty() {
         ego_return = vec![arms[goal_arm].outbound];
     }
@@ -85,7 +107,17 @@ pub(crate) fn build(task: Task, angles: &[Real], approach: usize, goal_arm: usiz
         }
     }
     let initial_states: Vec<InitialState> = approach_initial_states(ARM_LEN, base_npcs);
-    TaskSpec { task, map, ego_forward, goal_s_on_lane: 25.0, ego_return, initial_states, traffic_routes, v_limit: 10.0, respawn_delay: (10, 70) }
+    TaskSpec {
+        task,
+        map,
+        ego_forward,
+        goal_s_on_lane: 25.0,
+        ego_return,
+        initial_states,
+        traffic_routes,
+        v_limit: 10.0,
+        respawn_delay: (10, 70),
+    }
 }
 
 #[cfg(test)]

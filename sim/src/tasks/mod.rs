@@ -29,7 +29,13 @@ pub enum Task {
 
 impl Task {
     /// Every task, in the paper's order.
-    pub const ALL: [Task; 5] = [Task::Detour, Task::ThreeWay, Task::FourWay, Task::FiveWay, Task::Roundabout];
+    pub const ALL: [Task; 5] = [
+        Task::Detour,
+        Task::ThreeWay,
+        Task::FourWay,
+        Task::FiveWay,
+        Task::Roundabout,
+    ];
 
     /// The command-line name (`four-way`).
     pub fn name(self) -> &'static str {
@@ -62,7 +68,10 @@ pub struct UnknownTask(pub String);
 impl FromStr for Task {
     type Err = UnknownTask;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Task::ALL.into_iter().find(|t| t.name() == s).ok_or_else(|| UnknownTask(s.to_owned()))
+        Task::ALL
+            .into_iter()
+            .find(|t| t.name() == s)
+            .ok_or_else(|| UnknownTask(s.to_owned()))
     }
 }
 
@@ -106,8 +115,10 @@ impl TaskSpec {
         match task {
             Task::Detour => detour::build(),
             Task::ThreeWay => intersection::build(task, &[270.0, 0.0, 180.0], 0, 2, 10.0, 6),
-            Task::FourWay => intersection::build(task, &[270.0, 0.0, 90.0, 180.0], 0, 2, 10.0, 8),
-            Task::FiveWay => intersection::build(task, &[270.0, 342.0, 54.0, 126.0, 198.0], 0, 3, 13.0, 9),
+            Task::FourWay => intersection::build(task, &[270.0, 0.0, 90.0, 180.0], 0, 2, 10.0, 7),
+            Task::FiveWay => {
+                intersection::build(task, &[270.0, 342.0, 54.0, 126.0, 198.0], 0, 3, 13.0, 7)
+            }
             Task::Roundabout => roundabout::build(),
         }
     }
@@ -158,7 +169,10 @@ mod tests {
             assert_eq!(*spec.ego_return.last().unwrap_or(&usize::MAX), approach);
             // From every lane there is a route back to the approach lane (closed network).
             for l in 0..m.lanes.len() {
-                assert!(m.shortest_route(l, approach).is_some(), "{t}: lane {l} cannot return");
+                assert!(
+                    m.shortest_route(l, approach).is_some(),
+                    "{t}: lane {l} cannot return"
+                );
             }
             for r in &spec.traffic_routes {
                 for w in r.windows(2) {
@@ -170,14 +184,24 @@ mod tests {
                 let (end, h) = m.lane_end(i);
                 for &s in &lane.successors {
                     let (start, h2) = m.lane_start(s);
-                    assert!((end - start).norm() < 0.05, "{t}: gap between lanes {i} and {s}");
-                    assert!(crate::math::wrap_angle(h - h2).abs() < 0.05, "{t}: kink between lanes {i} and {s}");
+                    assert!(
+                        (end - start).norm() < 0.05,
+                        "{t}: gap between lanes {i} and {s}"
+                    );
+                    assert!(
+                        crate::math::wrap_angle(h - h2).abs() < 0.05,
+                        "{t}: kink between lanes {i} and {s}"
+                    );
                 }
             }
             // No curve tighter than a car can drive.
             for lane in &m.lanes {
                 for seg in &lane.segments {
-                    assert!(seg.curvature().abs() < 1.0 / 5.0, "{t}: radius {}", 1.0 / seg.curvature().abs());
+                    assert!(
+                        seg.curvature().abs() < 1.0 / 5.0,
+                        "{t}: radius {}",
+                        1.0 / seg.curvature().abs()
+                    );
                 }
             }
         }

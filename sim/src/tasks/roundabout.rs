@@ -16,7 +16,10 @@ fn ring_pose(phi: Real) -> (Point2, Real) {
 pub(crate) fn build() -> TaskSpec {
     let mut map = RoadMap::default();
     let angles = [270.0, 0.0, 90.0, 180.0];
-    let arms: Vec<_> = angles.iter().map(|&a| add_arm(&mut map, pt(0.0, 0.0), deg(a), ARM_R0)).collect();
+    let arms: Vec<_> = angles
+        .iter()
+        .map(|&a| add_arm(&mut map, pt(0.0, 0.0), deg(a), ARM_R0))
+        .collect();
     let n = arms.len();
     // Ring pieces: pass_k from exit_k (θk − SPLIT) to entry_k (θk + SPLIT); gap_k from
     // entry_k to exit_{k+1}.
@@ -30,9 +33,20 @@ pub(crate) fn build() -> TaskSpec {
             span += deg(360.0);
         }
         let (p, h) = ring_pose(th - deg(SPLIT));
-        pass.push(map.add_lane(vec![Segment::arc_from_pose(p, h, RING_R, deg(2.0 * SPLIT))], LaneKind::Ring));
+        pass.push(map.add_lane(
+            vec![Segment::arc_from_pose(p, h, RING_R, deg(2.0 * SPLIT))],
+            LaneKind::Ring,
+        ));
         let (p, h) = ring_pose(th + deg(SPLIT));
-        gap.push(map.add_lane(vec![Segment::arc_from_pose(p, h, RING_R, span - deg(2.0 * SPLIT))], LaneKind::Ring));
+        gap.push(map.add_lane(
+            vec![Segment::arc_from_pose(
+                p,
+                h,
+                RING_R,
+                span - deg(2.0 * SPLIT),
+            )],
+            LaneKind::Ring,
+        ));
     }
     let mut entry: Vec<LaneId> = Vec::with_capacity(n);
     let mut exit: Vec<LaneId> = Vec::with_capacity(n);
@@ -53,11 +67,17 @@ pub(crate) fn build() -> TaskSpec {
         map.connect(x, arms[k].outbound);
         exit.push(x);
     }
-    map.paved_discs.push((pt(0.0, 0.0), RING_R + LANE_WIDTH / 2.0 + 1.0));
-    map.islands.push((pt(0.0, 0.0), RING_R - LANE_WIDTH / 2.0 - 0.3));
+    map.paved_discs
+        .push((pt(0.0, 0.0), RING_R + LANE_WIDTH / 2.0 + 1.0));
+    map.islands
+        .push((pt(0.0, 0.0), RING_R - LANE_WIDTH / 2.0 - 0.3));
     let (approach, goal) = (0, 3);
-    let ego_forward = map.shortest_route(arms[approach].inbound, arms[goal].outbound).unwrap_or_default();
-    let ego_return = map.shortest_route(arms[goal].outbound, arms[approach].inbound).unwrap_or_default();
+    let ego_forward = map
+        .shortest_route(arms[approach].inbound, arms[goal].outbound)
+        .unwrap_or_default();
+    let ego_return = map
+        .shortest_route(arms[goal].outbound, arms[approach].inbound)
+        .unwrap_or_default();
     let mut traffic_routes = Vec::new();
     for i in 0..n {
         if i == approach {
@@ -72,5 +92,15 @@ pub(crate) fn build() -> TaskSpec {
         }
     }
     let initial_states = approach_initial_states(ARM_LEN, 7);
-    TaskSpec { task: Task::Roundabout, map, ego_forward, goal_s_on_lane: 25.0, ego_return, initial_states, traffic_routes, v_limit: 10.0, respawn_delay: (10, 70) }
+    TaskSpec {
+        task: Task::Roundabout,
+        map,
+        ego_forward,
+        goal_s_on_lane: 25.0,
+        ego_return,
+        initial_states,
+        traffic_routes,
+        v_limit: 10.0,
+        respawn_delay: (10, 70),
+    }
 }

@@ -23,7 +23,14 @@ pub struct Idm {
 
 impl Default for Idm {
     fn default() -> Self {
-        Self { time_headway: 1.2, accel: 2.0, decel: 3.0, min_gap: 2.0, delta: 4.0, max_brake: 8.0 }
+        Self {
+            time_headway: 1.2,
+            accel: 2.0,
+            decel: 3.0,
+            min_gap: 2.0,
+            delta: 4.0,
+            max_brake: 8.0,
+        }
     }
 }
 
@@ -32,9 +39,15 @@ impl Idm {
     /// ahead (bumper to bumper) closing at `dv = v - v_leader` (`gap = ∞` for none).
     #[inline]
     pub fn accel(&self, v: Real, v0: Real, gap: Real, dv: Real) -> Real {
-        let free = if v0 > 0.1 { 1.0 - (v / v0).powf(self.delta) } else { -1.0 };
+        let free = if v0 > 0.1 {
+            1.0 - (v / v0).powf(self.delta)
+        } else {
+            -1.0
+        };
         let a = if gap.is_finite() {
-            let s_star = self.min_gap + (v * self.time_headway + v * dv / (2.0 * (self.accel * self.decel).sqrt())).max(0.0);
+            let s_star = self.min_gap
+                + (v * self.time_headway + v * dv / (2.0 * (self.accel * self.decel).sqrt()))
+                    .max(0.0);
             let g = gap.max(0.1);
             self.accel * (free - (s_star / g) * (s_star / g))
         } else {

@@ -1,0 +1,228 @@
+//! Integration tests of the simulator through its public API.
+
+use sim::eval::{AgentKind, drive, roundtrip};
+use sim::math::Point2;
+use sim::{Action, BEV_LEN, Env, EnvConfig, Events, POLICY_OBS_LEN, Task};
+
+#[test]
+fn rule_based_agent_reaches_the_goal_on_every_task_without_collisions() {
+    for task in Task::ALL {
+        let r = drive(task, AgentKind::RuleBased, 16, 11, EnvConfig::default()).unwrap();
+        assert_eq!(r.collisions, 0, "{task}: {r:?}");
+        assert!(r.successes >= 15, "{task}: {r:?}");
+    }
+}
+
+#[test]
+fn rule_based_agent_returns_to_drawn_initial_states() {
+    for task in Task::ALL {
+        let r = roundtrip(task, 4, 5, EnvConfig::default()).unwrap();
+        assert_eq!(r.collisions, 0, "{task}: {r:?}");
+        assert!(r.returned >= 3, "{task}: {r:?}");
+    }
+}
+
+#[test]
+fn always_stop_never_reaches_the_goal_and_always_go_collides_at_junctions() {
+    let stop = drive(
+        Task::FourWay,
+        AgentKind::AlwaysStop,
+        3,
+        1,
+        EnvConfig {
+            max_steps: 200,
+            ..EnvConfig::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(stop.successes, 0);
+    assert_eq!(stop.timeouts, 3);
+    let go = drive(
+        Task::FourWay,
+        AgentKind::AlwaysGo,
+        24,
+        1,
+        EnvConfig::default(),
+    )
+    .unwrap();
+    assert!(go.collisions >= 7, "{go:?}");
+}
+
+/// Guards against any hidden state (global randomness, clock, iteration order): the same
+/// seed and actions give the same trajectory bit for bit, and another seed does not.
+#[test]
+fn same_seed_same_trajectory_bit_for_bit() {
+    let run = |seed: u64| {
+        let mut env = Env::new(Task::Roundabout, EnvConfig::default());
+        env.reset(2, seed).unwrap();
+        let mut digest = 0u64;
+        let mut obs = vec![0.0f32; POLICY_OBS_LEN];
+        let mut bev = vec![0u8; BEV_LEN];
+        for k in 0..400u64 {
+            let a = if k % 7 == 3 {
+                Action::Crawl
+            } else {
+                env.rule_based_action()
+            };
+            let r = env.step(a);
+            env.write_policy_obs(&mut obs).unwrap();
+            env.write_bev(&mut bev).unwrap();
+            let o: u64 = obs.iter().map(|x| x.to_bits() as u64).sum::<u64>()
+                ^ bev.iter().map(|&b| b as u64).sum::<u64>();
+            digest =
+                sim::math::mix_seed(&[digest, env.state_digest(), o, r.reward.to_bits() as u64]);
+            if r.done || r.truncated {
+                env.reset(3, seed + k).unwrap();
+            }
+        }
+        digest
+    };
+    assert_eq!(run(9), run(9));
+    assert_ne!(run(9), run(10));
+}
+
+#[test]
+fn collision_with_a_placed_vehicle_is_detected_and_terminal() {
+    let mut env = Env::new(Task::Detour, EnvConfig::default());
+    env.reset(0, 0).unwrap();
+    env.clear_traffic();
+    // Drive into the parked obstacles with always-go: the route passes them, so no
+    // collision; then a vehicle placed head-on in the bypass is hit.
+    let (c, _) = env.ego_pose();
+    let route_len = env.paths()[2].length();
+    let (s_on_w, _) = env.paths()[2].project_global(Point2::new(c.x + 30.0, 1.75));
+    assert!(s_on_w > 0.0 && s_on_w < route_len);
+    env.place_traffic(
+        0,
+        env.paths()[2].project_global(Point2::new(0.0, 1.75)).0,
+        0.0,
+    )
+    .unwrap();
+    let mut hit = false;
+    for _ in 0..400 {
+        let r = env.step(Action::Go);
+        if r.events.contains(Events::COLLISION) {
+            assert!(r.done);
+            assert!(r.reward < -5.0);
+            hit = true;
+            break;
+        }
+    }
+    assert!(
+        hit,
+        "a stopped car in the oncoming lane must be hit by always-go"
+    );
+}
+
+#[test]
+fn detour_flags_the_centre_line_while_passing() {
+    let mut env = Env::new(Task::Detour, EnvConfig::default());
+    env.reset(4, 0).unwrap();
+    env.clear_traffic();
+    let mut flagged = 0;
+    let mut goal = false;
+    for _ in 0..600 {
+        let r = env.step(Action::Go);
+        if r.events.contains(Events::CENTRE_LINE) {
+            flagged += 1;
+        }
+        if r.events.contains(Events::GOAL) {
+            goal = true;
+            break;
+        }
+    }
+    assert!(goal);
+    assert!(flagged > 10, "{flagged} steps over the centre line");
+}
+
+/// Gap acceptance: with a vehicle about to cross, the agent stops before the junction;
+/// with the same vehicle far away, it goes.
+#[test]
+fn agent_yields_to_a_vehicle_that_will_not_yield() {
+    let mut env = Env::new(Task::FourWay, EnvConfig::default());
+    let i = env.num_initial_states() - 1; // 47 m before the junction: room to stop
+    // Route 0 comes from the east arm straight through to the west: it crosses the ego.
+    let crossing = (0..env.spec().traffic_routes.len())
+        .find(|&r| {
+            let p = &env.paths()[2 + r];
+            let a = p.point_at(0.0);
+            let b = p.point_at(p.length());
+            a.x > 50.0 && b.x < -50.0
+        })
+        .unwrap();
+    let entry = env.spec().map.lanes[env.spec().traffic_routes[crossing][0]].length;
+    // Returns (steps to the goal, lowest speed after moving off, closest distance to traffic).
+    let mut drive_once = |npc: Option<f32>| {
+        env.reset(i, 0).unwrap();
+        env.clear_traffic();
+        if let Some(s) = npc {
+            env.place_traffic(crossing, s, 9.0).unwrap();
+        }
+        let (mut min_gap, mut min_v, mut moved) = (f32::INFINITY, f32::INFINITY, false);
+        for t in 0..1000 {
+            let a = env.rule_based_action();
+            let r = env.step(a);
+            assert!(!r.events.contains(Events::COLLISION));
+            moved |= env.ego_speed() > 3.0;
+            if moved {
+                min_v = min_v.min(env.ego_speed());
+            }
+            for v in env.traffic() {
+                min_gap = min_gap.min((v.centre - env.ego_pose().0).norm());
+            }
+            if r.events.contains(Events::GOAL) {
+                return (t, min_v, min_gap);
+            }
+        }
+        (1000, min_v, min_gap)
+    };
+    // Sweep the crossing car's arrival time: never a collision, always distance kept, and
+    // for arrivals that coincide with the ego's it slows below free-road speed or stops.
+    let (t_free, v_free, _) = drive_once(None);
+    assert!(
+        v_free > 1.0,
+        "no reason to stop on a free road (lowest speed {v_free})"
+    );
+    let mut stopped_for_it = 0;
+    for k in 0..12 {
+        let (t, v, gap) = drive_once(Some(entry - 20.0 - 8.0 * k as f32));
+        assert!(t < 1000, "reached the goal");
+        assert!(gap > 3.0, "kept its distance: {gap}");
+        if v < v_free - 0.5 {
+            stopped_for_it += 1;
+            assert!(t > t_free);
+        }
+    }
+    assert!(
+        stopped_for_it >= 2,
+        "slowed or stopped for the crossing car in {stopped_for_it} of 12 timings"
+    );
+}
+
+#[test]
+fn bad_arguments_are_errors_not_panics() {
+    let mut env = Env::new(Task::ThreeWay, EnvConfig::default());
+    assert!(env.reset(99, 0).is_err());
+    assert!(env.begin_return(99).is_err());
+    assert!(env.place_traffic(999, 0.0, 0.0).is_err());
+    env.reset(0, 0).unwrap();
+    // Not at initial state 7 (far away): no teleport without reset.
+    assert!(env.begin_episode(7, 0).is_err());
+    assert!(env.write_bev(&mut [0u8; 5]).is_err());
+}
+
+#[test]
+fn non_informative_initial_states_spawn_no_traffic() {
+    let cfg = EnvConfig {
+        non_informative: vec![0, 1],
+        ..EnvConfig::default()
+    };
+    let mut env = Env::new(Task::FiveWay, cfg);
+    env.reset(0, 3).unwrap();
+    for _ in 0..100 {
+        env.step(Action::Stop);
+    }
+    assert_eq!(env.traffic().count(), 0);
+    env.reset(2, 3).unwrap();
+    assert!(env.traffic().count() > 0);
+}
