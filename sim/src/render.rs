@@ -191,7 +191,7 @@ pub fn render(env: &Env, map_px: usize, bev_scale: usize) -> Image {
         let path = &env.paths[k];
         let mut s = 0.0;
         while s < path.length() {
-            if !dash || (s / 2.0) as usize % 2 == 0 {
+            if !dash || ((s / 2.0) as usize).is_multiple_of(2) {
                 let (x, y) = to_px(path.point_at(s));
                 img.dot(x, y, 1, color);
             }

@@ -71,18 +71,16 @@ impl Env {
         // Drivable area: sample the map raster under every pixel (incremental rotation).
         let row_step = -view.fwd * view.res;
         let col_step = -view.left * view.res;
-        let mut row_start = view.world(0.0, 0.0);
-        for r in 0..BEV_SIZE {
-            let mut p = row_start;
-            let base = r * BEV_SIZE * BEV_CHANNELS;
-            for c in 0..BEV_SIZE {
-                if self.raster.at(p.x, p.y) != 0 {
-                    out[base + c * BEV_CHANNELS + CH_ROAD] = 255;
-                }
-                p += col_step;
-            }
-            row_start += row_step;
-        }
+        self.raster.sample_grid(
+            view.world(0.0, 0.0),
+            row_step,
+            col_step,
+            BEV_SIZE,
+            BEV_SIZE,
+            |r, c| {
+                out[(r * BEV_SIZE + c) * BEV_CHANNELS + CH_ROAD] = 255;
+            },
+        );
         // Route ahead: dots every 0.5 m, 3 px wide.
         let path = &self.paths[self.ego_path];
         let end = (self.ego_s + 40.0).min(path.length());

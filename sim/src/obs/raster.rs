@@ -78,6 +78,47 @@ impl MapRaster {
         self.data[iy * self.width + ix]
     }
 
+    /// Samples a regular grid of `rows × cols` world points, `p(r, c) = start + r·row_step +
+    /// c·col_step`, calling `f(r, c)` where the map is drivable. Works in cell units so the
+    /// inner loop is two additions, two conversions and one load.
+    #[inline]
+    pub fn sample_grid(
+        &self,
+        start: Point2,
+        row_step: crate::math::Vec2,
+        col_step: crate::math::Vec2,
+        rows: usize,
+        cols: usize,
+        mut f: impl FnMut(usize, usize),
+    ) {
+        let inv = 1.0 / self.res;
+        let (w, h) = (self.width as i32, self.height as i32);
+        let mut rx = (start.x - self.origin.x) * inv;
+        let mut ry = (start.y - self.origin.y) * inv;
+        let (drx, dry) = (row_step.x * inv, row_step.y * inv);
+        let (dcx, dcy) = (col_step.x * inv, col_step.y * inv);
+        for r in 0..rows {
+            let (mut x, mut y) = (rx, ry);
+            for c in 0..cols {
+                // Truncation toward zero would map (-1, 0) to cell 0: floor via an offset.
+                let ix = (x + 1.0) as i32 - 1;
+                let iy = (y + 1.0) as i32 - 1;
+                if ix >= 0
+                    && iy >= 0
+                    && ix < w
+                    && iy < h
+                    && self.data[iy as usize * self.width + ix as usize] != 0
+                {
+                    f(r, c);
+                }
+                x += dcx;
+                y += dcy;
+            }
+            rx += drx;
+            ry += dry;
+        }
+    }
+
     /// Bounds (origin, width and height in metres).
     pub(crate) fn extent(&self) -> (Point2, Real, Real) {
         (

@@ -84,10 +84,11 @@ pub(crate) fn build() -> TaskSpec {
             continue;
         }
         for j in 0..n {
-            if i != j {
-                if let Some(r) = map.shortest_route(arms[i].inbound, arms[j].outbound) {
-                    traffic_routes.push(r);
-                }
+            if i == j {
+                continue;
+            }
+            if let Some(r) = map.shortest_route(arms[i].inbound, arms[j].outbound) {
+                traffic_routes.push(r);
             }
         }
     }
