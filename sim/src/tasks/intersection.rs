@@ -2,7 +2,7 @@
 //! every inbound lane to every other arm's outbound lane, and a turn-around loop at every
 //! arm's end so that the network is closed.
 
-use super::{InitialState, Task, TaskSpec, approach_initial_states};
+use super::{Task, TaskSpec, junction_task};
 use crate::math::{Point2, Real, deg, unit};
 use crate::road::{CentreLine, LANE_WIDTH, LaneId, LaneKind, RoadMap, Segment, biarc};
 
@@ -106,18 +106,14 @@ pub(crate) fn build(
             }
         }
     }
-    let initial_states: Vec<InitialState> = approach_initial_states(ARM_LEN, base_npcs);
-    TaskSpec {
+    junction_task(
         task,
         map,
         ego_forward,
-        goal_s_on_lane: 25.0,
         ego_return,
-        initial_states,
         traffic_routes,
-        v_limit: 10.0,
-        respawn_delay: (10, 70),
-    }
+        base_npcs,
+    )
 }
 
 #[cfg(test)]

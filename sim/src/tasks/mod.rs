@@ -124,6 +124,29 @@ impl TaskSpec {
     }
 }
 
+/// A junction task (intersection or roundabout): approach arms of `ARM_LEN`, goal 25 m
+/// down the exit lane, 8 initial states on the approach, traffic gaps of 1–7 s.
+pub(crate) fn junction_task(
+    task: Task,
+    map: RoadMap,
+    ego_forward: Vec<LaneId>,
+    ego_return: Vec<LaneId>,
+    traffic_routes: Vec<Vec<LaneId>>,
+    base_npcs: usize,
+) -> TaskSpec {
+    TaskSpec {
+        task,
+        map,
+        ego_forward,
+        goal_s_on_lane: 25.0,
+        ego_return,
+        initial_states: approach_initial_states(intersection::ARM_LEN, base_npcs),
+        traffic_routes,
+        v_limit: 10.0,
+        respawn_delay: (10, 70),
+    }
+}
+
 /// Eight initial states on the approach lane (`approach_len` long, junction at its end):
 /// the ego stands `d` metres before the junction, with a scenario whose density varies.
 pub(crate) fn approach_initial_states(approach_len: Real, base_npcs: usize) -> Vec<InitialState> {

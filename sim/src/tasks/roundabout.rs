@@ -1,7 +1,7 @@
 //! A single-lane, counter-clockwise roundabout with four two-way arms.
 
-use super::intersection::{ARM_LEN, add_arm};
-use super::{Task, TaskSpec, approach_initial_states};
+use super::intersection::add_arm;
+use super::{Task, TaskSpec, junction_task};
 use crate::math::{Point2, Real, deg, pt, unit};
 use crate::road::{LANE_WIDTH, LaneId, LaneKind, RoadMap, Segment, biarc};
 
@@ -92,16 +92,12 @@ pub(crate) fn build() -> TaskSpec {
             }
         }
     }
-    let initial_states = approach_initial_states(ARM_LEN, 7);
-    TaskSpec {
-        task: Task::Roundabout,
+    junction_task(
+        Task::Roundabout,
         map,
         ego_forward,
-        goal_s_on_lane: 25.0,
         ego_return,
-        initial_states,
         traffic_routes,
-        v_limit: 10.0,
-        respawn_delay: (10, 70),
-    }
+        7,
+    )
 }
