@@ -1,0 +1,183 @@
+//! Throughput benchmark: predictor updates per second (targets cached), novelty inference of
+//! one state, and per-state inference cost at batch 256. Medians over repetitions.
+
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::calibration::Novelty;
+use crate::config::{RndConfig, TrainConfig};
+use crate::error::Result;
+use crate::forward_buffer::ForwardBuffer;
+use crate::rnd::Rnd;
+use crate::rng::{Rng64, SplitMix64};
+use crate::trainer::Trainer;
+
+/// What to measure.
+#[derive(Clone, Debug)]
+pub struct BenchOptions {
+    /// threads for training and batched inference
+    pub threads: usize,
+    /// timed predictor updates
+    pub updates: usize,
+    /// timed single-state inferences
+    pub infer_reps: usize,
+    /// timed batch-256 inferences
+    pub batch_reps: usize,
+    /// channel counts to measure (the first one fills the unprefixed keys)
+    pub channels: Vec<usize>,
+}
+
+impl Default for BenchOptions {
+    fn default() -> Self {
+        Self {
+            threads: 2,
+            updates: 15,
+            infer_reps: 300,
+            batch_reps: 15,
+            channels: vec![1, 4],
+        }
+    }
+}
+
+/// Results for one channel count.
+#[derive(Clone, Debug, Serialize)]
+pub struct BenchResult {
+    /// BEV channels
+    pub channels: usize,
+    /// predictor updates per second, batch 256, `f(s)` cached
+    pub predictor_updates_per_s: f64,
+    /// µs for target + predictor on one state (calling thread)
+    pub infer_us_b1: f64,
+    /// µs per state for target + predictor at batch 256 (all threads)
+    pub infer_us_per_state_b256: f64,
+}
+
+/// Measures each channel count in `opts.channels`.
+pub fn run(opts: &BenchOptions) -> Result<Vec<BenchResult>> {
+    opts.channels.iter().map(|&c| measure(opts, c)).collect()
+}
+
+fn measure(opts: &BenchOptions, channels: usize) -> Result<BenchResult> {
+    const BATCH: usize = 256;
+    let cfg = RndConfig {
+        threads: opts.threads,
+        max_batch: BATCH,
+        ..RndConfig::default()
+    };
+    let mut rnd = Rnd::new(cfg, channels)?;
+    let train = TrainConfig {
+        batch_size: BATCH,
+        forward_buffer_capacity: 1024,
+        ..TrainConfig::default()
+    };
+    let mut trainer = Trainer::new(&rnd, train)?;
+    let mut buf = ForwardBuffer::new(&rnd, 1024)?;
+    let mut rng = SplitMix64::new(7);
+    let states = synthetic_states(rnd.bev_len(), channels, 1024, &mut rng);
+    buf.push_batch(&mut rnd, &states)?;
+
+    // warm-up, then timed updates
+    for _ in 0..2 {
+        trainer.step(&mut rnd, &buf, &mut rng)?;
+    }
+    let mut t = Vec::with_capacity(opts.updates);
+    for _ in 0..opts.updates.max(1) {
+        let start = Instant::now();
+        trainer.step(&mut rnd, &buf, &mut rng)?;
+        t.push(start.elapsed().as_secs_f64());
+    }
+    let predictor_updates_per_s = 1.0 / median(&mut t);
+
+    let one = &states[..rnd.bev_len()];
+    for _ in 0..20 {
+        rnd.novelty(one)?;
+    }
+    let mut t = Vec::with_capacity(opts.infer_reps);
+    for i in 0..opts.infer_reps.max(1) {
+        let s = &states[(i % 1024) * rnd.bev_len()..][..rnd.bev_len()];
+        let start = Instant::now();
+        std::hint::black_box(rnd.novelty(s)?);
+        t.push(start.elapsed().as_secs_f64());
+    }
+    let infer_us_b1 = median(&mut t) * 1e6;
+
+    let batch = &states[..BATCH * rnd.bev_len()];
+    let mut out = vec![Novelty::default(); BATCH];
+    rnd.novelty_batch(batch, &mut out)?;
+    let mut t = Vec::with_capacity(opts.batch_reps);
+    for _ in 0..opts.batch_reps.max(1) {
+        let start = Instant::now();
+        rnd.novelty_batch(batch, &mut out)?;
+        t.push(start.elapsed().as_secs_f64());
+    }
+    let infer_us_per_state_b256 = median(&mut t) * 1e6 / BATCH as f64;
+    Ok(BenchResult {
+        channels,
+        predictor_updates_per_s,
+        infer_us_b1,
+        infer_us_per_state_b256,
+    })
+}
+
+/// BEV-like binary masks: a drivable band, a few vehicle boxes, the ego in the middle.
+pub fn synthetic_states(bev_len: usize, channels: usize, n: usize, rng: &mut impl Rng64) -> Vec<u8> {
+    let side = crate::BEV_SIZE;
+    let mut out = vec![0u8; bev_len * n];
+    for s in out.chunks_exact_mut(bev_len) {
+        let road = 20 + rng.below(30);
+        let cars: Vec<(usize, usize)> = (0..4).map(|_| (rng.below(side - 6), rng.below(side - 4))).collect();
+        for y in 0..side {
+            for x in 0..side {
+                let px = &mut s[(y * side + x) * channels..][..channels];
+                let on_road = x >= road && x < road + 24;
+                let car = cars.iter().any(|&(cy, cx)| y >= cy && y < cy + 6 && x >= cx && x < cx + 4);
+                let ego = (38..46).contains(&y) && (40..44).contains(&x);
+                let v = [on_road, x == road + 12, car, ego];
+                for (c, p) in px.iter_mut().enumerate() {
+                    let on = if channels == 1 { on_road || car || ego } else { v[c % 4] };
+                    *p = if on { 255 } else { 0 };
+                }
+            }
+        }
+    }
+    out
+}
+
+fn median(xs: &mut [f64]) -> f64 {
+    xs.sort_by(f64::total_cmp);
+    let n = xs.len();
+    if n == 0 {
+        return f64::NAN;
+    }
+    if n % 2 == 1 { xs[n / 2] } else { 0.5 * (xs[n / 2 - 1] + xs[n / 2]) }
+}
+
+/// Formats results: JSON with the unprefixed keys for the first channel count and
+/// `c<N>_`-prefixed keys for the others, or a table.
+pub fn render(results: &[BenchResult], threads: usize, json: bool) -> Result<String> {
+    if json {
+        let mut map = serde_json::Map::new();
+        map.insert("threads".into(), threads.into());
+        for (i, r) in results.iter().enumerate() {
+            let p = if i == 0 { String::new() } else { format!("c{}_", r.channels) };
+            map.insert(format!("{p}channels"), r.channels.into());
+            map.insert(format!("{p}predictor_updates_per_s"), round(r.predictor_updates_per_s).into());
+            map.insert(format!("{p}infer_us_b1"), round(r.infer_us_b1).into());
+            map.insert(format!("{p}infer_us_per_state_b256"), round(r.infer_us_per_state_b256).into());
+        }
+        return Ok(serde_json::Value::Object(map).to_string());
+    }
+    let mut s = format!("threads {threads}\nchannels  updates/s  infer b1 (us)  infer/state b256 (us)\n");
+    for r in results {
+        s.push_str(&format!(
+            "{:>8}  {:>9.2}  {:>13.1}  {:>21.1}\n",
+            r.channels, r.predictor_updates_per_s, r.infer_us_b1, r.infer_us_per_state_b256
+        ));
+    }
+    Ok(s)
+}
+
+fn round(x: f64) -> f64 {
+    (x * 100.0).round() / 100.0
+}

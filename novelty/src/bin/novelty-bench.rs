@@ -1,0 +1,45 @@
+//! `novelty-bench`: throughput of RND training and inference (see the crate README).
+
+use clap::Parser;
+
+/// Measure RND predictor updates/s (batch 256, targets cached) and novelty inference cost.
+#[derive(Debug, Parser)]
+#[command(version)]
+struct Cli {
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    json: bool,
+    /// Threads for training and batched inference.
+    #[arg(long, default_value_t = 2)]
+    threads: usize,
+    /// Timed predictor updates per channel count (median reported).
+    #[arg(long, default_value_t = 15)]
+    updates: usize,
+    /// Timed single-state inferences (median reported).
+    #[arg(long, default_value_t = 300)]
+    infer_reps: usize,
+    /// Timed batch-256 inferences (median reported).
+    #[arg(long, default_value_t = 15)]
+    batch_reps: usize,
+}
+
+fn main() -> std::process::ExitCode {
+    let cli = Cli::parse();
+    let opts = novelty::bench::BenchOptions {
+        threads: cli.threads,
+        updates: cli.updates,
+        infer_reps: cli.infer_reps,
+        batch_reps: cli.batch_reps,
+        ..Default::default()
+    };
+    match novelty::bench::run(&opts).and_then(|r| novelty::bench::render(&r, opts.threads, cli.json)) {
+        Ok(text) => {
+            println!("{text}");
+            std::process::ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("novelty-bench: {:#}", anyhow::Error::from(e));
+            std::process::ExitCode::FAILURE
+        }
+    }
+}

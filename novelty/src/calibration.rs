@@ -1,0 +1,94 @@
+//! Calibrated novelty: raw RND error expressed in units of "the typical novelty of a state the
+//! predictor is trained on", so the paper's thresholds λ₀ = 1.4, λ₁ = 1.0, λ₂ = 1.7 keep a
+//! meaning that does not depend on network initialisation, input statistics or training time.
+//!
+//! `calibrated(s) = raw(s) / scale`, where `scale` is an exponential moving average of the mean
+//! raw novelty of the forward-phase training batches (measured in the training forward pass,
+//! before the update, so it costs nothing). So `1.0` is "as novel as a training state", λ₀ = 1.4
+//! aborts at 40 % above that, and λ₁..λ₂ = 1.0..1.7 selects initial states whose reset-phase
+//! states are somewhat, but not much, less familiar than training states. Before the first
+//! training step the scale is unknown and every calibrated novelty is 0: nothing is aborted
+//! and every initial state looks alike (the curriculum then falls back to all of them).
+//! See the crate README for the measurement behind this choice.
+
+use serde::{Deserialize, Serialize};
+
+/// Which units a threshold is compared in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Units {
+    /// `‖f̂θ(s) − f(s)‖₂` as the networks produce it.
+    Raw,
+    /// raw divided by the running mean novelty of training states (see the module docs).
+    #[default]
+    Calibrated,
+}
+
+/// The novelty of one state (or the mean over a buffer) in both units.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Novelty {
+    /// `‖f̂θ(s) − f(s)‖₂`
+    pub raw: f32,
+    /// `raw / scale` (0 before the first training step)
+    pub calibrated: f32,
+}
+
+impl Novelty {
+    /// The value in `units`.
+    pub fn get(&self, units: Units) -> f32 {
+        match units {
+            Units::Raw => self.raw,
+            Units::Calibrated => self.calibrated,
+        }
+    }
+}
+
+/// The running scale.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Calibration {
+    /// mean raw novelty of training states; 0 = not measured yet
+    pub(crate) scale: f32,
+    /// EMA weight of each new batch
+    pub(crate) rate: f32,
+}
+
+impl Calibration {
+    pub(crate) fn new(rate: f32) -> Self {
+        Self { scale: 0.0, rate }
+    }
+
+    /// Folds in the mean raw novelty of one training batch.
+    pub(crate) fn observe(&mut self, batch_mean_raw: f32) {
+        if !batch_mean_raw.is_finite() || batch_mean_raw <= 0.0 {
+            return;
+        }
+        self.scale = if self.scale > 0.0 {
+            (1.0 - self.rate) * self.scale + self.rate * batch_mean_raw
+        } else {
+            batch_mean_raw
+        };
+    }
+
+    pub(crate) fn novelty(&self, raw: f32) -> Novelty {
+        let calibrated = if self.scale > 0.0 { raw / self.scale } else { 0.0 };
+        Novelty { raw, calibrated }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn uncalibrated_is_zero_then_ratio_to_scale() {
+        let mut c = Calibration::new(0.5);
+        assert_eq!(c.novelty(3.0).calibrated, 0.0);
+        c.observe(2.0);
+        assert_eq!(c.novelty(3.0).calibrated, 1.5);
+        c.observe(4.0);
+        assert_eq!(c.scale, 3.0);
+        c.observe(f32::NAN);
+        assert_eq!(c.scale, 3.0);
+        assert_eq!(c.novelty(3.0).get(Units::Raw), 3.0);
+    }
+}

@@ -1,0 +1,234 @@
+//! Configuration of the network, its training and the curriculum (serde, kebab-case keys,
+//! unknown keys refused, every field defaulted).
+
+use serde::{Deserialize, Serialize};
+
+use crate::adam::AdamConfig;
+use crate::calibration::Units;
+use crate::error::{Error, Result};
+
+/// Everything the crate can be configured with, as one TOML/JSON table.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields, rename_all = "kebab-case")]
+pub struct NoveltyConfig {
+    /// networks, normaliser, calibration and threads
+    pub rnd: RndConfig,
+    /// predictor training
+    pub train: TrainConfig,
+    /// reset buffers and initial-state selection
+    pub curriculum: CurriculumConfig,
+}
+
+/// The RND networks and how novelty is computed.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields, rename_all = "kebab-case")]
+pub struct RndConfig {
+    /// Seed of the frozen target and of the predictor's initial weights.
+    pub seed: u64,
+    /// Threads for batched inference and training (inference of one state always runs on the
+    /// calling thread). Default 2, the machine's core count.
+    pub threads: usize,
+    /// Largest batch one batched-inference round handles; larger batches run in rounds.
+    pub max_batch: usize,
+    /// Forward-phase states after which the input normaliser stops updating (0 = never).
+    /// Cached targets `f(s)` were computed under the statistics of their insertion time, so
+    /// freezing makes every cache entry written afterwards exact; default 50 000, one forward
+    /// buffer's worth.
+    pub normaliser_freeze_after: u64,
+    /// EMA weight of each training batch in the calibration scale.
+    pub calibration_rate: f32,
+    /// Abort threshold λ₀ (paper: 1.4), compared in `units`.
+    pub lambda0: f32,
+    /// Units `lambda0` is compared in.
+    pub units: Units,
+}
+
+impl Default for RndConfig {
+    fn default() -> Self {
+        Self {
+            seed: 0x5EED,
+            threads: 2,
+            max_batch: 256,
+            normaliser_freeze_after: 50_000,
+            calibration_rate: 0.05,
+            lambda0: 1.4,
+            units: Units::Calibrated,
+        }
+    }
+}
+
+impl RndConfig {
+    pub(crate) fn validate(&self) -> Result<()> {
+        if self.threads == 0 || self.threads > crate::adam::MAX_SHARDS {
+            return Err(Error::Config(format!(
+                "threads must be 1..={}, got {}",
+                crate::adam::MAX_SHARDS,
+                self.threads
+            )));
+        }
+        if self.max_batch == 0 {
+            return Err(Error::Config("max-batch must be at least 1".into()));
+        }
+        if !(self.calibration_rate > 0.0 && self.calibration_rate <= 1.0) {
+            return Err(Error::Config(format!(
+                "calibration-rate must be in (0, 1], got {}",
+                self.calibration_rate
+            )));
+        }
+        if !self.lambda0.is_finite() {
+            return Err(Error::Config("lambda0 must be finite".into()));
+        }
+        Ok(())
+    }
+}
+
+/// How the predictor is trained.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields, rename_all = "kebab-case")]
+pub struct TrainConfig {
+    /// States per predictor update (paper: 256).
+    pub batch_size: usize,
+    /// Predictor updates owed per forward-phase state inserted. Default 0.125: one update of
+    /// 256 per 8 new states, i.e. every state is drawn about 32 times while the buffer turns
+    /// over; see the README for the throughput arithmetic behind it.
+    pub updates_per_inserted_state: f64,
+    /// Forward-phase states kept for training (paper: 50 000).
+    pub forward_buffer_capacity: usize,
+    /// Optimiser.
+    pub adam: AdamConfig,
+}
+
+impl Default for TrainConfig {
+    fn default() -> Self {
+        Self {
+            batch_size: 256,
+            updates_per_inserted_state: 0.125,
+            forward_buffer_capacity: 50_000,
+            adam: AdamConfig::default(),
+        }
+    }
+}
+
+impl TrainConfig {
+    pub(crate) fn validate(&self) -> Result<()> {
+        if self.batch_size == 0 {
+            return Err(Error::Config("batch-size must be at least 1".into()));
+        }
+        if !(self.updates_per_inserted_state >= 0.0 && self.updates_per_inserted_state.is_finite()) {
+            return Err(Error::Config(
+                "updates-per-inserted-state must be finite and non-negative".into(),
+            ));
+        }
+        if self.forward_buffer_capacity == 0 {
+            return Err(Error::Config("forward-buffer-capacity must be at least 1".into()));
+        }
+        let a = &self.adam;
+        let ok = a.lr > 0.0
+            && a.lr.is_finite()
+            && (0.0..1.0).contains(&a.beta1)
+            && (0.0..1.0).contains(&a.beta2)
+            && a.eps > 0.0;
+        if !ok {
+            return Err(Error::Config(format!("adam settings out of range: {a:?}")));
+        }
+        Ok(())
+    }
+}
+
+/// Which initial-state sampler a run uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SamplerKind {
+    /// `I = {i : λ₁ ≤ e_i ≤ λ₂}` (the paper's method)
+    #[default]
+    Informative,
+    /// every initial state (baselines and the "w/o Curr" ablation)
+    Uniform,
+}
+
+/// Reset buffers and the informative-initial-state rule.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields, rename_all = "kebab-case")]
+pub struct CurriculumConfig {
+    /// Which sampler.
+    pub sampler: SamplerKind,
+    /// Lower bound λ₁ on `e_i` (paper: 1.0).
+    pub lambda1: f32,
+    /// Upper bound λ₂ on `e_i` (paper: 1.7).
+    pub lambda2: f32,
+    /// Units λ₁ and λ₂ are compared in.
+    pub units: Units,
+    /// States kept per initial state (paper: 1000).
+    pub reset_buffer_capacity: usize,
+}
+
+impl Default for CurriculumConfig {
+    fn default() -> Self {
+        Self {
+            sampler: SamplerKind::Informative,
+            lambda1: 1.0,
+            lambda2: 1.7,
+            units: Units::Calibrated,
+            reset_buffer_capacity: 1000,
+        }
+    }
+}
+
+impl CurriculumConfig {
+    pub(crate) fn validate(&self) -> Result<()> {
+        if !(self.lambda1.is_finite() && self.lambda2.is_finite() && self.lambda1 <= self.lambda2) {
+            return Err(Error::Config(format!(
+                "need finite lambda1 <= lambda2, got {} and {}",
+                self.lambda1, self.lambda2
+            )));
+        }
+        if self.reset_buffer_capacity == 0 {
+            return Err(Error::Config("reset-buffer-capacity must be at least 1".into()));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_round_trip_and_unknown_keys_are_refused() {
+        let cfg = NoveltyConfig::default();
+        let json = serde_json::to_string(&cfg).unwrap();
+        assert!(json.contains("updates-per-inserted-state"));
+        let back: NoveltyConfig = serde_json::from_str(&json).unwrap();
+        assert_eq!(back, cfg);
+        let partial: NoveltyConfig = serde_json::from_str(r#"{"train":{"batch-size":64}}"#).unwrap();
+        assert_eq!(partial.train.batch_size, 64);
+        assert_eq!(partial.rnd, RndConfig::default());
+        assert!(serde_json::from_str::<NoveltyConfig>(r#"{"train":{"batchsize":64}}"#).is_err());
+        let sampler: CurriculumConfig = serde_json::from_str(r#"{"sampler":"uniform","units":"raw"}"#).unwrap();
+        assert_eq!(sampler.sampler, SamplerKind::Uniform);
+        assert_eq!(sampler.units, Units::Raw);
+    }
+
+    #[test]
+    fn validation_rejects_out_of_range_values() {
+        let bad = CurriculumConfig {
+            lambda1: 2.0,
+            lambda2: 1.0,
+            ..CurriculumConfig::default()
+        };
+        assert!(bad.validate().is_err());
+        let bad = RndConfig {
+            threads: 0,
+            ..RndConfig::default()
+        };
+        assert!(bad.validate().is_err());
+        let bad = TrainConfig {
+            updates_per_inserted_state: -1.0,
+            ..TrainConfig::default()
+        };
+        assert!(bad.validate().is_err());
+        assert!(NoveltyConfig::default().rnd.validate().is_ok());
+        assert!(NoveltyConfig::default().train.validate().is_ok());
+        assert!(NoveltyConfig::default().curriculum.validate().is_ok());
+    }
+}

@@ -1,0 +1,86 @@
+//! Forward pass of one RND network (target or predictor) over a batch already normalised into
+//! a [`Workspace`]: conv1 → conv2 → conv3 → fc1 → fc2, every layer one `gemm` call plus a fused
+//! bias(+ReLU) pass.
+
+use super::im2col::{conv1_patches, conv3_patches};
+use super::layout::{C1, C2, C3, FEATURES, FLAT, HIDDEN, Layout, P1, P2, P3, PATCH2, PATCH3, Params};
+use super::workspace::Workspace;
+use crate::matmul::{Mat, Threads, matmul};
+
+/// Which feature buffer of the workspace the forward pass writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Net {
+    /// write `ws.yt` (target features)
+    Target,
+    /// write `ws.y` (predictor features), keeping the activations for the backward pass
+    Predictor,
+}
+
+/// Runs one network over the first `n` normalised states in `ws.xn`.
+pub(crate) fn forward(layout: &Layout, p: Params<'_>, ws: &mut Workspace, n: usize, net: Net) {
+    debug_assert!(n <= ws.cap);
+    let patch1 = layout.patch1();
+    let Workspace {
+        xn,
+        p1,
+        a1,
+        a2,
+        p3,
+        a3,
+        a4,
+        y,
+        yt,
+        ..
+    } = ws;
+    conv1_patches(xn, layout.channels(), n, p1);
+    let rows1 = n * P1;
+    matmul(a1, Mat::new(p1, rows1, patch1), Mat::new(p.w1, patch1, C1), false, Threads::One);
+    bias_relu(&mut a1[..rows1 * C1], p.b1);
+
+    let rows2 = n * P2;
+    matmul(a2, Mat::new(a1, rows2, PATCH2), Mat::new(p.w2, PATCH2, C2), false, Threads::One);
+    bias_relu(&mut a2[..rows2 * C2], p.b2);
+
+    conv3_patches(a2, n, p3);
+    let rows3 = n * P3;
+    matmul(a3, Mat::new(p3, rows3, PATCH3), Mat::new(p.w3, PATCH3, C3), false, Threads::One);
+    bias_relu(&mut a3[..rows3 * C3], p.b3);
+
+    matmul(a4, Mat::new(a3, n, FLAT), Mat::new(p.w4, FLAT, HIDDEN), false, Threads::One);
+    bias_relu(&mut a4[..n * HIDDEN], p.b4);
+
+    let out = match net {
+        Net::Target => yt,
+        Net::Predictor => y,
+    };
+    matmul(out, Mat::new(a4, n, HIDDEN), Mat::new(p.w5, HIDDEN, FEATURES), false, Threads::One);
+    bias(&mut out[..n * FEATURES], p.b5);
+}
+
+/// Raw novelty `‖y − yt‖₂` of the first `n` states into `ws.err`.
+pub(crate) fn novelty(ws: &mut Workspace, n: usize) {
+    for ((e, y), t) in ws.err[..n]
+        .iter_mut()
+        .zip(ws.y.chunks_exact(FEATURES))
+        .zip(ws.yt.chunks_exact(FEATURES))
+    {
+        let s: f32 = y.iter().zip(t).map(|(a, b)| (a - b) * (a - b)).sum();
+        *e = s.sqrt();
+    }
+}
+
+fn bias_relu(a: &mut [f32], b: &[f32]) {
+    for row in a.chunks_exact_mut(b.len()) {
+        for (v, bb) in row.iter_mut().zip(b) {
+            *v = (*v + bb).max(0.0);
+        }
+    }
+}
+
+fn bias(a: &mut [f32], b: &[f32]) {
+    for row in a.chunks_exact_mut(b.len()) {
+        for (v, bb) in row.iter_mut().zip(b) {
+            *v += bb;
+        }
+    }
+}

@@ -1,0 +1,272 @@
+//! The RND pair: a frozen, seeded target `f` and a trained predictor `f̂θ` over normalised BEV
+//! masks, with novelty `‖f̂θ(s) − f(s)‖₂` for one state (on the calling thread) or a batch
+//! (split across the crate's thread pool).
+
+pub(crate) mod backward;
+pub(crate) mod forward;
+pub(crate) mod im2col;
+pub(crate) mod layout;
+pub(crate) mod workspace;
+
+use std::sync::{Arc, Mutex, MutexGuard};
+
+use rayon::prelude::*;
+
+use crate::calibration::{Calibration, Novelty};
+use crate::config::RndConfig;
+use crate::error::{Error, Result};
+use crate::normaliser::Normaliser;
+use crate::rng::{Rng64, SplitMix64};
+use forward::{Net, forward};
+use layout::{FEATURES, Layout};
+use workspace::Workspace;
+
+/// Random network distillation over BEV masks: target, predictor, input normaliser and
+/// novelty calibration, plus preallocated inference workspaces.
+///
+/// Inference takes `&self` (workspaces sit behind mutexes), so a shared `&Rnd` can never
+/// change the normaliser or the predictor: only forward-phase insertion
+/// ([`crate::ForwardBuffer::push`]), training ([`crate::Trainer::step`]) and
+/// import/load need `&mut Rnd`.
+#[derive(Debug)]
+pub struct Rnd {
+    pub(crate) cfg: RndConfig,
+    pub(crate) layout: Layout,
+    pub(crate) target: Vec<f32>,
+    pub(crate) predictor: Vec<f32>,
+    pub(crate) normaliser: Normaliser,
+    pub(crate) calibration: Calibration,
+    pub(crate) version: u64,
+    single: Mutex<Workspace>,
+    pub(crate) shards: Vec<Mutex<Workspace>>,
+    pub(crate) pool: Option<Arc<rayon::ThreadPool>>,
+}
+
+impl Rnd {
+    /// A fresh pair for `channels`-channel BEVs: the target (frozen from here on) and the
+    /// predictor initialised from `cfg.seed`.
+    pub fn new(cfg: RndConfig, channels: usize) -> Result<Self> {
+        cfg.validate()?;
+        let layout = Layout::new(channels)?;
+        let mut rng = SplitMix64::new(cfg.seed);
+        let target = layout.init(&mut rng);
+        let mut rng = SplitMix64::new(rng.next_u64() ^ 0xA5A5_A5A5_5A5A_5A5A);
+        let predictor = layout.init(&mut rng);
+        let shard_cap = cfg.max_batch.div_ceil(cfg.threads);
+        let shards = (0..cfg.threads)
+            .map(|_| Mutex::new(Workspace::new(&layout, shard_cap, false)))
+            .collect();
+        let pool = if cfg.threads > 1 {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(cfg.threads)
+                .thread_name(|i| format!("novelty-{i}"))
+                .build()
+                .map_err(|e| Error::ThreadPool(e.to_string()))?;
+            Some(Arc::new(pool))
+        } else {
+            None
+        };
+        Ok(Self {
+            normaliser: Normaliser::new(layout.bev_len()),
+            calibration: Calibration::new(cfg.calibration_rate),
+            single: Mutex::new(Workspace::new(&layout, 1, false)),
+            cfg,
+            layout,
+            target,
+            predictor,
+            version: 0,
+            shards,
+            pool,
+        })
+    }
+
+    /// The network shape.
+    pub fn layout(&self) -> Layout {
+        self.layout
+    }
+
+    /// BEV channel count.
+    pub fn channels(&self) -> usize {
+        self.layout.channels()
+    }
+
+    /// Bytes of one BEV mask.
+    pub fn bev_len(&self) -> usize {
+        self.layout.bev_len()
+    }
+
+    /// The configuration it was built with.
+    pub fn config(&self) -> &RndConfig {
+        &self.cfg
+    }
+
+    /// Weights version: the number of predictor updates applied (or the version of the last
+    /// imported blob).
+    pub fn version(&self) -> u64 {
+        self.version
+    }
+
+    /// Forward-phase states the input normaliser has seen.
+    pub fn normaliser_count(&self) -> f64 {
+        self.normaliser.count()
+    }
+
+    /// The current calibration scale (mean raw novelty of training states; 0 before the
+    /// first training step).
+    pub fn calibration_scale(&self) -> f32 {
+        self.calibration.scale
+    }
+
+    /// Expresses a raw novelty in both units.
+    pub fn calibrate(&self, raw: f32) -> Novelty {
+        self.calibration.novelty(raw)
+    }
+
+    /// Novelty of one state, computed on the calling thread (target and predictor).
+    pub fn novelty(&self, bev: &[u8]) -> Result<Novelty> {
+        self.check_bev(bev)?;
+        let mut ws = lock(&self.single);
+        self.normaliser.normalise(bev, &mut ws.xn[..bev.len()]);
+        forward(&self.layout, self.layout.split(&self.target), &mut ws, 1, Net::Target);
+        forward(&self.layout, self.layout.split(&self.predictor), &mut ws, 1, Net::Predictor);
+        forward::novelty(&mut ws, 1);
+        Ok(self.calibration.novelty(ws.err[0]))
+    }
+
+    /// Whether a state's novelty reaches the abort threshold λ₀ (in the configured units).
+    pub fn should_abort(&self, bev: &[u8]) -> Result<bool> {
+        Ok(self.novelty(bev)?.get(self.cfg.units) >= self.cfg.lambda0)
+    }
+
+    /// Novelty of `out.len()` states stored back to back in `bevs`, split across the threads.
+    pub fn novelty_batch(&self, bevs: &[u8], out: &mut [Novelty]) -> Result<()> {
+        let n = self.check_batch(bevs, out.len())?;
+        let len = self.bev_len();
+        self.run_sharded(n, |ws, start, count| {
+            load(&self.normaliser, &bevs[start * len..(start + count) * len], len, ws);
+            forward(&self.layout, self.layout.split(&self.target), ws, count, Net::Target);
+            forward(&self.layout, self.layout.split(&self.predictor), ws, count, Net::Predictor);
+            forward::novelty(ws, count);
+        }, |ws, start, count| {
+            for (o, &e) in out[start..start + count].iter_mut().zip(&ws.err[..count]) {
+                *o = self.calibration.novelty(e);
+            }
+        });
+        Ok(())
+    }
+
+    /// Target features `f(s)` of one state into `out` (256 values), on the calling thread.
+    pub fn target_features(&self, bev: &[u8], out: &mut [f32]) -> Result<()> {
+        self.check_bev(bev)?;
+        if out.len() != FEATURES {
+            return Err(Error::OutputSize { expected: FEATURES, got: out.len() });
+        }
+        let mut ws = lock(&self.single);
+        self.normaliser.normalise(bev, &mut ws.xn[..bev.len()]);
+        forward(&self.layout, self.layout.split(&self.target), &mut ws, 1, Net::Target);
+        out.copy_from_slice(&ws.yt[..FEATURES]);
+        Ok(())
+    }
+
+    /// Target features of states stored back to back in `bevs` into `out`
+    /// (`256 × states`), split across the threads.
+    pub fn target_features_batch(&self, bevs: &[u8], out: &mut [f32]) -> Result<()> {
+        if out.len() % FEATURES != 0 {
+            return Err(Error::OutputSize { expected: out.len() / FEATURES * FEATURES, got: out.len() });
+        }
+        let n = self.check_batch(bevs, out.len() / FEATURES)?;
+        let len = self.bev_len();
+        self.run_sharded(n, |ws, start, count| {
+            load(&self.normaliser, &bevs[start * len..(start + count) * len], len, ws);
+            forward(&self.layout, self.layout.split(&self.target), ws, count, Net::Target);
+        }, |ws, start, count| {
+            out[start * FEATURES..(start + count) * FEATURES].copy_from_slice(&ws.yt[..count * FEATURES]);
+        });
+        Ok(())
+    }
+
+    /// Raw novelty of `count` states stored back to back in `bevs` whose target features are
+    /// already known (`targets`, `count × 256`): predictor forward only, into `ws.err`.
+    pub(crate) fn cached_errors(&self, ws: &mut Workspace, bevs: &[u8], targets: &[f32], count: usize) {
+        load(&self.normaliser, bevs, self.bev_len(), ws);
+        ws.yt[..count * FEATURES].copy_from_slice(&targets[..count * FEATURES]);
+        forward(&self.layout, self.layout.split(&self.predictor), ws, count, Net::Predictor);
+        forward::novelty(ws, count);
+    }
+
+    /// Folds a forward-phase state into the input statistics (until the freeze point).
+    pub(crate) fn observe_forward_state(&mut self, bev: &[u8]) {
+        let limit = self.cfg.normaliser_freeze_after;
+        if limit == 0 || self.normaliser.count() < limit as f64 {
+            self.normaliser.update(bev);
+        }
+    }
+
+    pub(crate) fn check_bev(&self, bev: &[u8]) -> Result<()> {
+        if bev.len() != self.bev_len() {
+            return Err(Error::BevSize {
+                expected: self.bev_len(),
+                got: bev.len(),
+                channels: self.channels(),
+            });
+        }
+        Ok(())
+    }
+
+    fn check_batch(&self, bevs: &[u8], states: usize) -> Result<usize> {
+        let expected = states * self.bev_len();
+        if bevs.len() != expected {
+            return Err(Error::BevSize {
+                expected,
+                got: bevs.len(),
+                channels: self.channels(),
+            });
+        }
+        Ok(states)
+    }
+
+    /// Runs `n` states in rounds of at most `threads × shard_cap`: `work(ws, start, count)` on
+    /// each shard in parallel, then `collect(ws, start, count)` on each shard in order.
+    fn run_sharded<W, C>(&self, n: usize, work: W, mut collect: C)
+    where
+        W: Fn(&mut Workspace, usize, usize) + Sync,
+        C: FnMut(&Workspace, usize, usize),
+    {
+        let k = self.shards.len();
+        let cap = self.cfg.max_batch.div_ceil(k);
+        let mut start = 0;
+        while start < n {
+            let round = (n - start).min(cap * k);
+            let per = round.div_ceil(k);
+            let used = round.div_ceil(per);
+            let job = |s: usize| {
+                let from = start + s * per;
+                let count = per.min(start + round - from);
+                let mut ws = lock(&self.shards[s]);
+                work(&mut ws, from, count);
+            };
+            match (&self.pool, used) {
+                (Some(pool), u) if u > 1 => pool.install(|| (0..u).into_par_iter().for_each(job)),
+                _ => (0..used).for_each(job),
+            }
+            for s in 0..used {
+                let from = start + s * per;
+                let count = per.min(start + round - from);
+                collect(&lock(&self.shards[s]), from, count);
+            }
+            start += round;
+        }
+    }
+}
+
+/// Normalises `bevs.len() / len` states into `ws.xn`.
+pub(crate) fn load(normaliser: &Normaliser, bevs: &[u8], len: usize, ws: &mut Workspace) {
+    for (x, o) in bevs.chunks_exact(len).zip(ws.xn.chunks_exact_mut(len)) {
+        normaliser.normalise(x, o);
+    }
+}
+
+/// Locks a workspace; a poisoned lock is taken over (workspaces are pure scratch space).
+pub(crate) fn lock(m: &Mutex<Workspace>) -> MutexGuard<'_, Workspace> {
+    m.lock().unwrap_or_else(|e| e.into_inner())
+}
