@@ -85,6 +85,15 @@ impl Trainer {
 
     /// One Adam update of the predictor on `batch-size` states drawn uniformly (with
     /// replacement) from `buf`.
+    ///
+    /// Only a [`ForwardBuffer`] is accepted; reset buffers cannot be trained on:
+    /// ```compile_fail
+    /// # use novelty::*;
+    /// # let mut rnd = Rnd::new(RndConfig::default(), 1).unwrap();
+    /// # let mut trainer = Trainer::new(&rnd, TrainConfig::default()).unwrap();
+    /// let resets = ResetBuffers::new(&rnd, 2, 10).unwrap();
+    /// trainer.step(&mut rnd, &resets, &mut SplitMix64::new(0)); // expected `&ForwardBuffer`
+    /// ```
     pub fn step(&mut self, rnd: &mut Rnd, buf: &ForwardBuffer, rng: &mut impl Rng64) -> Result<StepReport> {
         self.sample(buf, rng)?;
         let report = self.gradients(rnd, buf);
@@ -195,5 +204,122 @@ impl Trainer {
 
     pub(crate) fn set_updates(&mut self, updates: u64) {
         self.updates = updates;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bench::synthetic_states;
+    use crate::config::RndConfig;
+    use crate::reset_buffer::ResetBuffers;
+    use crate::rng::SplitMix64;
+
+    fn setup(threads: usize, batch: usize) -> (Rnd, Trainer, ForwardBuffer) {
+        let cfg = RndConfig { threads, max_batch: batch, ..RndConfig::default() };
+        let mut rnd = Rnd::new(cfg, 2).unwrap();
+        let train = TrainConfig { batch_size: batch, ..TrainConfig::default() };
+        let trainer = Trainer::new(&rnd, train).unwrap();
+        let mut buf = ForwardBuffer::new(&rnd, 40).unwrap();
+        let states = synthetic_states(rnd.bev_len(), 2, 40, &mut SplitMix64::new(3));
+        buf.push_batch(&mut rnd, &states).unwrap();
+        (rnd, trainer, buf)
+    }
+
+    #[test]
+    fn sharded_gradient_equals_single_thread_gradient() {
+        let (r1, mut t1, b1) = setup(1, 10);
+        let (r2, mut t2, b2) = setup(2, 10);
+        assert_eq!(t2.used_shards(), 2);
+        t1.sample(&b1, &mut SplitMix64::new(9)).unwrap();
+        t2.sample(&b2, &mut SplitMix64::new(9)).unwrap();
+        assert_eq!(t1.batch_indices(), t2.batch_indices());
+        let a = t1.gradients(&r1, &b1);
+        let b = t2.gradients(&r2, &b2);
+        assert!((a.loss - b.loss).abs() <= 1e-6 * a.loss.abs());
+        let (g1, g2) = (t1.summed_gradient(), t2.summed_gradient());
+        let num: f64 = g1.iter().zip(&g2).map(|(x, y)| f64::from(x - y).powi(2)).sum();
+        let den: f64 = g1.iter().map(|x| f64::from(*x).powi(2)).sum();
+        assert!(den > 0.0);
+        assert!((num / den).sqrt() < 1e-5, "relative difference {}", (num / den).sqrt());
+    }
+
+    #[test]
+    fn training_lowers_the_loss() {
+        let (mut rnd, mut t, buf) = setup(2, 16);
+        let mut rng = SplitMix64::new(1);
+        let first = t.step(&mut rnd, &buf, &mut rng).unwrap();
+        let mut last = first;
+        for _ in 0..60 {
+            last = t.step(&mut rnd, &buf, &mut rng).unwrap();
+        }
+        assert!(last.loss < 0.5 * first.loss, "{first:?} -> {last:?}");
+        assert_eq!(rnd.version(), 61);
+        assert_eq!(t.updates(), 61);
+        assert!(rnd.calibration_scale() > 0.0);
+    }
+
+    #[test]
+    fn reset_buffer_states_never_reach_a_training_batch() {
+        let cfg = RndConfig { threads: 2, max_batch: 32, ..RndConfig::default() };
+        let mut rnd = Rnd::new(cfg, 1).unwrap();
+        let len = rnd.bev_len();
+        let mut fwd = ForwardBuffer::new(&rnd, 50).unwrap();
+        let mut resets = ResetBuffers::new(&rnd, 3, 50).unwrap();
+        // forward states: first byte 1..=20; reset states: first byte 200..
+        for k in 0..20u8 {
+            let mut s = vec![0u8; len];
+            s[0] = k + 1;
+            fwd.push(&mut rnd, &s).unwrap();
+        }
+        let norm_before = rnd.normaliser_count();
+        let predictor_before = rnd.predictor.clone();
+        for k in 0..30u8 {
+            let mut s = vec![0u8; len];
+            s[0] = 200 + k;
+            resets.push(&rnd, usize::from(k % 3), &s).unwrap();
+        }
+        resets.refresh(&rnd).unwrap();
+        assert_eq!(rnd.normaliser_count(), norm_before, "reset states must not move the normaliser");
+        assert_eq!(rnd.predictor, predictor_before, "e_i must not train the predictor");
+        let mut t = Trainer::new(&rnd, TrainConfig { batch_size: 32, ..TrainConfig::default() }).unwrap();
+        let mut rng = SplitMix64::new(4);
+        for _ in 0..20 {
+            t.sample(&fwd, &mut rng).unwrap();
+            for &i in t.batch_indices() {
+                let (bev, _) = fwd.entry(i);
+                assert!((1..=20).contains(&bev[0]), "state {} in a training batch", bev[0]);
+            }
+            t.step(&mut rnd, &fwd, &mut rng).unwrap();
+        }
+    }
+
+    #[test]
+    fn updates_due_follow_the_configured_ratio() {
+        let (mut rnd, mut t, mut buf) = setup(1, 4);
+        // 40 states inserted at 0.125 -> 5 updates owed
+        assert_eq!(t.updates_due(&buf), 5);
+        let ran = t.train_due(&mut rnd, &buf, &mut SplitMix64::new(2)).unwrap();
+        assert_eq!(ran, 5);
+        assert_eq!(t.updates_due(&buf), 0);
+        let s = vec![0u8; rnd.bev_len()];
+        for _ in 0..8 {
+            buf.push(&mut rnd, &s).unwrap();
+        }
+        assert_eq!(t.updates_due(&buf), 1);
+    }
+
+    #[test]
+    fn empty_buffer_and_wrong_channels_are_errors() {
+        let (mut rnd, mut t, _) = setup(1, 4);
+        let other = Rnd::new(RndConfig { threads: 1, ..RndConfig::default() }, 1).unwrap();
+        let empty = ForwardBuffer::new(&rnd, 4).unwrap();
+        let wrong = ForwardBuffer::new(&other, 4).unwrap();
+        let mut rng = SplitMix64::new(0);
+        assert!(matches!(t.step(&mut rnd, &empty, &mut rng), Err(Error::EmptyForwardBuffer)));
+        assert!(matches!(
+            t.step(&mut rnd, &wrong, &mut rng),
+            Err(Error::ChannelMismatch { buffer: 1, network: 2 })
+        ));
     }
 }

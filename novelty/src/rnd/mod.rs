@@ -8,6 +8,9 @@ pub(crate) mod im2col;
 pub(crate) mod layout;
 pub(crate) mod workspace;
 
+#[cfg(test)]
+mod gradcheck;
+
 use std::sync::{Arc, Mutex, MutexGuard};
 
 use rayon::prelude::*;

@@ -1,0 +1,371 @@
+//! Integration tests of the `novelty` crate through its public API: RND separates trained from
+//! unseen states, blobs and checkpoints round-trip bit for bit and refuse bad input, reset
+//! buffers and the curriculum behave as documented.
+
+use novelty::{
+    BLOB_HEADER_LEN, BlobError, Error, ForwardBuffer, Informative, InitialStateSampler, InitialStateSet,
+    Novelty, ResetBuffers, Rng64, Rnd, RndConfig, SplitMix64, TrainConfig, Trainer, Uniform, Units,
+};
+
+const SIDE: usize = 84;
+
+/// A crossing of a horizontal and a vertical road (a "four-way" family) with a few vehicle
+/// boxes; position jitter and vehicles vary with the RNG.
+fn crossing(channels: usize, rng: &mut SplitMix64) -> Vec<u8> {
+    let mut s = vec![0u8; SIDE * SIDE * channels];
+    let (cy, cx) = (36 + rng.below(12), 36 + rng.below(12));
+    let cars: Vec<(usize, usize)> = (0..3).map(|_| (rng.below(78), rng.below(80))).collect();
+    for y in 0..SIDE {
+        for x in 0..SIDE {
+            let road = y.abs_diff(cy) < 8 || x.abs_diff(cx) < 8;
+            let car = cars.iter().any(|&(a, b)| (a..a + 6).contains(&y) && (b..b + 4).contains(&x));
+            let ego = (40..46).contains(&y) && (40..44).contains(&x);
+            paint(&mut s, channels, y, x, [road, false, car, ego]);
+        }
+    }
+    s
+}
+
+/// A ring road around a central island (a "roundabout" family), the same kinds of vehicles.
+fn ring(channels: usize, rng: &mut SplitMix64) -> Vec<u8> {
+    let mut s = vec![0u8; SIDE * SIDE * channels];
+    let (cy, cx) = (36.0 + rng.below(12) as f32, 36.0 + rng.below(12) as f32);
+    let cars: Vec<(usize, usize)> = (0..3).map(|_| (rng.below(78), rng.below(80))).collect();
+    for y in 0..SIDE {
+        for x in 0..SIDE {
+            let r = ((y as f32 - cy).powi(2) + (x as f32 - cx).powi(2)).sqrt();
+            let road = (14.0..30.0).contains(&r);
+            let car = cars.iter().any(|&(a, b)| (a..a + 6).contains(&y) && (b..b + 4).contains(&x));
+            let ego = (40..46).contains(&y) && (40..44).contains(&x);
+            paint(&mut s, channels, y, x, [road, (21.0..23.0).contains(&r), car, ego]);
+        }
+    }
+    s
+}
+
+fn paint(s: &mut [u8], channels: usize, y: usize, x: usize, v: [bool; 4]) {
+    let px = &mut s[(y * SIDE + x) * channels..][..channels];
+    for (c, p) in px.iter_mut().enumerate() {
+        let on = if channels == 1 { v[0] || v[2] || v[3] } else { v[c % 4] };
+        *p = if on { 255 } else { 0 };
+    }
+}
+
+fn mean_novelty(rnd: &Rnd, states: &[Vec<u8>]) -> f32 {
+    let sum: f32 = states.iter().map(|s| rnd.novelty(s).map(|n| n.raw).unwrap_or(f32::NAN)).sum();
+    sum / states.len() as f32
+}
+
+fn small_rnd(threads: usize, channels: usize, seed: u64) -> Rnd {
+    let cfg = RndConfig { threads, max_batch: 32, seed, ..RndConfig::default() };
+    Rnd::new(cfg, channels).unwrap()
+}
+
+/// Trains on `train` states; returns the network (and how often it updated).
+fn trained(channels: usize, train: &[Vec<u8>], updates: usize) -> Rnd {
+    let mut rnd = small_rnd(2, channels, 1);
+    let cfg = TrainConfig { batch_size: 32, ..TrainConfig::default() };
+    let mut trainer = Trainer::new(&rnd, cfg).unwrap();
+    let mut buf = ForwardBuffer::new(&rnd, train.len()).unwrap();
+    for s in train {
+        buf.push(&mut rnd, s).unwrap();
+    }
+    let mut rng = SplitMix64::new(5);
+    for _ in 0..updates {
+        trainer.step(&mut rnd, &buf, &mut rng).unwrap();
+    }
+    rnd
+}
+
+/// Guards the core RND property the abort rule relies on: after training on states of one
+/// family, held-out states of a different family are clearly more novel. Margin asserted:
+/// unseen-family novelty at least 2× the training states' novelty (and unseen instances of
+/// the trained family stay below the unseen family).
+#[test]
+fn trained_states_are_much_less_novel_than_unseen_ones() {
+    for channels in [1, 4] {
+        let mut rng = SplitMix64::new(100 + channels as u64);
+        let train: Vec<Vec<u8>> = (0..96).map(|_| crossing(channels, &mut rng)).collect();
+        let same_family: Vec<Vec<u8>> = (0..32).map(|_| crossing(channels, &mut rng)).collect();
+        let other_family: Vec<Vec<u8>> = (0..32).map(|_| ring(channels, &mut rng)).collect();
+        let untrained = small_rnd(1, channels, 1);
+        let before = mean_novelty(&untrained, &train);
+        let rnd = trained(channels, &train, 150);
+        let seen = mean_novelty(&rnd, &train);
+        let similar = mean_novelty(&rnd, &same_family);
+        let unseen = mean_novelty(&rnd, &other_family);
+        eprintln!("C={channels}: before {before:.3}, trained {seen:.3}, same family {similar:.3}, other {unseen:.3}");
+        assert!(seen < 0.5 * before, "training did not reduce novelty: {before} -> {seen}");
+        assert!(unseen > 2.0 * seen, "unseen {unseen} vs trained {seen}");
+        assert!(unseen > similar, "unseen {unseen} vs same family {similar}");
+        // calibrated units: trained states sit near 1 by construction
+        let cal = rnd.calibrate(seen).calibrated;
+        assert!((0.5..1.5).contains(&cal), "calibrated novelty of training states {cal}");
+    }
+}
+
+#[test]
+fn export_import_gives_bit_identical_novelty() {
+    let mut rng = SplitMix64::new(8);
+    let train: Vec<Vec<u8>> = (0..40).map(|_| crossing(4, &mut rng)).collect();
+    let rnd = trained(4, &train, 5);
+    let mut blob = Vec::new();
+    rnd.export(&mut blob);
+    assert_eq!(blob.len(), rnd.blob_len());
+    let mut other = small_rnd(1, 4, 999); // different seed, different thread count
+    other.import(&blob).unwrap();
+    assert_eq!(other.version(), rnd.version());
+    let probe: Vec<Vec<u8>> = (0..5).map(|_| ring(4, &mut rng)).chain(train.iter().take(5).cloned()).collect();
+    for s in &probe {
+        let (a, b) = (rnd.novelty(s).unwrap(), other.novelty(s).unwrap());
+        assert_eq!(a.raw.to_bits(), b.raw.to_bits());
+        assert_eq!(a.calibrated.to_bits(), b.calibrated.to_bits());
+    }
+    let mut again = Vec::new();
+    other.export(&mut again);
+    assert_eq!(again, blob, "re-export differs");
+}
+
+#[test]
+fn bad_blobs_are_refused_with_typed_errors() {
+    let rnd = small_rnd(1, 1, 3);
+    let mut blob = Vec::new();
+    rnd.export(&mut blob);
+    let mut target = small_rnd(1, 1, 4);
+    let before = target.novelty(&vec![255u8; target.bev_len()]).unwrap();
+
+    assert!(matches!(target.import(&blob[..10]), Err(BlobError::TooShort { got: 10, .. })));
+    let mut bad = blob.clone();
+    bad[0] = b'X';
+    assert!(matches!(target.import(&bad), Err(BlobError::Magic { .. })));
+    let mut bad = blob.clone();
+    bad[4] = 9;
+    assert_eq!(target.import(&bad), Err(BlobError::FormatVersion { expected: 1, found: 9 }));
+    let mut bad = blob.clone();
+    bad.push(0);
+    assert_eq!(
+        target.import(&bad),
+        Err(BlobError::Length { expected: blob.len(), found: blob.len() + 1 })
+    );
+    assert!(matches!(target.import(&blob[..blob.len() - 4]), Err(BlobError::Length { .. })));
+    let mut bad = blob.clone();
+    bad[BLOB_HEADER_LEN..BLOB_HEADER_LEN + 4].copy_from_slice(&f32::NAN.to_le_bytes());
+    assert_eq!(target.import(&bad), Err(BlobError::NonFinite { index: 0 }));
+
+    // a blob for another channel count names both layout hashes
+    let four = small_rnd(1, 4, 3);
+    let mut blob4 = Vec::new();
+    four.export(&mut blob4);
+    match target.import(&blob4) {
+        Err(e @ BlobError::LayoutHash { expected, found }) => {
+            assert_eq!(expected, target.layout().hash());
+            assert_eq!(found, four.layout().hash());
+            let msg = e.to_string();
+            assert!(msg.contains(&format!("{expected:#018x}")) && msg.contains(&format!("{found:#018x}")), "{msg}");
+        }
+        other => panic!("expected a layout hash mismatch, got {other:?}"),
+    }
+    // nothing changed on refusal
+    let after = target.novelty(&vec![255u8; target.bev_len()]).unwrap();
+    assert_eq!(before, after);
+    // stale versions are refused by import_newer
+    assert_eq!(target.import_newer(&blob), Err(BlobError::Stale { current: 0, found: 0 }));
+}
+
+#[test]
+fn checkpoint_round_trip_restores_networks_normaliser_and_adam() {
+    let dir = std::env::temp_dir().join(format!("novelty-ckpt-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("rnd.safetensors");
+    let mut rng = SplitMix64::new(12);
+    let states: Vec<Vec<u8>> = (0..24).map(|_| crossing(1, &mut rng)).collect();
+    let mut rnd = small_rnd(1, 1, 2);
+    let mut trainer = Trainer::new(&rnd, TrainConfig { batch_size: 8, ..TrainConfig::default() }).unwrap();
+    let mut buf = ForwardBuffer::new(&rnd, 24).unwrap();
+    for s in &states {
+        buf.push(&mut rnd, s).unwrap();
+    }
+    for _ in 0..3 {
+        trainer.step(&mut rnd, &buf, &mut rng).unwrap();
+    }
+    rnd.save(&path, Some(&trainer)).unwrap();
+
+    let mut back = small_rnd(1, 1, 77);
+    let mut back_trainer = Trainer::new(&back, TrainConfig { batch_size: 8, ..TrainConfig::default() }).unwrap();
+    back.load(&path, Some(&mut back_trainer)).unwrap();
+    assert_eq!(back.version(), 3);
+    assert_eq!(back_trainer.updates(), 3);
+    for s in states.iter().take(4) {
+        assert_eq!(rnd.novelty(s).unwrap(), back.novelty(s).unwrap());
+    }
+    // the next update is the same on both
+    let (mut r1, mut r2) = (SplitMix64::new(1), SplitMix64::new(1));
+    let a = trainer.step(&mut rnd, &buf, &mut r1).unwrap();
+    let b = back_trainer.step(&mut back, &buf, &mut r2).unwrap();
+    assert_eq!(a, b);
+    assert_eq!(rnd.novelty(&states[0]).unwrap(), back.novelty(&states[0]).unwrap());
+
+    // wrong layout and missing files are errors
+    let mut four = small_rnd(1, 4, 2);
+    assert!(matches!(four.load(&path, None), Err(Error::Checkpoint(novelty::CheckpointError::LayoutHash { .. }))));
+    assert!(matches!(back.load(dir.join("missing.safetensors"), None), Err(Error::Checkpoint(_))));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn wrong_bev_sizes_are_errors_not_panics() {
+    let mut rnd = small_rnd(2, 4, 1);
+    let short = vec![0u8; 100];
+    assert!(matches!(rnd.novelty(&short), Err(Error::BevSize { expected: 28224, got: 100, channels: 4 })));
+    let mut out = [Novelty::default(); 2];
+    assert!(matches!(rnd.novelty_batch(&short, &mut out), Err(Error::BevSize { .. })));
+    let mut feats = vec![0.0; 256];
+    assert!(rnd.target_features(&short, &mut feats).is_err());
+    assert!(matches!(rnd.target_features(&vec![0; rnd.bev_len()], &mut feats[..10]), Err(Error::OutputSize { .. })));
+    let mut fwd = ForwardBuffer::new(&rnd, 4).unwrap();
+    assert!(fwd.push(&mut rnd, &short).is_err());
+    assert!(fwd.push_batch(&mut rnd, &short).is_err());
+    let mut resets = ResetBuffers::new(&rnd, 2, 4).unwrap();
+    assert!(resets.push(&rnd, 0, &short).is_err());
+    assert!(matches!(
+        resets.push(&rnd, 5, &vec![0; rnd.bev_len()]),
+        Err(Error::InitialState { index: 5, count: 2 })
+    ));
+    assert!(matches!(Rnd::new(RndConfig::default(), 0), Err(Error::Channels(0))));
+    assert!(matches!(ResetBuffers::new(&rnd, 0, 4), Err(Error::NoInitialStates)));
+}
+
+#[test]
+fn batched_paths_agree_with_single_state_paths() {
+    let mut rng = SplitMix64::new(21);
+    let states: Vec<Vec<u8>> = (0..37).map(|_| crossing(4, &mut rng)).collect();
+    let train = trained(4, &states[..20], 3);
+    let flat: Vec<u8> = states.concat();
+    let mut out = vec![Novelty::default(); states.len()];
+    train.novelty_batch(&flat, &mut out).unwrap();
+    for (s, b) in states.iter().zip(&out) {
+        let a = train.novelty(s).unwrap();
+        assert!((a.raw - b.raw).abs() <= 1e-5 * a.raw.max(1e-3), "{a:?} vs {b:?}");
+    }
+    // push_batch = repeated push (ring wrap-around included)
+    let mut r1 = small_rnd(2, 4, 5);
+    let mut r2 = small_rnd(2, 4, 5);
+    let mut f1 = ForwardBuffer::new(&r1, 16).unwrap();
+    let mut f2 = ForwardBuffer::new(&r2, 16).unwrap();
+    for s in &states {
+        f1.push(&mut r1, s).unwrap();
+    }
+    let len = r2.bev_len();
+    f2.push_batch(&mut r2, &flat[..10 * len]).unwrap();
+    f2.push_batch(&mut r2, &flat[10 * len..]).unwrap();
+    assert_eq!((f1.len(), f1.total_inserted()), (16, 37));
+    assert_eq!((f2.len(), f2.total_inserted()), (16, 37));
+    assert_eq!(r1.normaliser_count(), r2.normaliser_count());
+    let mut b1 = Vec::new();
+    let mut b2 = Vec::new();
+    r1.export(&mut b1);
+    r2.export(&mut b2);
+    assert_eq!(b1, b2, "normaliser differs between push and push_batch");
+}
+
+/// e_i is the mean novelty over each reset buffer, recomputed in parallel; the informative
+/// band then selects on it as the paper's eq. (1) says.
+#[test]
+fn informativeness_and_band_selection_on_constructed_buffers() {
+    let mut rng = SplitMix64::new(31);
+    let train: Vec<Vec<u8>> = (0..96).map(|_| crossing(1, &mut rng)).collect();
+    let rnd = trained(1, &train, 120);
+    let mut resets = ResetBuffers::new(&rnd, 4, 20).unwrap();
+    for (k, s) in train.iter().take(20).enumerate() {
+        resets.push(&rnd, 0, s).unwrap(); // familiar
+        let other = ring(1, &mut rng);
+        resets.push(&rnd, 1, &other).unwrap(); // unseen
+        resets.push(&rnd, 2, if k % 2 == 0 { s } else { &other }).unwrap(); // half and half
+    }
+    assert_eq!(resets.len(0).unwrap(), 20);
+    let e: Vec<Option<Novelty>> = resets.refresh(&rnd).unwrap().to_vec();
+    assert!(e[3].is_none(), "empty buffer has no e_i");
+    let e: Vec<Novelty> = e[..3].iter().map(|x| x.unwrap()).collect();
+    // e_i equals the mean of single-state novelties
+    for (i, ei) in e.iter().enumerate() {
+        let states = resets.states(i).unwrap();
+        let mean: f32 = states.chunks_exact(rnd.bev_len()).map(|s| rnd.novelty(s).unwrap().raw).sum::<f32>() / 20.0;
+        assert!((ei.raw - mean).abs() <= 1e-4 * mean, "e_{i} {} vs {mean}", ei.raw);
+    }
+    assert!(e[0].calibrated < e[2].calibrated && e[2].calibrated < e[1].calibrated, "{e:?}");
+    let mut set = InitialStateSet::new();
+    let all = resets.informativeness();
+    // a band around buffer 2's e_i: buffer 2, plus the empty buffer 3
+    let c = e[2].calibrated;
+    let band = Informative { lambda1: 0.99 * c, lambda2: 1.01 * c, units: Units::Calibrated };
+    band.select(all, &mut set).unwrap();
+    assert_eq!(set.members(), &[2, 3]);
+    // the band in raw units
+    let band = Informative { lambda1: 0.0, lambda2: 1.01 * e[0].raw, units: Units::Raw };
+    band.select(all, &mut set).unwrap();
+    assert_eq!(set.members(), &[0, 3]);
+    // without the empty buffer, a band above every e_i falls back to the nearest (buffer 1)
+    let full = &all[..3];
+    let above = Informative { lambda1: 10.0 * e[1].calibrated, lambda2: 20.0 * e[1].calibrated, units: Units::Calibrated };
+    above.select(full, &mut set).unwrap();
+    assert_eq!(set.members(), &[1]);
+    let below = Informative { lambda1: -2.0, lambda2: -1.0, units: Units::Calibrated };
+    below.select(full, &mut set).unwrap();
+    assert_eq!(set.members(), &[0]);
+    // the uniform sampler ignores e_i
+    Uniform.select(all, &mut set).unwrap();
+    assert_eq!(set.members(), &[0, 1, 2, 3]);
+    // single-threaded refresh agrees with the parallel one
+    let mut blob = Vec::new();
+    rnd.export(&mut blob);
+    let mut one = small_rnd(1, 1, 0);
+    one.import(&blob).unwrap();
+    let mut resets1 = ResetBuffers::new(&one, 4, 20).unwrap();
+    for i in 0..3 {
+        for s in resets.states(i).unwrap().chunks_exact(one.bev_len()) {
+            resets1.push(&one, i, s).unwrap();
+        }
+    }
+    let e1 = resets1.refresh(&one).unwrap();
+    for i in 0..3 {
+        let (a, b) = (e1[i].unwrap().raw, e[i].raw);
+        assert!((a - b).abs() <= 1e-5 * b, "{a} vs {b}");
+    }
+}
+
+#[test]
+fn reset_buffers_are_rings_of_fixed_capacity() {
+    let rnd = small_rnd(1, 1, 0);
+    let mut resets = ResetBuffers::new(&rnd, 2, 3).unwrap();
+    for k in 0..5u8 {
+        let s = vec![k; rnd.bev_len()];
+        resets.push(&rnd, 1, &s).unwrap();
+    }
+    assert_eq!(resets.len(1).unwrap(), 3);
+    assert_eq!(resets.len(0).unwrap(), 0);
+    let firsts: Vec<u8> = resets.states(1).unwrap().chunks_exact(rnd.bev_len()).map(|s| s[0]).collect();
+    assert_eq!(firsts, vec![3, 4, 2]); // slots 0,1 overwritten by states 3,4
+    resets.clear(1).unwrap();
+    assert_eq!(resets.len(1).unwrap(), 0);
+    assert!(resets.refresh(&rnd).unwrap().iter().all(Option::is_none));
+}
+
+#[test]
+fn uncalibrated_network_never_aborts_and_keeps_every_initial_state() {
+    let rnd = small_rnd(1, 1, 0);
+    let mut rng = SplitMix64::new(2);
+    let s = ring(1, &mut rng);
+    assert_eq!(rnd.calibration_scale(), 0.0);
+    assert!(rnd.novelty(&s).unwrap().raw > 0.0);
+    assert!(!rnd.should_abort(&s).unwrap());
+    let mut resets = ResetBuffers::new(&rnd, 3, 4).unwrap();
+    for i in 0..3 {
+        resets.push(&rnd, i, &s).unwrap();
+    }
+    let e = resets.refresh(&rnd).unwrap();
+    let mut set = InitialStateSet::new();
+    Informative::default().select(e, &mut set).unwrap();
+    assert_eq!(set.members(), &[0, 1, 2]);
+    let pick = Informative::default().next_initial_state(e, &mut set, &mut || rng.next_u64()).unwrap();
+    assert!(pick < 3);
+}
