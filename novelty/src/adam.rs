@@ -123,8 +123,12 @@ mod tests {
         )
         .unwrap();
         for step in 0..5 {
-            let g0: Vec<f32> = (0..n).map(|i| ((i * (step + 3)) as f32 * 0.007).cos()).collect();
-            let g1: Vec<f32> = (0..n).map(|i| ((i + step) as f32 * 0.011).sin() * 0.5).collect();
+            let g0: Vec<f32> = (0..n)
+                .map(|i| ((i * (step + 3)) as f32 * 0.007).cos())
+                .collect();
+            let g1: Vec<f32> = (0..n)
+                .map(|i| ((i + step) as f32 * 0.011).sin() * 0.5)
+                .collect();
             adam.step(&mut ours, &[&g0, &g1]);
             // candle: loss = Σ θ·(g0+g1) has gradient g0+g1
             let gsum: Vec<f32> = g0.iter().zip(&g1).map(|(a, b)| a + b).collect();

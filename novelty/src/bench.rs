@@ -26,6 +26,8 @@ pub struct BenchOptions {
     pub batch_reps: usize,
     /// channel counts to measure (the first one fills the unprefixed keys)
     pub channels: Vec<usize>,
+    /// states per inference chunk (see `RndConfig::infer_chunk`)
+    pub infer_chunk: usize,
 }
 
 impl Default for BenchOptions {
@@ -36,6 +38,7 @@ impl Default for BenchOptions {
             infer_reps: 300,
             batch_reps: 15,
             channels: vec![1, 4],
+            infer_chunk: RndConfig::default().infer_chunk,
         }
     }
 }
@@ -62,7 +65,7 @@ fn measure(opts: &BenchOptions, channels: usize) -> Result<BenchResult> {
     const BATCH: usize = 256;
     let cfg = RndConfig {
         threads: opts.threads,
-        max_batch: BATCH,
+        infer_chunk: opts.infer_chunk,
         ..RndConfig::default()
     };
     let mut rnd = Rnd::new(cfg, channels)?;
@@ -121,21 +124,34 @@ fn measure(opts: &BenchOptions, channels: usize) -> Result<BenchResult> {
 }
 
 /// BEV-like binary masks: a drivable band, a few vehicle boxes, the ego in the middle.
-pub fn synthetic_states(bev_len: usize, channels: usize, n: usize, rng: &mut impl Rng64) -> Vec<u8> {
+pub fn synthetic_states(
+    bev_len: usize,
+    channels: usize,
+    n: usize,
+    rng: &mut impl Rng64,
+) -> Vec<u8> {
     let side = crate::BEV_SIZE;
     let mut out = vec![0u8; bev_len * n];
     for s in out.chunks_exact_mut(bev_len) {
         let road = 20 + rng.below(30);
-        let cars: Vec<(usize, usize)> = (0..4).map(|_| (rng.below(side - 6), rng.below(side - 4))).collect();
+        let cars: Vec<(usize, usize)> = (0..4)
+            .map(|_| (rng.below(side - 6), rng.below(side - 4)))
+            .collect();
         for y in 0..side {
             for x in 0..side {
                 let px = &mut s[(y * side + x) * channels..][..channels];
                 let on_road = x >= road && x < road + 24;
-                let car = cars.iter().any(|&(cy, cx)| y >= cy && y < cy + 6 && x >= cx && x < cx + 4);
+                let car = cars
+                    .iter()
+                    .any(|&(cy, cx)| y >= cy && y < cy + 6 && x >= cx && x < cx + 4);
                 let ego = (38..46).contains(&y) && (40..44).contains(&x);
                 let v = [on_road, x == road + 12, car, ego];
                 for (c, p) in px.iter_mut().enumerate() {
-                    let on = if channels == 1 { on_road || car || ego } else { v[c % 4] };
+                    let on = if channels == 1 {
+                        on_road || car || ego
+                    } else {
+                        v[c % 4]
+                    };
                     *p = if on { 255 } else { 0 };
                 }
             }
@@ -150,7 +166,11 @@ fn median(xs: &mut [f64]) -> f64 {
     if n == 0 {
         return f64::NAN;
     }
-    if n % 2 == 1 { xs[n / 2] } else { 0.5 * (xs[n / 2 - 1] + xs[n / 2]) }
+    if n % 2 == 1 {
+        xs[n / 2]
+    } else {
+        0.5 * (xs[n / 2 - 1] + xs[n / 2])
+    }
 }
 
 /// Formats results: JSON with the unprefixed keys for the first channel count and
@@ -160,15 +180,26 @@ pub fn render(results: &[BenchResult], threads: usize, json: bool) -> Result<Str
         let mut map = serde_json::Map::new();
         map.insert("threads".into(), threads.into());
         for (i, r) in results.iter().enumerate() {
-            let p = if i == 0 { String::new() } else { format!("c{}_", r.channels) };
+            let p = if i == 0 {
+                String::new()
+            } else {
+                format!("c{}_", r.channels)
+            };
             map.insert(format!("{p}channels"), r.channels.into());
-            map.insert(format!("{p}predictor_updates_per_s"), round(r.predictor_updates_per_s).into());
+            map.insert(
+                format!("{p}predictor_updates_per_s"),
+                round(r.predictor_updates_per_s).into(),
+            );
             map.insert(format!("{p}infer_us_b1"), round(r.infer_us_b1).into());
-            map.insert(format!("{p}infer_us_per_state_b256"), round(r.infer_us_per_state_b256).into());
+            map.insert(
+                format!("{p}infer_us_per_state_b256"),
+                round(r.infer_us_per_state_b256).into(),
+            );
         }
         return Ok(serde_json::Value::Object(map).to_string());
     }
-    let mut s = format!("threads {threads}\nchannels  updates/s  infer b1 (us)  infer/state b256 (us)\n");
+    let mut s =
+        format!("threads {threads}\nchannels  updates/s  infer b1 (us)  infer/state b256 (us)\n");
     for r in results {
         s.push_str(&format!(
             "{:>8}  {:>9.2}  {:>13.1}  {:>21.1}\n",

@@ -46,7 +46,13 @@ impl Rnd {
         out.extend_from_slice(&self.layout.hash().to_le_bytes());
         out.extend_from_slice(&self.normaliser.count().to_bits().to_le_bytes());
         let (mean, var) = self.normaliser.snapshot();
-        for part in [&self.target[..], &self.predictor[..], mean, var, &[self.calibration.scale]] {
+        for part in [
+            &self.target[..],
+            &self.predictor[..],
+            mean,
+            var,
+            &[self.calibration.scale],
+        ] {
             for v in part {
                 out.extend_from_slice(&v.to_le_bytes());
             }
@@ -59,10 +65,16 @@ impl Rnd {
         let header = parse_header(blob)?;
         let expected_hash = self.layout.hash();
         if header.layout_hash != expected_hash {
-            return Err(BlobError::LayoutHash { expected: expected_hash, found: header.layout_hash });
+            return Err(BlobError::LayoutHash {
+                expected: expected_hash,
+                found: header.layout_hash,
+            });
         }
         if blob.len() != self.blob_len() {
-            return Err(BlobError::Length { expected: self.blob_len(), found: blob.len() });
+            return Err(BlobError::Length {
+                expected: self.blob_len(),
+                found: blob.len(),
+            });
         }
         let payload = &blob[BLOB_HEADER_LEN..];
         if let Some(index) = payload
@@ -101,7 +113,10 @@ impl Rnd {
     pub fn import_newer(&mut self, blob: &[u8]) -> Result<(), BlobError> {
         let header = parse_header(blob)?;
         if header.version <= self.version {
-            return Err(BlobError::Stale { current: self.version, found: header.version });
+            return Err(BlobError::Stale {
+                current: self.version,
+                found: header.version,
+            });
         }
         self.import(blob)
     }
@@ -123,7 +138,10 @@ pub fn parse_header(blob: &[u8]) -> Result<BlobHeader, BlobError> {
     let head: &[u8; BLOB_HEADER_LEN] = blob
         .get(..BLOB_HEADER_LEN)
         .and_then(|h| h.try_into().ok())
-        .ok_or(BlobError::TooShort { got: blob.len(), header: BLOB_HEADER_LEN })?;
+        .ok_or(BlobError::TooShort {
+            got: blob.len(),
+            header: BLOB_HEADER_LEN,
+        })?;
     let word = |at: usize| {
         let mut b = [0u8; 8];
         b.copy_from_slice(&head[at..at + 8]);
@@ -131,11 +149,17 @@ pub fn parse_header(blob: &[u8]) -> Result<BlobHeader, BlobError> {
     };
     let magic = [head[0], head[1], head[2], head[3]];
     if magic != BLOB_MAGIC {
-        return Err(BlobError::Magic { expected: BLOB_MAGIC, found: magic });
+        return Err(BlobError::Magic {
+            expected: BLOB_MAGIC,
+            found: magic,
+        });
     }
     let format = u32::from_le_bytes([head[4], head[5], head[6], head[7]]);
     if format != BLOB_FORMAT_VERSION {
-        return Err(BlobError::FormatVersion { expected: BLOB_FORMAT_VERSION, found: format });
+        return Err(BlobError::FormatVersion {
+            expected: BLOB_FORMAT_VERSION,
+            found: format,
+        });
     }
     Ok(BlobHeader {
         version: word(8),

@@ -70,7 +70,11 @@ impl Calibration {
     }
 
     pub(crate) fn novelty(&self, raw: f32) -> Novelty {
-        let calibrated = if self.scale > 0.0 { raw / self.scale } else { 0.0 };
+        let calibrated = if self.scale > 0.0 {
+            raw / self.scale
+        } else {
+            0.0
+        };
         Novelty { raw, calibrated }
     }
 }

@@ -28,16 +28,26 @@ impl Rnd {
         for (prefix, params) in [("target", &self.target), ("predictor", &self.predictor)] {
             let mut at = 0;
             for (name, rows, cols, _) in self.layout.tensors() {
-                let t = Tensor::from_slice(&params[at..at + rows * cols], (rows, cols), &dev).map_err(c)?;
+                let t = Tensor::from_slice(&params[at..at + rows * cols], (rows, cols), &dev)
+                    .map_err(c)?;
                 map.insert(format!("{prefix}.{name}"), t);
                 at += rows * cols;
             }
         }
         let (count, mean, var) = self.normaliser.stats64();
         let l = mean.len();
-        map.insert("normaliser.mean".into(), Tensor::from_vec(mean, l, &dev).map_err(c)?);
-        map.insert("normaliser.var".into(), Tensor::from_vec(var, l, &dev).map_err(c)?);
-        map.insert("normaliser.count".into(), Tensor::from_vec(vec![count], 1, &dev).map_err(c)?);
+        map.insert(
+            "normaliser.mean".into(),
+            Tensor::from_vec(mean, l, &dev).map_err(c)?,
+        );
+        map.insert(
+            "normaliser.var".into(),
+            Tensor::from_vec(var, l, &dev).map_err(c)?,
+        );
+        map.insert(
+            "normaliser.count".into(),
+            Tensor::from_vec(vec![count], 1, &dev).map_err(c)?,
+        );
         map.insert(
             "calibration.scale".into(),
             Tensor::from_vec(vec![self.calibration.scale], 1, &dev).map_err(c)?,
@@ -47,9 +57,18 @@ impl Rnd {
         if let Some(t) = trainer {
             let adam = t.adam();
             let p = adam.m.len();
-            map.insert("adam.m".into(), Tensor::from_slice(&adam.m, p, &dev).map_err(c)?);
-            map.insert("adam.v".into(), Tensor::from_slice(&adam.v, p, &dev).map_err(c)?);
-            map.insert("adam.t".into(), Tensor::from_vec(vec![adam.t as i64], 1, &dev).map_err(c)?);
+            map.insert(
+                "adam.m".into(),
+                Tensor::from_slice(&adam.m, p, &dev).map_err(c)?,
+            );
+            map.insert(
+                "adam.v".into(),
+                Tensor::from_slice(&adam.v, p, &dev).map_err(c)?,
+            );
+            map.insert(
+                "adam.t".into(),
+                Tensor::from_vec(vec![adam.t as i64], 1, &dev).map_err(c)?,
+            );
             map.insert(
                 "trainer.updates".into(),
                 Tensor::from_vec(vec![t.updates() as i64], 1, &dev).map_err(c)?,
@@ -62,11 +81,16 @@ impl Rnd {
     /// Reads a checkpoint written by [`Rnd::save`] for the same layout; with `trainer`, its
     /// Adam state is restored too (and must be present). On error nothing changes.
     pub fn load(&mut self, path: impl AsRef<Path>, trainer: Option<&mut Trainer>) -> Result<()> {
-        let map = candle_core::safetensors::load(path, &Device::Cpu).map_err(CheckpointError::Candle)?;
+        let map =
+            candle_core::safetensors::load(path, &Device::Cpu).map_err(CheckpointError::Candle)?;
         let meta: Vec<i64> = get(&map, "meta", 2)?;
         let expected = self.layout.hash();
         if meta[0] as u64 != expected {
-            return Err(CheckpointError::LayoutHash { expected, found: meta[0] as u64 }.into());
+            return Err(CheckpointError::LayoutHash {
+                expected,
+                found: meta[0] as u64,
+            }
+            .into());
         }
         let mut target = Vec::with_capacity(self.target.len());
         let mut predictor = Vec::with_capacity(self.predictor.len());
@@ -108,8 +132,14 @@ impl Rnd {
     }
 }
 
-fn get<T: candle_core::WithDType>(map: &Map, name: &str, len: usize) -> Result<Vec<T>, CheckpointError> {
-    let t = map.get(name).ok_or_else(|| CheckpointError::Missing(name.to_string()))?;
+fn get<T: candle_core::WithDType>(
+    map: &Map,
+    name: &str,
+    len: usize,
+) -> Result<Vec<T>, CheckpointError> {
+    let t = map
+        .get(name)
+        .ok_or_else(|| CheckpointError::Missing(name.to_string()))?;
     if t.elem_count() != len {
         return Err(CheckpointError::Shape {
             name: name.to_string(),

@@ -28,8 +28,10 @@ pub struct RndConfig {
     /// Threads for batched inference and training (inference of one state always runs on the
     /// calling thread). Default 2, the machine's core count.
     pub threads: usize,
-    /// Largest batch one batched-inference round handles; larger batches run in rounds.
-    pub max_batch: usize,
+    /// States one thread pushes through the networks at once in batched inference (any batch
+    /// size is accepted; each thread works through its share in chunks of this size). Small
+    /// keeps the conv1 patch matrix in cache; see the README for the measurement.
+    pub infer_chunk: usize,
     /// Forward-phase states after which the input normaliser stops updating (0 = never).
     /// Cached targets `f(s)` were computed under the statistics of their insertion time, so
     /// freezing makes every cache entry written afterwards exact; default 50 000, one forward
@@ -48,7 +50,7 @@ impl Default for RndConfig {
         Self {
             seed: 0x5EED,
             threads: 2,
-            max_batch: 256,
+            infer_chunk: 8,
             normaliser_freeze_after: 50_000,
             calibration_rate: 0.05,
             lambda0: 1.4,
@@ -66,8 +68,8 @@ impl RndConfig {
                 self.threads
             )));
         }
-        if self.max_batch == 0 {
-            return Err(Error::Config("max-batch must be at least 1".into()));
+        if self.infer_chunk == 0 {
+            return Err(Error::Config("infer-chunk must be at least 1".into()));
         }
         if !(self.calibration_rate > 0.0 && self.calibration_rate <= 1.0) {
             return Err(Error::Config(format!(
@@ -114,13 +116,16 @@ impl TrainConfig {
         if self.batch_size == 0 {
             return Err(Error::Config("batch-size must be at least 1".into()));
         }
-        if !(self.updates_per_inserted_state >= 0.0 && self.updates_per_inserted_state.is_finite()) {
+        if !(self.updates_per_inserted_state >= 0.0 && self.updates_per_inserted_state.is_finite())
+        {
             return Err(Error::Config(
                 "updates-per-inserted-state must be finite and non-negative".into(),
             ));
         }
         if self.forward_buffer_capacity == 0 {
-            return Err(Error::Config("forward-buffer-capacity must be at least 1".into()));
+            return Err(Error::Config(
+                "forward-buffer-capacity must be at least 1".into(),
+            ));
         }
         let a = &self.adam;
         let ok = a.lr > 0.0
@@ -183,7 +188,9 @@ impl CurriculumConfig {
             )));
         }
         if self.reset_buffer_capacity == 0 {
-            return Err(Error::Config("reset-buffer-capacity must be at least 1".into()));
+            return Err(Error::Config(
+                "reset-buffer-capacity must be at least 1".into(),
+            ));
         }
         Ok(())
     }
@@ -200,11 +207,13 @@ mod tests {
         assert!(json.contains("updates-per-inserted-state"));
         let back: NoveltyConfig = serde_json::from_str(&json).unwrap();
         assert_eq!(back, cfg);
-        let partial: NoveltyConfig = serde_json::from_str(r#"{"train":{"batch-size":64}}"#).unwrap();
+        let partial: NoveltyConfig =
+            serde_json::from_str(r#"{"train":{"batch-size":64}}"#).unwrap();
         assert_eq!(partial.train.batch_size, 64);
         assert_eq!(partial.rnd, RndConfig::default());
         assert!(serde_json::from_str::<NoveltyConfig>(r#"{"train":{"batchsize":64}}"#).is_err());
-        let sampler: CurriculumConfig = serde_json::from_str(r#"{"sampler":"uniform","units":"raw"}"#).unwrap();
+        let sampler: CurriculumConfig =
+            serde_json::from_str(r#"{"sampler":"uniform","units":"raw"}"#).unwrap();
         assert_eq!(sampler.sampler, SamplerKind::Uniform);
         assert_eq!(sampler.units, Units::Raw);
     }

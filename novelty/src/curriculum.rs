@@ -185,7 +185,10 @@ mod tests {
     use crate::rng::SplitMix64;
 
     fn n(c: f32) -> Option<Novelty> {
-        Some(Novelty { raw: 10.0 * c, calibrated: c })
+        Some(Novelty {
+            raw: 10.0 * c,
+            calibrated: c,
+        })
     }
 
     #[test]
@@ -199,7 +202,11 @@ mod tests {
 
     #[test]
     fn raw_units_compare_raw_values() {
-        let s = Informative { lambda1: 10.0, lambda2: 17.0, units: Units::Raw };
+        let s = Informative {
+            lambda1: 10.0,
+            lambda2: 17.0,
+            units: Units::Raw,
+        };
         let e = [n(0.5), n(1.2), n(2.0)];
         let mut set = InitialStateSet::new();
         s.select(&e, &mut set).unwrap();
@@ -235,8 +242,14 @@ mod tests {
     #[test]
     fn nothing_to_choose_from_is_an_error() {
         let mut set = InitialStateSet::new();
-        assert!(matches!(Informative::default().select(&[], &mut set), Err(Error::NoInitialStates)));
-        assert!(matches!(Uniform.select(&[], &mut set), Err(Error::NoInitialStates)));
+        assert!(matches!(
+            Informative::default().select(&[], &mut set),
+            Err(Error::NoInitialStates)
+        ));
+        assert!(matches!(
+            Uniform.select(&[], &mut set),
+            Err(Error::NoInitialStates)
+        ));
         assert!(set.sample(&mut SplitMix64::new(1)).is_err());
     }
 
@@ -248,7 +261,9 @@ mod tests {
         let mut rng = SplitMix64::new(42);
         let mut counts = [0usize; 5];
         for _ in 0..3000 {
-            counts[s.next_initial_state(&e, &mut set, &mut || rng.next_u64()).unwrap()] += 1;
+            counts[s
+                .next_initial_state(&e, &mut set, &mut || rng.next_u64())
+                .unwrap()] += 1;
         }
         assert_eq!(counts[0] + counts[2], 0);
         for c in [counts[1], counts[3], counts[4]] {
@@ -266,8 +281,14 @@ mod tests {
         let mut set = InitialStateSet::new();
         Uniform.select(&[n(100.0), None, n(0.0)], &mut set).unwrap();
         assert_eq!(set.members(), &[0, 1, 2]);
-        let cfg = CurriculumConfig { sampler: SamplerKind::Uniform, ..CurriculumConfig::default() };
-        sampler(&cfg).unwrap().select(&[n(100.0), n(0.0)], &mut set).unwrap();
+        let cfg = CurriculumConfig {
+            sampler: SamplerKind::Uniform,
+            ..CurriculumConfig::default()
+        };
+        sampler(&cfg)
+            .unwrap()
+            .select(&[n(100.0), n(0.0)], &mut set)
+            .unwrap();
         assert_eq!(set.members(), &[0, 1]);
     }
 }

@@ -27,7 +27,9 @@ impl ForwardBuffer {
     /// An empty buffer for `rnd`'s BEV size holding up to `capacity` states (allocated now).
     pub fn new(rnd: &Rnd, capacity: usize) -> Result<Self> {
         if capacity == 0 {
-            return Err(Error::Config("forward buffer capacity must be at least 1".into()));
+            return Err(Error::Config(
+                "forward buffer capacity must be at least 1".into(),
+            ));
         }
         Ok(Self {
             channels: rnd.channels(),
@@ -48,7 +50,10 @@ impl ForwardBuffer {
         rnd.check_bev(bev)?;
         rnd.observe_forward_state(bev);
         let slot = self.next;
-        rnd.target_features(bev, &mut self.targets[slot * FEATURES..(slot + 1) * FEATURES])?;
+        rnd.target_features(
+            bev,
+            &mut self.targets[slot * FEATURES..(slot + 1) * FEATURES],
+        )?;
         self.bevs[slot * self.bev_len..(slot + 1) * self.bev_len].copy_from_slice(bev);
         self.advance(1);
         Ok(())
@@ -58,7 +63,7 @@ impl ForwardBuffer {
     /// targets computed as one batch across the threads).
     pub fn push_batch(&mut self, rnd: &mut Rnd, bevs: &[u8]) -> Result<()> {
         self.check(rnd)?;
-        if bevs.len() % self.bev_len != 0 {
+        if !bevs.len().is_multiple_of(self.bev_len) {
             return Err(Error::BevSize {
                 expected: bevs.len() / self.bev_len * self.bev_len,
                 got: bevs.len(),
@@ -77,7 +82,10 @@ impl ForwardBuffer {
             let slot = self.next;
             let run = (rest.len() / self.bev_len).min(self.capacity - slot);
             let (now, later) = rest.split_at(run * self.bev_len);
-            rnd.target_features_batch(now, &mut self.targets[slot * FEATURES..(slot + run) * FEATURES])?;
+            rnd.target_features_batch(
+                now,
+                &mut self.targets[slot * FEATURES..(slot + run) * FEATURES],
+            )?;
             self.bevs[slot * self.bev_len..(slot + run) * self.bev_len].copy_from_slice(now);
             self.advance(run);
             rest = later;

@@ -13,7 +13,7 @@
 //! use novelty::{ForwardBuffer, Informative, InitialStateSampler, InitialStateSet, ResetBuffers,
 //!               Rnd, RndConfig, SplitMix64, Trainer, TrainConfig};
 //! # fn main() -> Result<(), novelty::Error> {
-//! let mut rnd = Rnd::new(RndConfig { threads: 1, max_batch: 8, ..RndConfig::default() }, 1)?;
+//! let mut rnd = Rnd::new(RndConfig { threads: 1, ..RndConfig::default() }, 1)?;
 //! let cfg = TrainConfig { batch_size: 8, ..TrainConfig::default() };
 //! let mut trainer = Trainer::new(&rnd, cfg)?;
 //! let mut forward = ForwardBuffer::new(&rnd, 64)?;

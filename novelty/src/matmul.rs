@@ -133,7 +133,13 @@ mod tests {
         let b: Vec<f32> = (0..k * n).map(|i| (i as f32 * 0.11).cos()).collect();
         let want = naive(&a, &b, m, k, n);
         let mut dst = vec![0.0; m * n];
-        matmul(&mut dst, Mat::new(&a, m, k), Mat::new(&b, k, n), false, Threads::One);
+        matmul(
+            &mut dst,
+            Mat::new(&a, m, k),
+            Mat::new(&b, k, n),
+            false,
+            Threads::One,
+        );
         for (x, y) in dst.iter().zip(&want) {
             assert!((x - y).abs() < 1e-5);
         }
@@ -150,7 +156,13 @@ mod tests {
                 bt[j * k + p] = b[p * n + j];
             }
         }
-        matmul(&mut dst, Mat::new(&at, k, m).t(), Mat::new(&bt, n, k).t(), true, Threads::One);
+        matmul(
+            &mut dst,
+            Mat::new(&at, k, m).t(),
+            Mat::new(&bt, n, k).t(),
+            true,
+            Threads::One,
+        );
         for (x, y) in dst.iter().zip(&want) {
             assert!((x - 2.0 * y).abs() < 1e-5);
         }
@@ -162,6 +174,12 @@ mod tests {
         let a = vec![0.0; 5];
         let b = vec![0.0; 6];
         let mut dst = vec![0.0; 6];
-        matmul(&mut dst, Mat::new(&a, 2, 3), Mat::new(&b, 3, 2), false, Threads::One);
+        matmul(
+            &mut dst,
+            Mat::new(&a, 2, 3),
+            Mat::new(&b, 3, 2),
+            false,
+            Threads::One,
+        );
     }
 }

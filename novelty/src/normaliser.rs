@@ -68,12 +68,7 @@ impl Normaliser {
     #[inline]
     pub(crate) fn normalise(&self, x: &[u8], out: &mut [f32]) {
         debug_assert_eq!(x.len(), out.len());
-        for (((o, &xi), &m), &s) in out
-            .iter_mut()
-            .zip(x)
-            .zip(&self.mean32)
-            .zip(&self.inv_std32)
-        {
+        for (((o, &xi), &m), &s) in out.iter_mut().zip(x).zip(&self.mean32).zip(&self.inv_std32) {
             *o = ((f32::from(xi) - m) * s).clamp(-CLIP, CLIP);
         }
     }

@@ -40,7 +40,9 @@ impl ResetBuffers {
             return Err(Error::NoInitialStates);
         }
         if capacity == 0 {
-            return Err(Error::Config("reset buffer capacity must be at least 1".into()));
+            return Err(Error::Config(
+                "reset buffer capacity must be at least 1".into(),
+            ));
         }
         let bev_len = rnd.bev_len();
         let rings = (0..num_initial_states)
@@ -85,7 +87,10 @@ impl ResetBuffers {
         let capacity = self.capacity;
         let ring = self.ring_mut(initial_state)?;
         let slot = ring.next;
-        rnd.target_features(bev, &mut ring.targets[slot * FEATURES..(slot + 1) * FEATURES])?;
+        rnd.target_features(
+            bev,
+            &mut ring.targets[slot * FEATURES..(slot + 1) * FEATURES],
+        )?;
         ring.bevs[slot * bev_len..(slot + 1) * bev_len].copy_from_slice(bev);
         ring.next = (slot + 1) % capacity;
         ring.len = (ring.len + 1).min(capacity);
@@ -181,11 +186,15 @@ impl ResetBuffers {
 
     fn ring(&self, i: usize) -> Result<&Ring> {
         let count = self.rings.len();
-        self.rings.get(i).ok_or(Error::InitialState { index: i, count })
+        self.rings
+            .get(i)
+            .ok_or(Error::InitialState { index: i, count })
     }
 
     fn ring_mut(&mut self, i: usize) -> Result<&mut Ring> {
         let count = self.rings.len();
-        self.rings.get_mut(i).ok_or(Error::InitialState { index: i, count })
+        self.rings
+            .get_mut(i)
+            .ok_or(Error::InitialState { index: i, count })
     }
 }

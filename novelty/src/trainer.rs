@@ -12,11 +12,11 @@ use crate::adam::{Adam, MAX_SHARDS};
 use crate::config::TrainConfig;
 use crate::error::{Error, Result};
 use crate::forward_buffer::ForwardBuffer;
+use crate::rnd::Rnd;
 use crate::rnd::backward::backward;
 use crate::rnd::forward::{Net, forward, novelty};
 use crate::rnd::layout::FEATURES;
 use crate::rnd::workspace::Workspace;
-use crate::rnd::Rnd;
 use crate::rng::Rng64;
 
 /// What one update measured (on the batch, before the update).
@@ -70,12 +70,18 @@ impl Trainer {
 
     /// Updates owed to `buf` under `updates-per-inserted-state` and not yet applied.
     pub fn updates_due(&self, buf: &ForwardBuffer) -> u64 {
-        let owed = (buf.total_inserted() as f64 * self.cfg.updates_per_inserted_state).floor() as u64;
+        let owed =
+            (buf.total_inserted() as f64 * self.cfg.updates_per_inserted_state).floor() as u64;
         owed.saturating_sub(self.updates)
     }
 
     /// Applies every update owed to `buf`; returns how many ran.
-    pub fn train_due(&mut self, rnd: &mut Rnd, buf: &ForwardBuffer, rng: &mut impl Rng64) -> Result<u64> {
+    pub fn train_due(
+        &mut self,
+        rnd: &mut Rnd,
+        buf: &ForwardBuffer,
+        rng: &mut impl Rng64,
+    ) -> Result<u64> {
         let due = self.updates_due(buf);
         for _ in 0..due {
             self.step(rnd, buf, rng)?;
@@ -94,7 +100,12 @@ impl Trainer {
     /// let resets = ResetBuffers::new(&rnd, 2, 10).unwrap();
     /// trainer.step(&mut rnd, &resets, &mut SplitMix64::new(0)); // expected `&ForwardBuffer`
     /// ```
-    pub fn step(&mut self, rnd: &mut Rnd, buf: &ForwardBuffer, rng: &mut impl Rng64) -> Result<StepReport> {
+    pub fn step(
+        &mut self,
+        rnd: &mut Rnd,
+        buf: &ForwardBuffer,
+        rng: &mut impl Rng64,
+    ) -> Result<StepReport> {
         self.sample(buf, rng)?;
         let report = self.gradients(rnd, buf);
         let mut grads: [&[f32]; MAX_SHARDS] = [&[]; MAX_SHARDS];
@@ -114,7 +125,10 @@ impl Trainer {
     /// Draws the batch indices.
     pub(crate) fn sample(&mut self, buf: &ForwardBuffer, rng: &mut impl Rng64) -> Result<()> {
         if buf.channels() != self.channels {
-            return Err(Error::ChannelMismatch { buffer: buf.channels(), network: self.channels });
+            return Err(Error::ChannelMismatch {
+                buffer: buf.channels(),
+                network: self.channels,
+            });
         }
         if buf.is_empty() {
             return Err(Error::EmptyForwardBuffer);
@@ -149,7 +163,8 @@ impl Trainer {
             let len = rnd.bev_len();
             for (k, &i) in idx.iter().enumerate() {
                 let (bev, target) = buf.entry(i);
-                rnd.normaliser.normalise(bev, &mut ws.xn[k * len..(k + 1) * len]);
+                rnd.normaliser
+                    .normalise(bev, &mut ws.xn[k * len..(k + 1) * len]);
                 ws.yt[k * FEATURES..(k + 1) * FEATURES].copy_from_slice(target);
             }
             let layout = rnd.layout;
@@ -216,9 +231,15 @@ mod tests {
     use crate::rng::SplitMix64;
 
     fn setup(threads: usize, batch: usize) -> (Rnd, Trainer, ForwardBuffer) {
-        let cfg = RndConfig { threads, max_batch: batch, ..RndConfig::default() };
+        let cfg = RndConfig {
+            threads,
+            ..RndConfig::default()
+        };
         let mut rnd = Rnd::new(cfg, 2).unwrap();
-        let train = TrainConfig { batch_size: batch, ..TrainConfig::default() };
+        let train = TrainConfig {
+            batch_size: batch,
+            ..TrainConfig::default()
+        };
         let trainer = Trainer::new(&rnd, train).unwrap();
         let mut buf = ForwardBuffer::new(&rnd, 40).unwrap();
         let states = synthetic_states(rnd.bev_len(), 2, 40, &mut SplitMix64::new(3));
@@ -238,10 +259,18 @@ mod tests {
         let b = t2.gradients(&r2, &b2);
         assert!((a.loss - b.loss).abs() <= 1e-6 * a.loss.abs());
         let (g1, g2) = (t1.summed_gradient(), t2.summed_gradient());
-        let num: f64 = g1.iter().zip(&g2).map(|(x, y)| f64::from(x - y).powi(2)).sum();
+        let num: f64 = g1
+            .iter()
+            .zip(&g2)
+            .map(|(x, y)| f64::from(x - y).powi(2))
+            .sum();
         let den: f64 = g1.iter().map(|x| f64::from(*x).powi(2)).sum();
         assert!(den > 0.0);
-        assert!((num / den).sqrt() < 1e-5, "relative difference {}", (num / den).sqrt());
+        assert!(
+            (num / den).sqrt() < 1e-5,
+            "relative difference {}",
+            (num / den).sqrt()
+        );
     }
 
     #[test]
@@ -261,7 +290,10 @@ mod tests {
 
     #[test]
     fn reset_buffer_states_never_reach_a_training_batch() {
-        let cfg = RndConfig { threads: 2, max_batch: 32, ..RndConfig::default() };
+        let cfg = RndConfig {
+            threads: 2,
+            ..RndConfig::default()
+        };
         let mut rnd = Rnd::new(cfg, 1).unwrap();
         let len = rnd.bev_len();
         let mut fwd = ForwardBuffer::new(&rnd, 50).unwrap();
@@ -280,15 +312,33 @@ mod tests {
             resets.push(&rnd, usize::from(k % 3), &s).unwrap();
         }
         resets.refresh(&rnd).unwrap();
-        assert_eq!(rnd.normaliser_count(), norm_before, "reset states must not move the normaliser");
-        assert_eq!(rnd.predictor, predictor_before, "e_i must not train the predictor");
-        let mut t = Trainer::new(&rnd, TrainConfig { batch_size: 32, ..TrainConfig::default() }).unwrap();
+        assert_eq!(
+            rnd.normaliser_count(),
+            norm_before,
+            "reset states must not move the normaliser"
+        );
+        assert_eq!(
+            rnd.predictor, predictor_before,
+            "e_i must not train the predictor"
+        );
+        let mut t = Trainer::new(
+            &rnd,
+            TrainConfig {
+                batch_size: 32,
+                ..TrainConfig::default()
+            },
+        )
+        .unwrap();
         let mut rng = SplitMix64::new(4);
         for _ in 0..20 {
             t.sample(&fwd, &mut rng).unwrap();
             for &i in t.batch_indices() {
                 let (bev, _) = fwd.entry(i);
-                assert!((1..=20).contains(&bev[0]), "state {} in a training batch", bev[0]);
+                assert!(
+                    (1..=20).contains(&bev[0]),
+                    "state {} in a training batch",
+                    bev[0]
+                );
             }
             t.step(&mut rnd, &fwd, &mut rng).unwrap();
         }
@@ -299,7 +349,9 @@ mod tests {
         let (mut rnd, mut t, mut buf) = setup(1, 4);
         // 40 states inserted at 0.125 -> 5 updates owed
         assert_eq!(t.updates_due(&buf), 5);
-        let ran = t.train_due(&mut rnd, &buf, &mut SplitMix64::new(2)).unwrap();
+        let ran = t
+            .train_due(&mut rnd, &buf, &mut SplitMix64::new(2))
+            .unwrap();
         assert_eq!(ran, 5);
         assert_eq!(t.updates_due(&buf), 0);
         let s = vec![0u8; rnd.bev_len()];
@@ -312,14 +364,27 @@ mod tests {
     #[test]
     fn empty_buffer_and_wrong_channels_are_errors() {
         let (mut rnd, mut t, _) = setup(1, 4);
-        let other = Rnd::new(RndConfig { threads: 1, ..RndConfig::default() }, 1).unwrap();
+        let other = Rnd::new(
+            RndConfig {
+                threads: 1,
+                ..RndConfig::default()
+            },
+            1,
+        )
+        .unwrap();
         let empty = ForwardBuffer::new(&rnd, 4).unwrap();
         let wrong = ForwardBuffer::new(&other, 4).unwrap();
         let mut rng = SplitMix64::new(0);
-        assert!(matches!(t.step(&mut rnd, &empty, &mut rng), Err(Error::EmptyForwardBuffer)));
+        assert!(matches!(
+            t.step(&mut rnd, &empty, &mut rng),
+            Err(Error::EmptyForwardBuffer)
+        ));
         assert!(matches!(
             t.step(&mut rnd, &wrong, &mut rng),
-            Err(Error::ChannelMismatch { buffer: 1, network: 2 })
+            Err(Error::ChannelMismatch {
+                buffer: 1,
+                network: 2
+            })
         ));
     }
 }

@@ -2,9 +2,12 @@
 //! unseen states, blobs and checkpoints round-trip bit for bit and refuse bad input, reset
 //! buffers and the curriculum behave as documented.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests fail loudly by design
+
 use novelty::{
-    BLOB_HEADER_LEN, BlobError, Error, ForwardBuffer, Informative, InitialStateSampler, InitialStateSet,
-    Novelty, ResetBuffers, Rng64, Rnd, RndConfig, SplitMix64, TrainConfig, Trainer, Uniform, Units,
+    BLOB_HEADER_LEN, BlobError, Error, ForwardBuffer, Informative, InitialStateSampler,
+    InitialStateSet, Novelty, ResetBuffers, Rnd, RndConfig, Rng64, SplitMix64, TrainConfig,
+    Trainer, Uniform, Units,
 };
 
 const SIDE: usize = 84;
@@ -18,7 +21,9 @@ fn crossing(channels: usize, rng: &mut SplitMix64) -> Vec<u8> {
     for y in 0..SIDE {
         for x in 0..SIDE {
             let road = y.abs_diff(cy) < 8 || x.abs_diff(cx) < 8;
-            let car = cars.iter().any(|&(a, b)| (a..a + 6).contains(&y) && (b..b + 4).contains(&x));
+            let car = cars
+                .iter()
+                .any(|&(a, b)| (a..a + 6).contains(&y) && (b..b + 4).contains(&x));
             let ego = (40..46).contains(&y) && (40..44).contains(&x);
             paint(&mut s, channels, y, x, [road, false, car, ego]);
         }
@@ -35,9 +40,17 @@ fn ring(channels: usize, rng: &mut SplitMix64) -> Vec<u8> {
         for x in 0..SIDE {
             let r = ((y as f32 - cy).powi(2) + (x as f32 - cx).powi(2)).sqrt();
             let road = (14.0..30.0).contains(&r);
-            let car = cars.iter().any(|&(a, b)| (a..a + 6).contains(&y) && (b..b + 4).contains(&x));
+            let car = cars
+                .iter()
+                .any(|&(a, b)| (a..a + 6).contains(&y) && (b..b + 4).contains(&x));
             let ego = (40..46).contains(&y) && (40..44).contains(&x);
-            paint(&mut s, channels, y, x, [road, (21.0..23.0).contains(&r), car, ego]);
+            paint(
+                &mut s,
+                channels,
+                y,
+                x,
+                [road, (21.0..23.0).contains(&r), car, ego],
+            );
         }
     }
     s
@@ -46,25 +59,39 @@ fn ring(channels: usize, rng: &mut SplitMix64) -> Vec<u8> {
 fn paint(s: &mut [u8], channels: usize, y: usize, x: usize, v: [bool; 4]) {
     let px = &mut s[(y * SIDE + x) * channels..][..channels];
     for (c, p) in px.iter_mut().enumerate() {
-        let on = if channels == 1 { v[0] || v[2] || v[3] } else { v[c % 4] };
+        let on = if channels == 1 {
+            v[0] || v[2] || v[3]
+        } else {
+            v[c % 4]
+        };
         *p = if on { 255 } else { 0 };
     }
 }
 
 fn mean_novelty(rnd: &Rnd, states: &[Vec<u8>]) -> f32 {
-    let sum: f32 = states.iter().map(|s| rnd.novelty(s).map(|n| n.raw).unwrap_or(f32::NAN)).sum();
+    let sum: f32 = states
+        .iter()
+        .map(|s| rnd.novelty(s).map(|n| n.raw).unwrap_or(f32::NAN))
+        .sum();
     sum / states.len() as f32
 }
 
 fn small_rnd(threads: usize, channels: usize, seed: u64) -> Rnd {
-    let cfg = RndConfig { threads, max_batch: 32, seed, ..RndConfig::default() };
+    let cfg = RndConfig {
+        threads,
+        seed,
+        ..RndConfig::default()
+    };
     Rnd::new(cfg, channels).unwrap()
 }
 
 /// Trains on `train` states; returns the network (and how often it updated).
 fn trained(channels: usize, train: &[Vec<u8>], updates: usize) -> Rnd {
     let mut rnd = small_rnd(2, channels, 1);
-    let cfg = TrainConfig { batch_size: 32, ..TrainConfig::default() };
+    let cfg = TrainConfig {
+        batch_size: 32,
+        ..TrainConfig::default()
+    };
     let mut trainer = Trainer::new(&rnd, cfg).unwrap();
     let mut buf = ForwardBuffer::new(&rnd, train.len()).unwrap();
     for s in train {
@@ -94,13 +121,21 @@ fn trained_states_are_much_less_novel_than_unseen_ones() {
         let seen = mean_novelty(&rnd, &train);
         let similar = mean_novelty(&rnd, &same_family);
         let unseen = mean_novelty(&rnd, &other_family);
-        eprintln!("C={channels}: before {before:.3}, trained {seen:.3}, same family {similar:.3}, other {unseen:.3}");
-        assert!(seen < 0.5 * before, "training did not reduce novelty: {before} -> {seen}");
+        eprintln!(
+            "C={channels}: before {before:.3}, trained {seen:.3}, same family {similar:.3}, other {unseen:.3}"
+        );
+        assert!(
+            seen < 0.5 * before,
+            "training did not reduce novelty: {before} -> {seen}"
+        );
         assert!(unseen > 2.0 * seen, "unseen {unseen} vs trained {seen}");
         assert!(unseen > similar, "unseen {unseen} vs same family {similar}");
         // calibrated units: trained states sit near 1 by construction
         let cal = rnd.calibrate(seen).calibrated;
-        assert!((0.5..1.5).contains(&cal), "calibrated novelty of training states {cal}");
+        assert!(
+            (0.5..1.5).contains(&cal),
+            "calibrated novelty of training states {cal}"
+        );
     }
 }
 
@@ -115,7 +150,10 @@ fn export_import_gives_bit_identical_novelty() {
     let mut other = small_rnd(1, 4, 999); // different seed, different thread count
     other.import(&blob).unwrap();
     assert_eq!(other.version(), rnd.version());
-    let probe: Vec<Vec<u8>> = (0..5).map(|_| ring(4, &mut rng)).chain(train.iter().take(5).cloned()).collect();
+    let probe: Vec<Vec<u8>> = (0..5)
+        .map(|_| ring(4, &mut rng))
+        .chain(train.iter().take(5).cloned())
+        .collect();
     for s in &probe {
         let (a, b) = (rnd.novelty(s).unwrap(), other.novelty(s).unwrap());
         assert_eq!(a.raw.to_bits(), b.raw.to_bits());
@@ -134,20 +172,35 @@ fn bad_blobs_are_refused_with_typed_errors() {
     let mut target = small_rnd(1, 1, 4);
     let before = target.novelty(&vec![255u8; target.bev_len()]).unwrap();
 
-    assert!(matches!(target.import(&blob[..10]), Err(BlobError::TooShort { got: 10, .. })));
+    assert!(matches!(
+        target.import(&blob[..10]),
+        Err(BlobError::TooShort { got: 10, .. })
+    ));
     let mut bad = blob.clone();
     bad[0] = b'X';
     assert!(matches!(target.import(&bad), Err(BlobError::Magic { .. })));
     let mut bad = blob.clone();
     bad[4] = 9;
-    assert_eq!(target.import(&bad), Err(BlobError::FormatVersion { expected: 1, found: 9 }));
+    assert_eq!(
+        target.import(&bad),
+        Err(BlobError::FormatVersion {
+            expected: 1,
+            found: 9
+        })
+    );
     let mut bad = blob.clone();
     bad.push(0);
     assert_eq!(
         target.import(&bad),
-        Err(BlobError::Length { expected: blob.len(), found: blob.len() + 1 })
+        Err(BlobError::Length {
+            expected: blob.len(),
+            found: blob.len() + 1
+        })
     );
-    assert!(matches!(target.import(&blob[..blob.len() - 4]), Err(BlobError::Length { .. })));
+    assert!(matches!(
+        target.import(&blob[..blob.len() - 4]),
+        Err(BlobError::Length { .. })
+    ));
     let mut bad = blob.clone();
     bad[BLOB_HEADER_LEN..BLOB_HEADER_LEN + 4].copy_from_slice(&f32::NAN.to_le_bytes());
     assert_eq!(target.import(&bad), Err(BlobError::NonFinite { index: 0 }));
@@ -161,7 +214,11 @@ fn bad_blobs_are_refused_with_typed_errors() {
             assert_eq!(expected, target.layout().hash());
             assert_eq!(found, four.layout().hash());
             let msg = e.to_string();
-            assert!(msg.contains(&format!("{expected:#018x}")) && msg.contains(&format!("{found:#018x}")), "{msg}");
+            assert!(
+                msg.contains(&format!("{expected:#018x}"))
+                    && msg.contains(&format!("{found:#018x}")),
+                "{msg}"
+            );
         }
         other => panic!("expected a layout hash mismatch, got {other:?}"),
     }
@@ -169,7 +226,13 @@ fn bad_blobs_are_refused_with_typed_errors() {
     let after = target.novelty(&vec![255u8; target.bev_len()]).unwrap();
     assert_eq!(before, after);
     // stale versions are refused by import_newer
-    assert_eq!(target.import_newer(&blob), Err(BlobError::Stale { current: 0, found: 0 }));
+    assert_eq!(
+        target.import_newer(&blob),
+        Err(BlobError::Stale {
+            current: 0,
+            found: 0
+        })
+    );
 }
 
 #[test]
@@ -180,7 +243,14 @@ fn checkpoint_round_trip_restores_networks_normaliser_and_adam() {
     let mut rng = SplitMix64::new(12);
     let states: Vec<Vec<u8>> = (0..24).map(|_| crossing(1, &mut rng)).collect();
     let mut rnd = small_rnd(1, 1, 2);
-    let mut trainer = Trainer::new(&rnd, TrainConfig { batch_size: 8, ..TrainConfig::default() }).unwrap();
+    let mut trainer = Trainer::new(
+        &rnd,
+        TrainConfig {
+            batch_size: 8,
+            ..TrainConfig::default()
+        },
+    )
+    .unwrap();
     let mut buf = ForwardBuffer::new(&rnd, 24).unwrap();
     for s in &states {
         buf.push(&mut rnd, s).unwrap();
@@ -191,7 +261,14 @@ fn checkpoint_round_trip_restores_networks_normaliser_and_adam() {
     rnd.save(&path, Some(&trainer)).unwrap();
 
     let mut back = small_rnd(1, 1, 77);
-    let mut back_trainer = Trainer::new(&back, TrainConfig { batch_size: 8, ..TrainConfig::default() }).unwrap();
+    let mut back_trainer = Trainer::new(
+        &back,
+        TrainConfig {
+            batch_size: 8,
+            ..TrainConfig::default()
+        },
+    )
+    .unwrap();
     back.load(&path, Some(&mut back_trainer)).unwrap();
     assert_eq!(back.version(), 3);
     assert_eq!(back_trainer.updates(), 3);
@@ -203,12 +280,23 @@ fn checkpoint_round_trip_restores_networks_normaliser_and_adam() {
     let a = trainer.step(&mut rnd, &buf, &mut r1).unwrap();
     let b = back_trainer.step(&mut back, &buf, &mut r2).unwrap();
     assert_eq!(a, b);
-    assert_eq!(rnd.novelty(&states[0]).unwrap(), back.novelty(&states[0]).unwrap());
+    assert_eq!(
+        rnd.novelty(&states[0]).unwrap(),
+        back.novelty(&states[0]).unwrap()
+    );
 
     // wrong layout and missing files are errors
     let mut four = small_rnd(1, 4, 2);
-    assert!(matches!(four.load(&path, None), Err(Error::Checkpoint(novelty::CheckpointError::LayoutHash { .. }))));
-    assert!(matches!(back.load(dir.join("missing.safetensors"), None), Err(Error::Checkpoint(_))));
+    assert!(matches!(
+        four.load(&path, None),
+        Err(Error::Checkpoint(
+            novelty::CheckpointError::LayoutHash { .. }
+        ))
+    ));
+    assert!(matches!(
+        back.load(dir.join("missing.safetensors"), None),
+        Err(Error::Checkpoint(_))
+    ));
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -216,12 +304,25 @@ fn checkpoint_round_trip_restores_networks_normaliser_and_adam() {
 fn wrong_bev_sizes_are_errors_not_panics() {
     let mut rnd = small_rnd(2, 4, 1);
     let short = vec![0u8; 100];
-    assert!(matches!(rnd.novelty(&short), Err(Error::BevSize { expected: 28224, got: 100, channels: 4 })));
+    assert!(matches!(
+        rnd.novelty(&short),
+        Err(Error::BevSize {
+            expected: 28224,
+            got: 100,
+            channels: 4
+        })
+    ));
     let mut out = [Novelty::default(); 2];
-    assert!(matches!(rnd.novelty_batch(&short, &mut out), Err(Error::BevSize { .. })));
+    assert!(matches!(
+        rnd.novelty_batch(&short, &mut out),
+        Err(Error::BevSize { .. })
+    ));
     let mut feats = vec![0.0; 256];
     assert!(rnd.target_features(&short, &mut feats).is_err());
-    assert!(matches!(rnd.target_features(&vec![0; rnd.bev_len()], &mut feats[..10]), Err(Error::OutputSize { .. })));
+    assert!(matches!(
+        rnd.target_features(&vec![0; rnd.bev_len()], &mut feats[..10]),
+        Err(Error::OutputSize { .. })
+    ));
     let mut fwd = ForwardBuffer::new(&rnd, 4).unwrap();
     assert!(fwd.push(&mut rnd, &short).is_err());
     assert!(fwd.push_batch(&mut rnd, &short).is_err());
@@ -231,8 +332,14 @@ fn wrong_bev_sizes_are_errors_not_panics() {
         resets.push(&rnd, 5, &vec![0; rnd.bev_len()]),
         Err(Error::InitialState { index: 5, count: 2 })
     ));
-    assert!(matches!(Rnd::new(RndConfig::default(), 0), Err(Error::Channels(0))));
-    assert!(matches!(ResetBuffers::new(&rnd, 0, 4), Err(Error::NoInitialStates)));
+    assert!(matches!(
+        Rnd::new(RndConfig::default(), 0),
+        Err(Error::Channels(0))
+    ));
+    assert!(matches!(
+        ResetBuffers::new(&rnd, 0, 4),
+        Err(Error::NoInitialStates)
+    ));
 }
 
 #[test]
@@ -245,7 +352,10 @@ fn batched_paths_agree_with_single_state_paths() {
     train.novelty_batch(&flat, &mut out).unwrap();
     for (s, b) in states.iter().zip(&out) {
         let a = train.novelty(s).unwrap();
-        assert!((a.raw - b.raw).abs() <= 1e-5 * a.raw.max(1e-3), "{a:?} vs {b:?}");
+        assert!(
+            (a.raw - b.raw).abs() <= 1e-5 * a.raw.max(1e-3),
+            "{a:?} vs {b:?}"
+        );
     }
     // push_batch = repeated push (ring wrap-around included)
     let mut r1 = small_rnd(2, 4, 5);
@@ -280,7 +390,9 @@ fn informativeness_and_band_selection_on_constructed_buffers() {
         resets.push(&rnd, 0, s).unwrap(); // familiar
         let other = ring(1, &mut rng);
         resets.push(&rnd, 1, &other).unwrap(); // unseen
-        resets.push(&rnd, 2, if k % 2 == 0 { s } else { &other }).unwrap(); // half and half
+        resets
+            .push(&rnd, 2, if k % 2 == 0 { s } else { &other })
+            .unwrap(); // half and half
     }
     assert_eq!(resets.len(0).unwrap(), 20);
     let e: Vec<Option<Novelty>> = resets.refresh(&rnd).unwrap().to_vec();
@@ -289,27 +401,54 @@ fn informativeness_and_band_selection_on_constructed_buffers() {
     // e_i equals the mean of single-state novelties
     for (i, ei) in e.iter().enumerate() {
         let states = resets.states(i).unwrap();
-        let mean: f32 = states.chunks_exact(rnd.bev_len()).map(|s| rnd.novelty(s).unwrap().raw).sum::<f32>() / 20.0;
-        assert!((ei.raw - mean).abs() <= 1e-4 * mean, "e_{i} {} vs {mean}", ei.raw);
+        let mean: f32 = states
+            .chunks_exact(rnd.bev_len())
+            .map(|s| rnd.novelty(s).unwrap().raw)
+            .sum::<f32>()
+            / 20.0;
+        assert!(
+            (ei.raw - mean).abs() <= 1e-4 * mean,
+            "e_{i} {} vs {mean}",
+            ei.raw
+        );
     }
-    assert!(e[0].calibrated < e[2].calibrated && e[2].calibrated < e[1].calibrated, "{e:?}");
+    assert!(
+        e[0].calibrated < e[2].calibrated && e[2].calibrated < e[1].calibrated,
+        "{e:?}"
+    );
     let mut set = InitialStateSet::new();
     let all = resets.informativeness();
     // a band around buffer 2's e_i: buffer 2, plus the empty buffer 3
     let c = e[2].calibrated;
-    let band = Informative { lambda1: 0.99 * c, lambda2: 1.01 * c, units: Units::Calibrated };
+    let band = Informative {
+        lambda1: 0.99 * c,
+        lambda2: 1.01 * c,
+        units: Units::Calibrated,
+    };
     band.select(all, &mut set).unwrap();
     assert_eq!(set.members(), &[2, 3]);
     // the band in raw units
-    let band = Informative { lambda1: 0.0, lambda2: 1.01 * e[0].raw, units: Units::Raw };
+    let band = Informative {
+        lambda1: 0.0,
+        lambda2: 1.01 * e[0].raw,
+        units: Units::Raw,
+    };
     band.select(all, &mut set).unwrap();
     assert_eq!(set.members(), &[0, 3]);
     // without the empty buffer, a band above every e_i falls back to the nearest (buffer 1)
     let full = &all[..3];
-    let above = Informative { lambda1: 10.0 * e[1].calibrated, lambda2: 20.0 * e[1].calibrated, units: Units::Calibrated };
+    let above = Informative {
+        lambda1: 10.0 * e[1].calibrated,
+        lambda2: 20.0 * e[1].calibrated,
+        units: Units::Calibrated,
+    };
     above.select(full, &mut set).unwrap();
     assert_eq!(set.members(), &[1]);
-    let below = Informative { lambda1: -2.0, lambda2: -1.0, units: Units::Calibrated };
+    let below = Informative {
+        lambda1: -2.0,
+        lambda2: -1.0,
+        units: Units::Calibrated,
+    };
     below.select(full, &mut set).unwrap();
     assert_eq!(set.members(), &[0]);
     // the uniform sampler ignores e_i
@@ -343,7 +482,12 @@ fn reset_buffers_are_rings_of_fixed_capacity() {
     }
     assert_eq!(resets.len(1).unwrap(), 3);
     assert_eq!(resets.len(0).unwrap(), 0);
-    let firsts: Vec<u8> = resets.states(1).unwrap().chunks_exact(rnd.bev_len()).map(|s| s[0]).collect();
+    let firsts: Vec<u8> = resets
+        .states(1)
+        .unwrap()
+        .chunks_exact(rnd.bev_len())
+        .map(|s| s[0])
+        .collect();
     assert_eq!(firsts, vec![3, 4, 2]); // slots 0,1 overwritten by states 3,4
     resets.clear(1).unwrap();
     assert_eq!(resets.len(1).unwrap(), 0);
@@ -366,6 +510,8 @@ fn uncalibrated_network_never_aborts_and_keeps_every_initial_state() {
     let mut set = InitialStateSet::new();
     Informative::default().select(e, &mut set).unwrap();
     assert_eq!(set.members(), &[0, 1, 2]);
-    let pick = Informative::default().next_initial_state(e, &mut set, &mut || rng.next_u64()).unwrap();
+    let pick = Informative::default()
+        .next_initial_state(e, &mut set, &mut || rng.next_u64())
+        .unwrap();
     assert!(pick < 3);
 }

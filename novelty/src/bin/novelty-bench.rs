@@ -21,6 +21,9 @@ struct Cli {
     /// Timed batch-256 inferences (median reported).
     #[arg(long, default_value_t = 15)]
     batch_reps: usize,
+    /// States per inference chunk and thread.
+    #[arg(long, default_value_t = novelty::RndConfig::default().infer_chunk)]
+    infer_chunk: usize,
 }
 
 fn main() -> std::process::ExitCode {
@@ -30,9 +33,12 @@ fn main() -> std::process::ExitCode {
         updates: cli.updates,
         infer_reps: cli.infer_reps,
         batch_reps: cli.batch_reps,
+        infer_chunk: cli.infer_chunk,
         ..Default::default()
     };
-    match novelty::bench::run(&opts).and_then(|r| novelty::bench::render(&r, opts.threads, cli.json)) {
+    match novelty::bench::run(&opts)
+        .and_then(|r| novelty::bench::render(&r, opts.threads, cli.json))
+    {
         Ok(text) => {
             println!("{text}");
             std::process::ExitCode::SUCCESS

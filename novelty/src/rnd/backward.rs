@@ -3,7 +3,9 @@
 //! transposes as strides. conv1's input gradient is never formed (nothing needs it).
 
 use super::im2col::conv3_patches_adjoint;
-use super::layout::{C1, C2, C3, FEATURES, FLAT, HIDDEN, Layout, P1, P2, P3, PATCH2, PATCH3, Params};
+use super::layout::{
+    C1, C2, C3, FEATURES, FLAT, HIDDEN, Layout, P1, P2, P3, PATCH2, PATCH3, Params,
+};
 use super::workspace::{Backward, Workspace};
 use crate::matmul::{Mat, Threads, matmul};
 
@@ -13,7 +15,13 @@ use crate::matmul::{Mat, Threads, matmul};
 ///
 /// Returns the shard's sum of squared errors (for the loss report). Does nothing and returns
 /// 0 when the workspace was built without backward buffers.
-pub(crate) fn backward(layout: &Layout, p: Params<'_>, ws: &mut Workspace, n: usize, total: usize) -> f64 {
+pub(crate) fn backward(
+    layout: &Layout,
+    p: Params<'_>,
+    ws: &mut Workspace,
+    n: usize,
+    total: usize,
+) -> f64 {
     let Workspace {
         p1,
         a1,
@@ -51,35 +59,89 @@ pub(crate) fn backward(layout: &Layout, p: Params<'_>, ws: &mut Workspace, n: us
     }
 
     // fc2: ŷ = a4 · W5 + b5
-    matmul(g.w5, Mat::new(a4, n, HIDDEN).t(), Mat::new(g5, n, FEATURES), false, Threads::One);
+    matmul(
+        g.w5,
+        Mat::new(a4, n, HIDDEN).t(),
+        Mat::new(g5, n, FEATURES),
+        false,
+        Threads::One,
+    );
     col_sum(&g5[..n * FEATURES], g.b5);
-    matmul(ga4, Mat::new(g5, n, FEATURES), Mat::new(p.w5, HIDDEN, FEATURES).t(), false, Threads::One);
+    matmul(
+        ga4,
+        Mat::new(g5, n, FEATURES),
+        Mat::new(p.w5, HIDDEN, FEATURES).t(),
+        false,
+        Threads::One,
+    );
     relu_mask(&mut ga4[..n * HIDDEN], &a4[..n * HIDDEN]);
 
     // fc1: a4 = relu(a3 · W4 + b4)
-    matmul(g.w4, Mat::new(a3, n, FLAT).t(), Mat::new(ga4, n, HIDDEN), false, Threads::One);
+    matmul(
+        g.w4,
+        Mat::new(a3, n, FLAT).t(),
+        Mat::new(ga4, n, HIDDEN),
+        false,
+        Threads::One,
+    );
     col_sum(&ga4[..n * HIDDEN], g.b4);
-    matmul(ga3, Mat::new(ga4, n, HIDDEN), Mat::new(p.w4, FLAT, HIDDEN).t(), false, Threads::One);
+    matmul(
+        ga3,
+        Mat::new(ga4, n, HIDDEN),
+        Mat::new(p.w4, FLAT, HIDDEN).t(),
+        false,
+        Threads::One,
+    );
     relu_mask(&mut ga3[..n * FLAT], &a3[..n * FLAT]);
 
     // conv3: a3 = relu(P3 · W3 + b3), P3 = patches of a2
     let rows3 = n * P3;
-    matmul(g.w3, Mat::new(p3, rows3, PATCH3).t(), Mat::new(ga3, rows3, C3), false, Threads::One);
+    matmul(
+        g.w3,
+        Mat::new(p3, rows3, PATCH3).t(),
+        Mat::new(ga3, rows3, C3),
+        false,
+        Threads::One,
+    );
     col_sum(&ga3[..rows3 * C3], g.b3);
-    matmul(gp3, Mat::new(ga3, rows3, C3), Mat::new(p.w3, PATCH3, C3).t(), false, Threads::One);
+    matmul(
+        gp3,
+        Mat::new(ga3, rows3, C3),
+        Mat::new(p.w3, PATCH3, C3).t(),
+        false,
+        Threads::One,
+    );
     conv3_patches_adjoint(gp3, n, ga2);
     relu_mask(&mut ga2[..n * P2 * C2], &a2[..n * P2 * C2]);
 
     // conv2: a2 = relu(a1' · W2 + b2), a1' = a1 viewed as (n·25 × 512)
     let rows2 = n * P2;
-    matmul(g.w2, Mat::new(a1, rows2, PATCH2).t(), Mat::new(ga2, rows2, C2), false, Threads::One);
+    matmul(
+        g.w2,
+        Mat::new(a1, rows2, PATCH2).t(),
+        Mat::new(ga2, rows2, C2),
+        false,
+        Threads::One,
+    );
     col_sum(&ga2[..rows2 * C2], g.b2);
-    matmul(ga1, Mat::new(ga2, rows2, C2), Mat::new(p.w2, PATCH2, C2).t(), false, Threads::One);
+    matmul(
+        ga1,
+        Mat::new(ga2, rows2, C2),
+        Mat::new(p.w2, PATCH2, C2).t(),
+        false,
+        Threads::One,
+    );
     relu_mask(&mut ga1[..n * P1 * C1], &a1[..n * P1 * C1]);
 
     // conv1: a1 = relu(P1 · W1 + b1); only the weight gradient (k = n·400, the long thin one)
     let rows1 = n * P1;
-    matmul(g.w1, Mat::new(p1, rows1, patch1).t(), Mat::new(ga1, rows1, C1), false, Threads::One);
+    matmul(
+        g.w1,
+        Mat::new(p1, rows1, patch1).t(),
+        Mat::new(ga1, rows1, C1),
+        false,
+        Threads::One,
+    );
     col_sum(&ga1[..rows1 * C1], g.b1);
     sse
 }

@@ -3,7 +3,9 @@
 //! bias(+ReLU) pass.
 
 use super::im2col::{conv1_patches, conv3_patches};
-use super::layout::{C1, C2, C3, FEATURES, FLAT, HIDDEN, Layout, P1, P2, P3, PATCH2, PATCH3, Params};
+use super::layout::{
+    C1, C2, C3, FEATURES, FLAT, HIDDEN, Layout, P1, P2, P3, PATCH2, PATCH3, Params,
+};
 use super::workspace::Workspace;
 use crate::matmul::{Mat, Threads, matmul};
 
@@ -18,10 +20,27 @@ pub(crate) enum Net {
 
 /// Runs one network over the first `n` normalised states in `ws.xn`.
 pub(crate) fn forward(layout: &Layout, p: Params<'_>, ws: &mut Workspace, n: usize, net: Net) {
+    patches(layout, ws, n);
+    forward_from_patches(layout, p, ws, n, net);
+}
+
+/// conv1 patches of the first `n` normalised states (shared by target and predictor).
+pub(crate) fn patches(layout: &Layout, ws: &mut Workspace, n: usize) {
+    debug_assert!(n <= ws.cap);
+    conv1_patches(&ws.xn, layout.channels(), n, &mut ws.p1);
+}
+
+/// [`forward`] after [`patches`] already filled `ws.p1`.
+pub(crate) fn forward_from_patches(
+    layout: &Layout,
+    p: Params<'_>,
+    ws: &mut Workspace,
+    n: usize,
+    net: Net,
+) {
     debug_assert!(n <= ws.cap);
     let patch1 = layout.patch1();
     let Workspace {
-        xn,
         p1,
         a1,
         a2,
@@ -32,28 +51,57 @@ pub(crate) fn forward(layout: &Layout, p: Params<'_>, ws: &mut Workspace, n: usi
         yt,
         ..
     } = ws;
-    conv1_patches(xn, layout.channels(), n, p1);
     let rows1 = n * P1;
-    matmul(a1, Mat::new(p1, rows1, patch1), Mat::new(p.w1, patch1, C1), false, Threads::One);
+    matmul(
+        a1,
+        Mat::new(p1, rows1, patch1),
+        Mat::new(p.w1, patch1, C1),
+        false,
+        Threads::One,
+    );
     bias_relu(&mut a1[..rows1 * C1], p.b1);
 
     let rows2 = n * P2;
-    matmul(a2, Mat::new(a1, rows2, PATCH2), Mat::new(p.w2, PATCH2, C2), false, Threads::One);
+    matmul(
+        a2,
+        Mat::new(a1, rows2, PATCH2),
+        Mat::new(p.w2, PATCH2, C2),
+        false,
+        Threads::One,
+    );
     bias_relu(&mut a2[..rows2 * C2], p.b2);
 
     conv3_patches(a2, n, p3);
     let rows3 = n * P3;
-    matmul(a3, Mat::new(p3, rows3, PATCH3), Mat::new(p.w3, PATCH3, C3), false, Threads::One);
+    matmul(
+        a3,
+        Mat::new(p3, rows3, PATCH3),
+        Mat::new(p.w3, PATCH3, C3),
+        false,
+        Threads::One,
+    );
     bias_relu(&mut a3[..rows3 * C3], p.b3);
 
-    matmul(a4, Mat::new(a3, n, FLAT), Mat::new(p.w4, FLAT, HIDDEN), false, Threads::One);
+    matmul(
+        a4,
+        Mat::new(a3, n, FLAT),
+        Mat::new(p.w4, FLAT, HIDDEN),
+        false,
+        Threads::One,
+    );
     bias_relu(&mut a4[..n * HIDDEN], p.b4);
 
     let out = match net {
         Net::Target => yt,
         Net::Predictor => y,
     };
-    matmul(out, Mat::new(a4, n, HIDDEN), Mat::new(p.w5, HIDDEN, FEATURES), false, Threads::One);
+    matmul(
+        out,
+        Mat::new(a4, n, HIDDEN),
+        Mat::new(p.w5, HIDDEN, FEATURES),
+        false,
+        Threads::One,
+    );
     bias(&mut out[..n * FEATURES], p.b5);
 }
 

@@ -11,7 +11,11 @@ use super::workspace::Workspace;
 use crate::rng::{Rng64, SplitMix64};
 
 fn rel_err(ours: &[f32], theirs: &[f32]) -> f64 {
-    let num: f64 = ours.iter().zip(theirs).map(|(a, b)| f64::from(a - b).powi(2)).sum();
+    let num: f64 = ours
+        .iter()
+        .zip(theirs)
+        .map(|(a, b)| f64::from(a - b).powi(2))
+        .sum();
     let den: f64 = theirs.iter().map(|b| f64::from(*b).powi(2)).sum();
     (num / den.max(1e-300)).sqrt()
 }
@@ -21,8 +25,12 @@ fn check(channels: usize, n: usize, seed: u64) {
     let mut rng = SplitMix64::new(seed);
     let params = layout.init(&mut rng);
     let mut ws = Workspace::new(&layout, n, true);
-    let xn: Vec<f32> = (0..n * layout.bev_len()).map(|_| rng.next_f32() * 4.0 - 2.0).collect();
-    let yt: Vec<f32> = (0..n * FEATURES).map(|_| rng.next_f32() * 0.2 - 0.1).collect();
+    let xn: Vec<f32> = (0..n * layout.bev_len())
+        .map(|_| rng.next_f32() * 4.0 - 2.0)
+        .collect();
+    let yt: Vec<f32> = (0..n * FEATURES)
+        .map(|_| rng.next_f32() * 0.2 - 0.1)
+        .collect();
     ws.xn.copy_from_slice(&xn);
     ws.yt.copy_from_slice(&yt);
     forward(&layout, layout.split(&params), &mut ws, n, Net::Predictor);
@@ -41,7 +49,12 @@ fn check(channels: usize, n: usize, seed: u64) {
     }
     let v = |i: usize| vars[i].as_tensor();
     let conv_w = |i: usize, k: usize, cin: usize, cout: usize| {
-        v(i).reshape((k, k, cin, cout)).unwrap().permute((3, 2, 0, 1)).unwrap().contiguous().unwrap()
+        v(i).reshape((k, k, cin, cout))
+            .unwrap()
+            .permute((3, 2, 0, 1))
+            .unwrap()
+            .contiguous()
+            .unwrap()
     };
     let bias4 = |i: usize, c: usize| v(i).reshape((1, c, 1, 1)).unwrap();
     let x = Tensor::from_slice(&xn, (n, 84, 84, channels), &dev)
@@ -56,8 +69,20 @@ fn check(channels: usize, n: usize, seed: u64) {
     let h2 = h2.broadcast_add(&bias4(3, C2)).unwrap().relu().unwrap();
     let h3 = h2.conv2d(&conv_w(4, K3, C2, C3), 0, 1, 1, 1).unwrap();
     let h3 = h3.broadcast_add(&bias4(5, C3)).unwrap().relu().unwrap();
-    let flat = h3.permute((0, 2, 3, 1)).unwrap().contiguous().unwrap().reshape((n, FLAT)).unwrap();
-    let h4 = flat.matmul(v(6)).unwrap().broadcast_add(v(7)).unwrap().relu().unwrap();
+    let flat = h3
+        .permute((0, 2, 3, 1))
+        .unwrap()
+        .contiguous()
+        .unwrap()
+        .reshape((n, FLAT))
+        .unwrap();
+    let h4 = flat
+        .matmul(v(6))
+        .unwrap()
+        .broadcast_add(v(7))
+        .unwrap()
+        .relu()
+        .unwrap();
     let y = h4.matmul(v(8)).unwrap().broadcast_add(v(9)).unwrap();
     let t = Tensor::from_slice(&yt, (n, FEATURES), &dev).unwrap();
     let loss = y.sub(&t).unwrap().sqr().unwrap().mean_all().unwrap();
@@ -70,9 +95,18 @@ fn check(channels: usize, n: usize, seed: u64) {
     let mut at = 0;
     for (i, (name, rows, cols, _)) in layout.tensors().into_iter().enumerate() {
         let g = grads.get(vars[i].as_tensor()).unwrap();
-        let g = g.to_dtype(DType::F32).unwrap().flatten_all().unwrap().to_vec1::<f32>().unwrap();
+        let g = g
+            .to_dtype(DType::F32)
+            .unwrap()
+            .flatten_all()
+            .unwrap()
+            .to_vec1::<f32>()
+            .unwrap();
         let e = rel_err(&ours_g[at..at + rows * cols], &g);
-        assert!(e < 1e-4, "C={channels}: gradient of {name} has relative error {e}");
+        assert!(
+            e < 1e-4,
+            "C={channels}: gradient of {name} has relative error {e}"
+        );
         at += rows * cols;
     }
 }

@@ -66,7 +66,10 @@ pub(crate) fn conv3_patches_adjoint(gp3: &[f32], n: usize, ga2: &mut [f32]) {
                 let src = &gp3[r * PATCH3..(r + 1) * PATCH3];
                 for kh in 0..K3 {
                     let d = (s * P2 + (oy + kh) * H2 + ox) * C2;
-                    for (g, v) in ga2[d..d + run].iter_mut().zip(&src[kh * run..(kh + 1) * run]) {
+                    for (g, v) in ga2[d..d + run]
+                        .iter_mut()
+                        .zip(&src[kh * run..(kh + 1) * run])
+                    {
                         *g += v;
                     }
                 }
@@ -83,15 +86,30 @@ mod tests {
     fn conv3_adjoint_is_the_transpose() {
         // <P x, g> == <x, P^T g> for random x, g
         let n = 2;
-        let x: Vec<f32> = (0..n * P2 * C2).map(|i| ((i * 7919) % 101) as f32 / 50.0 - 1.0).collect();
-        let g: Vec<f32> = (0..n * P3 * PATCH3).map(|i| ((i * 104_729) % 97) as f32 / 48.0 - 1.0).collect();
+        let x: Vec<f32> = (0..n * P2 * C2)
+            .map(|i| ((i * 7919) % 101) as f32 / 50.0 - 1.0)
+            .collect();
+        let g: Vec<f32> = (0..n * P3 * PATCH3)
+            .map(|i| ((i * 104_729) % 97) as f32 / 48.0 - 1.0)
+            .collect();
         let mut px = vec![0.0; n * P3 * PATCH3];
         conv3_patches(&x, n, &mut px);
         let mut ptg = vec![0.0; n * P2 * C2];
         conv3_patches_adjoint(&g, n, &mut ptg);
-        let lhs: f64 = px.iter().zip(&g).map(|(a, b)| f64::from(*a) * f64::from(*b)).sum();
-        let rhs: f64 = x.iter().zip(&ptg).map(|(a, b)| f64::from(*a) * f64::from(*b)).sum();
-        assert!((lhs - rhs).abs() < 1e-6 * lhs.abs().max(1.0), "{lhs} vs {rhs}");
+        let lhs: f64 = px
+            .iter()
+            .zip(&g)
+            .map(|(a, b)| f64::from(*a) * f64::from(*b))
+            .sum();
+        let rhs: f64 = x
+            .iter()
+            .zip(&ptg)
+            .map(|(a, b)| f64::from(*a) * f64::from(*b))
+            .sum();
+        assert!(
+            (lhs - rhs).abs() < 1e-6 * lhs.abs().max(1.0),
+            "{lhs} vs {rhs}"
+        );
     }
 
     #[test]

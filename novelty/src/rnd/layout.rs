@@ -246,7 +246,8 @@ mod tests {
         assert_eq!((H1 - K2) / K2 + 1, H2);
         assert_eq!(H2 - K3 + 1, H3);
         assert_eq!(FLAT, 288);
-        let expected = 64 * 32 + 32 + 512 * 64 + 64 + 576 * 32 + 32 + 288 * 512 + 512 + 512 * 256 + 256;
+        let expected =
+            64 * 32 + 32 + 512 * 64 + 64 + 576 * 32 + 32 + 288 * 512 + 512 + 512 * 256 + 256;
         assert_eq!(l.param_count(), expected);
         let l4 = Layout::new(4).unwrap();
         assert_eq!(l4.param_count(), expected + 3 * 64 * 32);

@@ -55,7 +55,7 @@ impl Rnd {
         let target = layout.init(&mut rng);
         let mut rng = SplitMix64::new(rng.next_u64() ^ 0xA5A5_A5A5_5A5A_5A5A);
         let predictor = layout.init(&mut rng);
-        let shard_cap = cfg.max_batch.div_ceil(cfg.threads);
+        let shard_cap = cfg.infer_chunk;
         let shards = (0..cfg.threads)
             .map(|_| Mutex::new(Workspace::new(&layout, shard_cap, false)))
             .collect();
@@ -130,9 +130,7 @@ impl Rnd {
         self.check_bev(bev)?;
         let mut ws = lock(&self.single);
         self.normaliser.normalise(bev, &mut ws.xn[..bev.len()]);
-        forward(&self.layout, self.layout.split(&self.target), &mut ws, 1, Net::Target);
-        forward(&self.layout, self.layout.split(&self.predictor), &mut ws, 1, Net::Predictor);
-        forward::novelty(&mut ws, 1);
+        self.both(&mut ws, 1);
         Ok(self.calibration.novelty(ws.err[0]))
     }
 
@@ -141,32 +139,64 @@ impl Rnd {
         Ok(self.novelty(bev)?.get(self.cfg.units) >= self.cfg.lambda0)
     }
 
-    /// Novelty of `out.len()` states stored back to back in `bevs`, split across the threads.
+    /// Novelty of `out.len()` states stored back to back in `bevs`, split evenly across the
+    /// threads, each thread working through its share in cache-sized chunks.
     pub fn novelty_batch(&self, bevs: &[u8], out: &mut [Novelty]) -> Result<()> {
         let n = self.check_batch(bevs, out.len())?;
         let len = self.bev_len();
-        self.run_sharded(n, |ws, start, count| {
-            load(&self.normaliser, &bevs[start * len..(start + count) * len], len, ws);
-            forward(&self.layout, self.layout.split(&self.target), ws, count, Net::Target);
-            forward(&self.layout, self.layout.split(&self.predictor), ws, count, Net::Predictor);
-            forward::novelty(ws, count);
-        }, |ws, start, count| {
-            for (o, &e) in out[start..start + count].iter_mut().zip(&ws.err[..count]) {
+        self.run_sharded(n, out, 1, |ws, start, count, out| {
+            load(
+                &self.normaliser,
+                &bevs[start * len..(start + count) * len],
+                len,
+                ws,
+            );
+            self.both(ws, count);
+            for (o, &e) in out.iter_mut().zip(&ws.err[..count]) {
                 *o = self.calibration.novelty(e);
             }
         });
         Ok(())
     }
 
+    /// Target and predictor over `n` loaded states sharing one patch matrix, then the error.
+    fn both(&self, ws: &mut Workspace, n: usize) {
+        forward::patches(&self.layout, ws, n);
+        forward::forward_from_patches(
+            &self.layout,
+            self.layout.split(&self.target),
+            ws,
+            n,
+            Net::Target,
+        );
+        forward::forward_from_patches(
+            &self.layout,
+            self.layout.split(&self.predictor),
+            ws,
+            n,
+            Net::Predictor,
+        );
+        forward::novelty(ws, n);
+    }
+
     /// Target features `f(s)` of one state into `out` (256 values), on the calling thread.
     pub fn target_features(&self, bev: &[u8], out: &mut [f32]) -> Result<()> {
         self.check_bev(bev)?;
         if out.len() != FEATURES {
-            return Err(Error::OutputSize { expected: FEATURES, got: out.len() });
+            return Err(Error::OutputSize {
+                expected: FEATURES,
+                got: out.len(),
+            });
         }
         let mut ws = lock(&self.single);
         self.normaliser.normalise(bev, &mut ws.xn[..bev.len()]);
-        forward(&self.layout, self.layout.split(&self.target), &mut ws, 1, Net::Target);
+        forward(
+            &self.layout,
+            self.layout.split(&self.target),
+            &mut ws,
+            1,
+            Net::Target,
+        );
         out.copy_from_slice(&ws.yt[..FEATURES]);
         Ok(())
     }
@@ -174,26 +204,51 @@ impl Rnd {
     /// Target features of states stored back to back in `bevs` into `out`
     /// (`256 × states`), split across the threads.
     pub fn target_features_batch(&self, bevs: &[u8], out: &mut [f32]) -> Result<()> {
-        if out.len() % FEATURES != 0 {
-            return Err(Error::OutputSize { expected: out.len() / FEATURES * FEATURES, got: out.len() });
+        if !out.len().is_multiple_of(FEATURES) {
+            return Err(Error::OutputSize {
+                expected: out.len() / FEATURES * FEATURES,
+                got: out.len(),
+            });
         }
         let n = self.check_batch(bevs, out.len() / FEATURES)?;
         let len = self.bev_len();
-        self.run_sharded(n, |ws, start, count| {
-            load(&self.normaliser, &bevs[start * len..(start + count) * len], len, ws);
-            forward(&self.layout, self.layout.split(&self.target), ws, count, Net::Target);
-        }, |ws, start, count| {
-            out[start * FEATURES..(start + count) * FEATURES].copy_from_slice(&ws.yt[..count * FEATURES]);
+        self.run_sharded(n, out, FEATURES, |ws, start, count, out| {
+            load(
+                &self.normaliser,
+                &bevs[start * len..(start + count) * len],
+                len,
+                ws,
+            );
+            forward(
+                &self.layout,
+                self.layout.split(&self.target),
+                ws,
+                count,
+                Net::Target,
+            );
+            out.copy_from_slice(&ws.yt[..count * FEATURES]);
         });
         Ok(())
     }
 
     /// Raw novelty of `count` states stored back to back in `bevs` whose target features are
     /// already known (`targets`, `count × 256`): predictor forward only, into `ws.err`.
-    pub(crate) fn cached_errors(&self, ws: &mut Workspace, bevs: &[u8], targets: &[f32], count: usize) {
+    pub(crate) fn cached_errors(
+        &self,
+        ws: &mut Workspace,
+        bevs: &[u8],
+        targets: &[f32],
+        count: usize,
+    ) {
         load(&self.normaliser, bevs, self.bev_len(), ws);
         ws.yt[..count * FEATURES].copy_from_slice(&targets[..count * FEATURES]);
-        forward(&self.layout, self.layout.split(&self.predictor), ws, count, Net::Predictor);
+        forward(
+            &self.layout,
+            self.layout.split(&self.predictor),
+            ws,
+            count,
+            Net::Predictor,
+        );
         forward::novelty(ws, count);
     }
 
@@ -228,36 +283,43 @@ impl Rnd {
         Ok(states)
     }
 
-    /// Runs `n` states in rounds of at most `threads × shard_cap`: `work(ws, start, count)` on
-    /// each shard in parallel, then `collect(ws, start, count)` on each shard in order.
-    fn run_sharded<W, C>(&self, n: usize, work: W, mut collect: C)
+    /// Splits `n` states evenly over the shards (one per thread); each shard works through its
+    /// share in chunks of its workspace capacity, calling `work(ws, start, count, out)` with
+    /// the `count × per_state` slice of `out` that belongs to states `start..start + count`.
+    fn run_sharded<T, W>(&self, n: usize, out: &mut [T], per_state: usize, work: W)
     where
-        W: Fn(&mut Workspace, usize, usize) + Sync,
-        C: FnMut(&Workspace, usize, usize),
+        T: Send,
+        W: Fn(&mut Workspace, usize, usize, &mut [T]) + Sync,
     {
-        let k = self.shards.len();
-        let cap = self.cfg.max_batch.div_ceil(k);
-        let mut start = 0;
-        while start < n {
-            let round = (n - start).min(cap * k);
-            let per = round.div_ceil(k);
-            let used = round.div_ceil(per);
-            let job = |s: usize| {
-                let from = start + s * per;
-                let count = per.min(start + round - from);
-                let mut ws = lock(&self.shards[s]);
-                work(&mut ws, from, count);
-            };
-            match (&self.pool, used) {
-                (Some(pool), u) if u > 1 => pool.install(|| (0..u).into_par_iter().for_each(job)),
-                _ => (0..used).for_each(job),
+        if n == 0 {
+            return;
+        }
+        let k = self.shards.len().min(n);
+        let per = n.div_ceil(k);
+        let job = |(s, out): (usize, &mut [T])| {
+            let mut ws = lock(&self.shards[s]);
+            let cap = ws.cap;
+            let count = out.len() / per_state;
+            let mut at = 0;
+            while at < count {
+                let c = (count - at).min(cap);
+                work(
+                    &mut ws,
+                    s * per + at,
+                    c,
+                    &mut out[at * per_state..(at + c) * per_state],
+                );
+                at += c;
             }
-            for s in 0..used {
-                let from = start + s * per;
-                let count = per.min(start + round - from);
-                collect(&lock(&self.shards[s]), from, count);
-            }
-            start += round;
+        };
+        let out = &mut out[..n * per_state];
+        match &self.pool {
+            Some(pool) if k > 1 => pool.install(|| {
+                out.par_chunks_mut(per * per_state)
+                    .enumerate()
+                    .for_each(job)
+            }),
+            _ => out.chunks_mut(per * per_state).enumerate().for_each(job),
         }
     }
 }
