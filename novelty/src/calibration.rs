@@ -1,15 +1,18 @@
-//! Calibrated novelty: raw RND error expressed in units of "the typical novelty of a state the
-//! predictor is trained on", so the paper's thresholds λ₀ = 1.4, λ₁ = 1.0, λ₂ = 1.7 keep a
-//! meaning that does not depend on network initialisation, input statistics or training time.
+//! Calibrated novelty: raw RND error expressed in units of "the upper edge of the novelty of
+//! states the predictor is trained on", so the paper's thresholds λ₀ = 1.4, λ₁ = 1.0,
+//! λ₂ = 1.7 keep a meaning that does not depend on network initialisation, input statistics
+//! or training progress.
 //!
-//! `calibrated(s) = raw(s) / scale`, where `scale` is an exponential moving average of the mean
-//! raw novelty of the forward-phase training batches (measured in the training forward pass,
-//! before the update, so it costs nothing). So `1.0` is "as novel as a training state", λ₀ = 1.4
-//! aborts at 40 % above that, and λ₁..λ₂ = 1.0..1.7 selects initial states whose reset-phase
-//! states are somewhat, but not much, less familiar than training states. Before the first
-//! training step the scale is unknown and every calibrated novelty is 0: nothing is aborted
-//! and every initial state looks alike (the curriculum then falls back to all of them).
-//! See the crate README for the measurement behind this choice.
+//! `calibrated(s) = raw(s) / scale`, where `scale` is an exponential moving average of the
+//! 90th percentile (configurable) of the raw novelty in each forward-phase training batch
+//! (measured in the training forward pass, before the update, so it costs nothing). So 1.0
+//! is "as novel as the most novel tenth of training states", λ₀ = 1.4 aborts at 40 % above
+//! that, and the band λ₁..λ₂ = 1.0..1.7 selects initial states whose reset-phase states are
+//! on average just beyond what the predictor knows. Before the first training step the scale
+//! is unknown and every calibrated novelty is 0: nothing is aborted and every initial state
+//! looks alike (the curriculum then keeps all of them). The crate README has the measurement
+//! on simulator states behind this choice (raw units, and a mean-based scale, do not
+//! separate familiar from unseen states at the paper's thresholds).
 
 use serde::{Deserialize, Serialize};
 
@@ -19,7 +22,7 @@ use serde::{Deserialize, Serialize};
 pub enum Units {
     /// `‖f̂θ(s) − f(s)‖₂` as the networks produce it.
     Raw,
-    /// raw divided by the running mean novelty of training states (see the module docs).
+    /// raw divided by the running 90th percentile of training-state novelty (module docs).
     #[default]
     Calibrated,
 }
@@ -46,7 +49,7 @@ impl Novelty {
 /// The running scale.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Calibration {
-    /// mean raw novelty of training states; 0 = not measured yet
+    /// running quantile of the raw novelty of training states; 0 = not measured yet
     pub(crate) scale: f32,
     /// EMA weight of each new batch
     pub(crate) rate: f32,
@@ -57,15 +60,15 @@ impl Calibration {
         Self { scale: 0.0, rate }
     }
 
-    /// Folds in the mean raw novelty of one training batch.
-    pub(crate) fn observe(&mut self, batch_mean_raw: f32) {
-        if !batch_mean_raw.is_finite() || batch_mean_raw <= 0.0 {
+    /// Folds in the raw-novelty quantile of one training batch.
+    pub(crate) fn observe(&mut self, batch_quantile: f32) {
+        if !batch_quantile.is_finite() || batch_quantile <= 0.0 {
             return;
         }
         self.scale = if self.scale > 0.0 {
-            (1.0 - self.rate) * self.scale + self.rate * batch_mean_raw
+            (1.0 - self.rate) * self.scale + self.rate * batch_quantile
         } else {
-            batch_mean_raw
+            batch_quantile
         };
     }
 

@@ -39,6 +39,9 @@ pub struct RndConfig {
     pub normaliser_freeze_after: u64,
     /// EMA weight of each training batch in the calibration scale.
     pub calibration_rate: f32,
+    /// Quantile of each training batch's raw novelty that the calibration scale tracks
+    /// (default 0.9: calibrated novelty 1.0 is the 90th percentile of familiar states).
+    pub calibration_quantile: f32,
     /// Abort threshold λ₀ (paper: 1.4), compared in `units`.
     pub lambda0: f32,
     /// Units `lambda0` is compared in.
@@ -53,6 +56,7 @@ impl Default for RndConfig {
             infer_chunk: 8,
             normaliser_freeze_after: 50_000,
             calibration_rate: 0.05,
+            calibration_quantile: 0.9,
             lambda0: 1.4,
             units: Units::Calibrated,
         }
@@ -75,6 +79,12 @@ impl RndConfig {
             return Err(Error::Config(format!(
                 "calibration-rate must be in (0, 1], got {}",
                 self.calibration_rate
+            )));
+        }
+        if !(0.0..=1.0).contains(&self.calibration_quantile) {
+            return Err(Error::Config(format!(
+                "calibration-quantile must be in [0, 1], got {}",
+                self.calibration_quantile
             )));
         }
         if !self.lambda0.is_finite() {

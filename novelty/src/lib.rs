@@ -39,7 +39,7 @@ mod adam;
 pub mod bench;
 /// Flat little-endian weight blob export/import.
 mod blob;
-/// Novelty calibration: raw error in units of the training states' typical novelty.
+/// Novelty calibration: raw error in units of the training states' 90th-percentile novelty.
 mod calibration;
 /// Safetensors checkpoints via candle.
 mod checkpoint;

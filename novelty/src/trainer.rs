@@ -26,6 +26,9 @@ pub struct StepReport {
     pub loss: f32,
     /// mean raw novelty `‖f̂θ(s) − f(s)‖₂` of the batch
     pub mean_novelty: f32,
+    /// the batch's raw-novelty quantile that feeds the calibration scale
+    /// (`calibration-quantile`, default the 90th percentile)
+    pub novelty_quantile: f32,
 }
 
 /// Adam state and preallocated training workspaces for one [`Rnd`].
@@ -35,6 +38,7 @@ pub struct Trainer {
     adam: Adam,
     shards: Vec<Workspace>,
     indices: Vec<usize>,
+    errs: Vec<f32>,
     updates: u64,
     channels: usize,
 }
@@ -51,6 +55,7 @@ impl Trainer {
         Ok(Self {
             adam: Adam::new(cfg.adam, rnd.layout.param_count()),
             indices: vec![0; cfg.batch_size],
+            errs: vec![0.0; cfg.batch_size],
             shards,
             updates: 0,
             channels: rnd.channels(),
@@ -116,7 +121,7 @@ impl Trainer {
             }
         }
         self.adam.step(&mut rnd.predictor, &grads[..used]);
-        rnd.calibration.observe(report.mean_novelty);
+        rnd.calibration.observe(report.novelty_quantile);
         rnd.version += 1;
         self.updates += 1;
         Ok(report)
@@ -189,9 +194,17 @@ impl Trainer {
                 .map(job)
                 .fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1)),
         };
+        for (s, ws) in self.shards[..used].iter().enumerate() {
+            let n = per.min(total - s * per);
+            self.errs[s * per..s * per + n].copy_from_slice(&ws.err[..n]);
+        }
+        let q = rnd.cfg.calibration_quantile;
+        let at = ((total - 1) as f64 * f64::from(q)).round() as usize;
+        let (_, &mut novelty_quantile, _) = self.errs.select_nth_unstable_by(at, f32::total_cmp);
         StepReport {
             loss: (sse / (total * FEATURES) as f64) as f32,
             mean_novelty: (err / total as f64) as f32,
+            novelty_quantile,
         }
     }
 

@@ -114,8 +114,8 @@ impl Rnd {
         self.normaliser.count()
     }
 
-    /// The current calibration scale (mean raw novelty of training states; 0 before the
-    /// first training step).
+    /// The current calibration scale (running 90th percentile of the raw novelty of training
+    /// states; 0 before the first training step).
     pub fn calibration_scale(&self) -> f32 {
         self.calibration.scale
     }
