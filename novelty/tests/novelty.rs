@@ -515,3 +515,95 @@ fn uncalibrated_network_never_aborts_and_keeps_every_initial_state() {
         .unwrap();
     assert!(pick < 3);
 }
+
+/// BEVs every `every` steps of rule-based episodes from each initial state of `task`.
+fn sim_states(
+    task: sim::Task,
+    seeds: std::ops::Range<u64>,
+    every: usize,
+    max_steps: usize,
+) -> Vec<Vec<u8>> {
+    let mut env = sim::Env::new(task, sim::EnvConfig::default());
+    let mut out = Vec::new();
+    for seed in seeds {
+        for i in 0..env.num_initial_states() {
+            env.reset(i, seed * 131 + i as u64).unwrap();
+            for t in 0..max_steps {
+                let a = env.rule_based_action();
+                let r = env.step(a);
+                if t % every == 0 {
+                    let mut bev = vec![0u8; sim::BEV_LEN];
+                    env.write_bev(&mut bev).unwrap();
+                    out.push(bev);
+                }
+                if r.done || r.truncated {
+                    break;
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Guards the abort rule and the curriculum on real simulator masks: after training on
+/// four-way states, new four-way episodes stay familiar while the unseen tasks are clearly
+/// novel. Margins asserted: five-way and roundabout mean novelty at least 1.5× that of new
+/// four-way episodes, which stay within 1.3× of the training states; in calibrated units
+/// fewer than 10 % of new four-way states reach λ₀ = 1.4 while more than 30 % of roundabout
+/// states do.
+#[test]
+fn simulator_states_of_unseen_tasks_are_more_novel_than_trained_ones() {
+    assert_eq!(sim::BEV_SIZE, novelty::BEV_SIZE);
+    let train = sim_states(sim::Task::FourWay, 0..2, 3, 400);
+    let four_new = sim_states(sim::Task::FourWay, 50..51, 7, 400);
+    let five = sim_states(sim::Task::FiveWay, 0..1, 7, 400);
+    let round = sim_states(sim::Task::Roundabout, 0..1, 7, 400);
+    let mut rnd = Rnd::new(
+        RndConfig {
+            threads: 2,
+            ..RndConfig::default()
+        },
+        sim::BEV_CHANNELS,
+    )
+    .unwrap();
+    let mut trainer = Trainer::new(
+        &rnd,
+        TrainConfig {
+            batch_size: 64,
+            ..TrainConfig::default()
+        },
+    )
+    .unwrap();
+    let mut buf = ForwardBuffer::new(&rnd, train.len()).unwrap();
+    for s in &train {
+        buf.push(&mut rnd, s).unwrap();
+    }
+    let mut rng = SplitMix64::new(9);
+    for _ in 0..200 {
+        trainer.step(&mut rnd, &buf, &mut rng).unwrap();
+    }
+    let (t, f4, f5, r) = (
+        mean_novelty(&rnd, &train),
+        mean_novelty(&rnd, &four_new),
+        mean_novelty(&rnd, &five),
+        mean_novelty(&rnd, &round),
+    );
+    let share = |states: &[Vec<u8>]| {
+        states
+            .iter()
+            .filter(|s| rnd.should_abort(s).unwrap())
+            .count() as f32
+            / states.len() as f32
+    };
+    let (a4, ar) = (share(&four_new), share(&round));
+    eprintln!(
+        "{} training states; mean raw novelty: trained {t:.4}, new four-way {f4:.4}, five-way {f5:.4}, \
+         roundabout {r:.4}; share >= lambda0: new four-way {a4:.2}, roundabout {ar:.2}",
+        train.len()
+    );
+    assert!(f4 < 1.3 * t, "new four-way {f4} vs trained {t}");
+    assert!(f5 > 1.5 * f4, "five-way {f5} vs new four-way {f4}");
+    assert!(r > 1.5 * f4, "roundabout {r} vs new four-way {f4}");
+    assert!(a4 < 0.1, "{a4} of familiar states would abort");
+    assert!(ar > 0.3, "only {ar} of roundabout states would abort");
+}
