@@ -1,6 +1,8 @@
 //! Throughput benchmark: predictor updates per second (targets cached), novelty inference of
 //! one state, and per-state inference cost at batch 256. Medians over repetitions.
 
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 use serde::Serialize;
@@ -54,6 +56,57 @@ pub struct BenchResult {
     pub infer_us_b1: f64,
     /// µs per state for target + predictor at batch 256 (all threads)
     pub infer_us_per_state_b256: f64,
+    /// heap allocations per predictor update (all threads; `None` without [`CountingAlloc`])
+    pub allocs_per_update: Option<f64>,
+    /// heap allocations per single-state inference
+    pub allocs_per_infer_b1: Option<f64>,
+}
+
+static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+static COUNTING: AtomicU64 = AtomicU64::new(0);
+
+/// A global allocator that counts allocations, so the benchmark can report how many happen
+/// per hot-path call. Install it in a binary with `#[global_allocator]`.
+#[derive(Debug)]
+pub struct CountingAlloc;
+
+// SAFETY: every method forwards to the system allocator unchanged; counting is a relaxed
+// atomic increment with no effect on the memory handed out.
+unsafe impl GlobalAlloc for CountingAlloc {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+impl CountingAlloc {
+    /// Marks the allocator as installed (call once from `main`).
+    pub fn enable(&self) {
+        COUNTING.store(1, Ordering::Relaxed);
+    }
+}
+
+fn allocations() -> Option<u64> {
+    (COUNTING.load(Ordering::Relaxed) == 1).then(|| ALLOCATIONS.load(Ordering::Relaxed))
+}
+
+fn per_call(before: Option<u64>, calls: usize) -> Option<f64> {
+    Some((allocations()? - before?) as f64 / calls.max(1) as f64)
 }
 
 /// Measures each channel count in `opts.channels`.
@@ -84,31 +137,35 @@ fn measure(opts: &BenchOptions, channels: usize) -> Result<BenchResult> {
     for _ in 0..2 {
         trainer.step(&mut rnd, &buf, &mut rng)?;
     }
-    let mut t = Vec::with_capacity(opts.updates);
+    let mut t = Vec::with_capacity(opts.updates.max(1));
+    let before = allocations();
     for _ in 0..opts.updates.max(1) {
         let start = Instant::now();
         trainer.step(&mut rnd, &buf, &mut rng)?;
         t.push(start.elapsed().as_secs_f64());
     }
+    let allocs_per_update = per_call(before, t.len());
     let predictor_updates_per_s = 1.0 / median(&mut t);
 
     let one = &states[..rnd.bev_len()];
     for _ in 0..20 {
         rnd.novelty(one)?;
     }
-    let mut t = Vec::with_capacity(opts.infer_reps);
+    let mut t = Vec::with_capacity(opts.infer_reps.max(1));
+    let before = allocations();
     for i in 0..opts.infer_reps.max(1) {
         let s = &states[(i % 1024) * rnd.bev_len()..][..rnd.bev_len()];
         let start = Instant::now();
         std::hint::black_box(rnd.novelty(s)?);
         t.push(start.elapsed().as_secs_f64());
     }
+    let allocs_per_infer_b1 = per_call(before, t.len());
     let infer_us_b1 = median(&mut t) * 1e6;
 
     let batch = &states[..BATCH * rnd.bev_len()];
     let mut out = vec![Novelty::default(); BATCH];
     rnd.novelty_batch(batch, &mut out)?;
-    let mut t = Vec::with_capacity(opts.batch_reps);
+    let mut t = Vec::with_capacity(opts.batch_reps.max(1));
     for _ in 0..opts.batch_reps.max(1) {
         let start = Instant::now();
         rnd.novelty_batch(batch, &mut out)?;
@@ -120,6 +177,8 @@ fn measure(opts: &BenchOptions, channels: usize) -> Result<BenchResult> {
         predictor_updates_per_s,
         infer_us_b1,
         infer_us_per_state_b256,
+        allocs_per_update,
+        allocs_per_infer_b1,
     })
 }
 
@@ -185,25 +244,33 @@ pub fn render(results: &[BenchResult], threads: usize, json: bool) -> Result<Str
             } else {
                 format!("c{}_", r.channels)
             };
-            map.insert(format!("{p}channels"), r.channels.into());
-            map.insert(
-                format!("{p}predictor_updates_per_s"),
-                round(r.predictor_updates_per_s).into(),
-            );
-            map.insert(format!("{p}infer_us_b1"), round(r.infer_us_b1).into());
-            map.insert(
-                format!("{p}infer_us_per_state_b256"),
-                round(r.infer_us_per_state_b256).into(),
-            );
+            let mut put = |k: &str, v: f64| {
+                map.insert(format!("{p}{k}"), round(v).into());
+            };
+            put("channels", r.channels as f64);
+            put("predictor_updates_per_s", r.predictor_updates_per_s);
+            put("infer_us_b1", r.infer_us_b1);
+            put("infer_us_per_state_b256", r.infer_us_per_state_b256);
+            if let (Some(u), Some(b)) = (r.allocs_per_update, r.allocs_per_infer_b1) {
+                put("allocs_per_update", u);
+                put("allocs_per_infer_b1", b);
+            }
         }
         return Ok(serde_json::Value::Object(map).to_string());
     }
-    let mut s =
-        format!("threads {threads}\nchannels  updates/s  infer b1 (us)  infer/state b256 (us)\n");
+    let mut s = format!(
+        "threads {threads}\nchannels  updates/s  infer b1 (us)  infer/state b256 (us)  allocs/update  allocs/infer\n"
+    );
+    let a = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.1}"));
     for r in results {
         s.push_str(&format!(
-            "{:>8}  {:>9.2}  {:>13.1}  {:>21.1}\n",
-            r.channels, r.predictor_updates_per_s, r.infer_us_b1, r.infer_us_per_state_b256
+            "{:>8}  {:>9.2}  {:>13.1}  {:>21.1}  {:>13}  {:>12}\n",
+            r.channels,
+            r.predictor_updates_per_s,
+            r.infer_us_b1,
+            r.infer_us_per_state_b256,
+            a(r.allocs_per_update),
+            a(r.allocs_per_infer_b1)
         ));
     }
     Ok(s)

@@ -2,6 +2,9 @@
 
 use clap::Parser;
 
+#[global_allocator]
+static ALLOC: novelty::bench::CountingAlloc = novelty::bench::CountingAlloc;
+
 /// Measure RND predictor updates/s (batch 256, targets cached) and novelty inference cost.
 #[derive(Debug, Parser)]
 #[command(version)]
@@ -27,6 +30,7 @@ struct Cli {
 }
 
 fn main() -> std::process::ExitCode {
+    ALLOC.enable();
     let cli = Cli::parse();
     let opts = novelty::bench::BenchOptions {
         threads: cli.threads,
