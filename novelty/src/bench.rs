@@ -244,10 +244,10 @@ pub fn render(results: &[BenchResult], threads: usize, json: bool) -> Result<Str
             } else {
                 format!("c{}_", r.channels)
             };
+            map.insert(format!("{p}channels"), r.channels.into());
             let mut put = |k: &str, v: f64| {
                 map.insert(format!("{p}{k}"), round(v).into());
             };
-            put("channels", r.channels as f64);
             put("predictor_updates_per_s", r.predictor_updates_per_s);
             put("infer_us_b1", r.infer_us_b1);
             put("infer_us_per_state_b256", r.infer_us_per_state_b256);
