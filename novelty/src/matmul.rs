@@ -47,14 +47,13 @@ impl<'a> Mat<'a> {
     }
 }
 
-/// How many threads one product may use.
+/// How many threads one product may use. Every product runs on the thread that calls it:
+/// the crate parallelises by splitting batches into per-thread shards instead (larger
+/// products per thread, no synchronisation inside a layer), so `One` is the only variant.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum Threads {
     /// On the calling thread only.
     One,
-    /// Split by `gemm` across this many threads of the current rayon pool.
-    #[allow(dead_code)]
-    Rayon(usize),
 }
 
 /// `dst[..m*n] = a · b` (or `+=` when `accumulate`), `dst` row-major `m × n`, `a` is `m × k`,
@@ -81,7 +80,6 @@ pub(crate) fn matmul(dst: &mut [f32], a: Mat<'_>, b: Mat<'_>, accumulate: bool, 
     }
     let parallelism = match threads {
         Threads::One => gemm::Parallelism::None,
-        Threads::Rayon(t) => gemm::Parallelism::Rayon(t),
     };
     // SAFETY: `dst` is an exclusive borrow of at least m*n elements written at i*n + j; `a` and
     // `b` are shared borrows (so they cannot alias `dst`) whose every touched index, at most
