@@ -1,0 +1,131 @@
+//! The measurements behind `learner-bench`: SAC updates per second at one and two threads
+//! (sampling from a full replay buffer included) and batch-1 policy inference latency, each
+//! the median over repetitions.
+
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::config::{NetConfig, ReplayConfig, SacConfig, TrainerConfig};
+use crate::error::Error;
+use crate::policy::InferencePolicy;
+use crate::replay::Transition;
+use crate::rng::Rng;
+use crate::trainer::Trainer;
+
+/// What to measure.
+#[derive(Clone, Debug)]
+pub struct BenchOptions {
+    /// Policy observation length.
+    pub obs: usize,
+    /// Hidden width.
+    pub hidden: usize,
+    /// Batch size.
+    pub batch: usize,
+    /// Repetitions (the median is reported).
+    pub reps: usize,
+    /// SAC updates per repetition.
+    pub updates_per_rep: usize,
+    /// Policy calls per repetition.
+    pub infer_calls: usize,
+}
+
+impl Default for BenchOptions {
+    fn default() -> Self {
+        Self { obs: 128, hidden: 512, batch: 256, reps: 7, updates_per_rep: 10, infer_calls: 2000 }
+    }
+}
+
+/// The benchmark result (`--json` prints it).
+#[derive(Clone, Debug, Serialize)]
+pub struct BenchReport {
+    /// SAC updates per second, one thread.
+    pub sac_updates_per_s_t1: f64,
+    /// SAC updates per second, two threads.
+    pub sac_updates_per_s_t2: f64,
+    /// RND predictor updates per second: supplied by the `novelty` crate, `null` here.
+    pub rnd_updates_per_s: Option<f64>,
+    /// Policy inference latency at batch 1, microseconds.
+    pub policy_infer_us_b1: f64,
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+}
+
+fn filled_trainer(o: &BenchOptions, threads: usize) -> Result<Trainer, Error> {
+    let cfg = TrainerConfig {
+        sac: SacConfig {
+            net: NetConfig { obs_dim: o.obs, hidden: o.hidden },
+            batch_size: o.batch,
+            threads,
+            ..SacConfig::default()
+        },
+        replay: ReplayConfig { capacity: 50_000, bev_len: 0 },
+        ..TrainerConfig::default()
+    };
+    let mut t = Trainer::new(cfg)?;
+    let mut rng = Rng::new(42);
+    let mut obs = vec![0.0f32; o.obs];
+    let mut next = vec![0.0f32; o.obs];
+    for _ in 0..t.replay().capacity() {
+        obs.iter_mut().for_each(|x| *x = rng.uniform(-1.0, 1.0));
+        next.iter_mut().for_each(|x| *x = rng.uniform(-1.0, 1.0));
+        let action = rng.below(3) as usize;
+        let done = rng.below(100) == 0;
+        t.insert(&Transition { obs: &obs, bev: &[], action, reward: rng.uniform(-1.0, 1.0), next_obs: &next, done, truncated: false })?;
+    }
+    Ok(t)
+}
+
+/// Median SAC updates per second with `threads` worker threads.
+pub fn sac_updates_per_s(o: &BenchOptions, threads: usize) -> Result<f64, Error> {
+    let mut t = filled_trainer(o, threads)?;
+    for _ in 0..3 {
+        t.train_step()?;
+    }
+    let mut rates = Vec::with_capacity(o.reps);
+    for _ in 0..o.reps {
+        let start = Instant::now();
+        for _ in 0..o.updates_per_rep {
+            t.train_step()?;
+        }
+        rates.push(o.updates_per_rep as f64 / start.elapsed().as_secs_f64());
+    }
+    Ok(median(rates))
+}
+
+/// Median batch-1 policy latency in microseconds.
+pub fn policy_infer_us(o: &BenchOptions) -> Result<f64, Error> {
+    let t = filled_trainer(&BenchOptions { ..o.clone() }, 1)?;
+    let mut blob = Vec::new();
+    t.export_policy(1, &mut blob);
+    let mut p = InferencePolicy::from_blob(o.obs, o.hidden, &blob)?;
+    let mut rng = Rng::new(5);
+    let inputs: Vec<Vec<f32>> = (0..64).map(|_| (0..o.obs).map(|_| rng.uniform(-1.0, 1.0)).collect()).collect();
+    let mut sink = 0.0f32;
+    for x in inputs.iter().cycle().take(200) {
+        sink += p.probs(x)?[0];
+    }
+    let mut us = Vec::with_capacity(o.reps);
+    for _ in 0..o.reps {
+        let start = Instant::now();
+        for x in inputs.iter().cycle().take(o.infer_calls) {
+            sink += p.probs(x)?[0];
+        }
+        us.push(start.elapsed().as_secs_f64() * 1e6 / o.infer_calls as f64);
+    }
+    std::hint::black_box(sink);
+    Ok(median(us))
+}
+
+/// Runs every measurement.
+pub fn run(o: &BenchOptions) -> Result<BenchReport, Error> {
+    Ok(BenchReport {
+        sac_updates_per_s_t1: sac_updates_per_s(o, 1)?,
+        sac_updates_per_s_t2: sac_updates_per_s(o, 2)?,
+        rnd_updates_per_s: None,
+        policy_infer_us_b1: policy_infer_us(o)?,
+    })
+}

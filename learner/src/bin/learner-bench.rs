@@ -1,0 +1,50 @@
+//! `learner-bench`: SAC update throughput and policy latency (`--json` for machines).
+
+use clap::Parser;
+use learner::bench::{BenchOptions, run};
+
+/// Measures the learner's hot paths.
+#[derive(Debug, Parser)]
+#[command(version, about)]
+struct Cli {
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    json: bool,
+    /// Policy observation length.
+    #[arg(long, default_value_t = 128)]
+    obs: usize,
+    /// Repetitions (medians are reported).
+    #[arg(long, default_value_t = 7)]
+    reps: usize,
+    /// SAC updates per repetition.
+    #[arg(long, default_value_t = 10)]
+    updates: usize,
+}
+
+fn main() -> std::process::ExitCode {
+    let cli = Cli::parse();
+    let opts = BenchOptions { obs: cli.obs, reps: cli.reps, updates_per_rep: cli.updates, ..BenchOptions::default() };
+    match run(&opts) {
+        Ok(r) if cli.json => match serde_json::to_string(&r) {
+            Ok(s) => {
+                println!("{s}");
+                std::process::ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                std::process::ExitCode::FAILURE
+            }
+        },
+        Ok(r) => {
+            println!(
+                "SAC updates/s: {:.1} (1 thread), {:.1} (2 threads); policy batch-1: {:.1} us; RND: supplied by novelty",
+                r.sac_updates_per_s_t1, r.sac_updates_per_s_t2, r.policy_infer_us_b1
+            );
+            std::process::ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {}", anyhow::Error::from(e).chain().map(ToString::to_string).collect::<Vec<_>>().join(": "));
+            std::process::ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,103 @@
+//! The policy weight blob that the learner publishes and actors import: a 32-byte header
+//! (magic, version counter, layout hash, parameter count), then the actor's parameters as
+//! little-endian `f32` in the order `l1.weight [h, obs], l1.bias, l2.weight [h, h], l2.bias,
+//! l3.weight [3, h], l3.bias` (weights output-major).
+
+use crate::error::BlobError;
+use crate::layout::{policy_id, policy_len};
+use crate::sac::SacAgent;
+
+/// First 8 bytes of every policy blob.
+pub const BLOB_MAGIC: [u8; 8] = *b"SACPOL\x00\x01";
+/// Header length in bytes.
+pub const BLOB_HEADER_LEN: usize = 32;
+
+/// The decoded header of a policy blob.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BlobHeader {
+    /// Publishing counter (monotonic per learner).
+    pub version: u64,
+    /// FNV-1a 64 of the network layout description.
+    pub layout_hash: u64,
+    /// Number of `f32` parameters that follow.
+    pub param_count: u64,
+}
+
+fn u64_at(bytes: &[u8], at: usize) -> u64 {
+    let mut b = [0u8; 8];
+    b.copy_from_slice(&bytes[at..at + 8]);
+    u64::from_le_bytes(b)
+}
+
+/// Reads the header (checks the magic and the minimum length only).
+pub fn decode_header(bytes: &[u8]) -> Result<BlobHeader, BlobError> {
+    if bytes.len() < BLOB_HEADER_LEN {
+        return Err(BlobError::TooShort(bytes.len()));
+    }
+    if bytes[..8] != BLOB_MAGIC {
+        return Err(BlobError::BadMagic);
+    }
+    Ok(BlobHeader { version: u64_at(bytes, 8), layout_hash: u64_at(bytes, 16), param_count: u64_at(bytes, 24) })
+}
+
+/// Checks a blob against a policy shape and returns its header and the parameter bytes.
+pub(crate) fn check_blob(bytes: &[u8], obs: usize, hidden: usize) -> Result<(BlobHeader, &[u8]), BlobError> {
+    let h = decode_header(bytes)?;
+    let id = policy_id(obs, hidden);
+    if h.layout_hash != id.hash {
+        return Err(BlobError::LayoutMismatch { expected: id, found: h.layout_hash });
+    }
+    let expected = policy_len(obs, hidden);
+    let in_header = usize::try_from(h.param_count).unwrap_or(usize::MAX);
+    let payload = &bytes[BLOB_HEADER_LEN..];
+    if in_header != expected || payload.len() != 4 * expected {
+        let found = if in_header == expected { payload.len() / 4 } else { in_header };
+        return Err(BlobError::Length { expected, found });
+    }
+    Ok((h, payload))
+}
+
+impl SacAgent {
+    /// Writes the current policy as a blob into `out` (cleared first; its allocation is
+    /// reused, so publishing at a fixed shape allocates once).
+    pub fn export_policy(&self, version: u64, out: &mut Vec<u8>) {
+        let l = self.layout();
+        let id = policy_id(l.obs, l.hidden);
+        let n = policy_len(l.obs, l.hidden);
+        out.clear();
+        out.reserve(BLOB_HEADER_LEN + 4 * n);
+        out.extend_from_slice(&BLOB_MAGIC);
+        out.extend_from_slice(&version.to_le_bytes());
+        out.extend_from_slice(&id.hash.to_le_bytes());
+        out.extend_from_slice(&(n as u64).to_le_bytes());
+        let s = self.state();
+        let a = &l.actor;
+        for x in s.params[a.w1..a.w1 + l.w1_len].iter().chain(&s.params[a.b1..a.b1 + l.rest]) {
+            out.extend_from_slice(&x.to_le_bytes());
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn header_errors() {
+        assert_eq!(decode_header(&[0; 4]), Err(BlobError::TooShort(4)));
+        assert_eq!(decode_header(&[0; 40]), Err(BlobError::BadMagic));
+        let mut b = BLOB_MAGIC.to_vec();
+        b.extend_from_slice(&7u64.to_le_bytes());
+        b.extend_from_slice(&policy_id(2, 3).hash.to_le_bytes());
+        b.extend_from_slice(&(policy_len(2, 3) as u64).to_le_bytes());
+        b.extend(std::iter::repeat_n(0u8, 4 * policy_len(2, 3)));
+        assert_eq!(decode_header(&b).map(|h| h.version), Ok(7));
+        assert!(check_blob(&b, 2, 3).is_ok());
+        assert!(matches!(check_blob(&b, 3, 3), Err(BlobError::LayoutMismatch { .. })));
+        b.truncate(b.len() - 4);
+        assert_eq!(
+            check_blob(&b, 2, 3).map(|_| ()),
+            Err(BlobError::Length { expected: policy_len(2, 3), found: policy_len(2, 3) - 1 })
+        );
+    }
+}

@@ -1,0 +1,240 @@
+//! `Trainer`: one SAC agent with its replay buffer, sampler and update schedule, plus the
+//! optional forward-state predictor hook. It knows nothing about transports: the runtime feeds
+//! it transitions and asks it for weights.
+
+use crate::config::TrainerConfig;
+use crate::error::{Error, TrainError};
+use crate::predictor::ForwardStateTrainer;
+use crate::replay::{Batch, ReplayBuffer, Transition};
+use crate::rng::Rng;
+use crate::sac::{SacAgent, UpdateStats};
+
+/// An agent, its replay buffer and its schedule.
+#[derive(Debug)]
+pub struct Trainer {
+    pub(crate) cfg: TrainerConfig,
+    pub(crate) agent: SacAgent,
+    pub(crate) replay: ReplayBuffer,
+    batch: Batch,
+    pub(crate) rng: Rng,
+    /// SAC steps owed to the inserted transitions.
+    pub(crate) credit: f64,
+    predictor: Option<Box<dyn ForwardStateTrainer>>,
+    pub(crate) predictor_credit: f64,
+    pub(crate) predictor_updates: u64,
+    predictor_bev: Vec<u8>,
+    pub(crate) halted: Option<String>,
+    last_stats: Option<UpdateStats>,
+}
+
+impl Trainer {
+    /// Builds the agent and preallocates the replay buffer and the batch.
+    pub fn new(cfg: TrainerConfig) -> Result<Self, Error> {
+        if !(cfg.updates_per_insert >= 0.0 && cfg.predictor.updates_per_insert >= 0.0) {
+            return Err(Error::Config("updates-per-insert must be >= 0".into()));
+        }
+        let agent = SacAgent::new(&cfg.sac)?;
+        let d = cfg.sac.net.obs_dim;
+        Ok(Self {
+            replay: ReplayBuffer::new(&cfg.replay, d),
+            batch: Batch::new(cfg.sac.batch_size, d, 0),
+            rng: Rng::new(cfg.sample_seed),
+            credit: 0.0,
+            predictor: None,
+            predictor_credit: 0.0,
+            predictor_updates: 0,
+            predictor_bev: Vec::new(),
+            halted: None,
+            last_stats: None,
+            agent,
+            cfg,
+        })
+    }
+
+    /// Attaches the forward-state predictor, trained on BEV masks of `s` from this buffer at
+    /// `cfg.predictor.updates-per-insert` steps per inserted transition.
+    pub fn with_predictor(mut self, p: Box<dyn ForwardStateTrainer>) -> Result<Self, Error> {
+        if self.replay.bev_len() == 0 {
+            return Err(Error::Config("a forward-state predictor needs replay.bev-len > 0".into()));
+        }
+        self.predictor_bev = vec![0; self.cfg.predictor.batch_size * self.replay.bev_len()];
+        self.predictor = Some(p);
+        Ok(self)
+    }
+
+    /// Copies a transition into the replay buffer and credits the update schedule.
+    pub fn insert(&mut self, t: &Transition<'_>) -> Result<(), Error> {
+        self.replay.insert(t)?;
+        if self.ready() {
+            self.credit += self.cfg.updates_per_insert;
+            if self.predictor.is_some() {
+                self.predictor_credit += self.cfg.predictor.updates_per_insert;
+            }
+        }
+        Ok(())
+    }
+
+    /// True once the buffer holds `warmup` transitions.
+    pub fn ready(&self) -> bool {
+        self.replay.len() >= self.cfg.warmup.max(1)
+    }
+
+    /// Runs the SAC and predictor steps owed by the inserts so far; returns the SAC steps.
+    pub fn train_pending(&mut self) -> Result<usize, Error> {
+        let mut n = 0;
+        while self.credit >= 1.0 {
+            self.train_step()?;
+            self.credit -= 1.0;
+            n += 1;
+        }
+        while self.predictor_credit >= 1.0 {
+            self.train_predictor()?;
+            self.predictor_credit -= 1.0;
+        }
+        Ok(n)
+    }
+
+    fn check_halted(&self) -> Result<(), TrainError> {
+        match &self.halted {
+            Some(msg) => Err(TrainError::Halted(msg.clone())),
+            None => Ok(()),
+        }
+    }
+
+    /// One SAC gradient step on a freshly sampled batch. A failure halts the trainer: every
+    /// later step and checkpoint is refused, so the last good checkpoint stays the last one.
+    pub fn train_step(&mut self) -> Result<UpdateStats, Error> {
+        self.check_halted()?;
+        self.replay.sample(&mut self.rng, &mut self.batch)?;
+        match self.agent.update(&self.batch) {
+            Ok(s) => {
+                self.last_stats = Some(s);
+                Ok(s)
+            }
+            Err(e) => {
+                self.halted = Some(e.to_string());
+                Err(e.into())
+            }
+        }
+    }
+
+    /// One predictor step on sampled forward-state masks (no-op without a predictor).
+    pub fn train_predictor(&mut self) -> Result<Option<f32>, Error> {
+        self.check_halted()?;
+        let Some(p) = self.predictor.as_mut() else { return Ok(None) };
+        self.replay.sample_bev(&mut self.rng, &mut self.predictor_bev)?;
+        match p.train_on_states(&self.predictor_bev, self.cfg.predictor.batch_size) {
+            Ok(loss) if loss.is_finite() => {
+                self.predictor_updates += 1;
+                Ok(Some(loss))
+            }
+            Ok(loss) => {
+                let e = TrainError::NonFiniteLoss { loss: "predictor", value: loss, update: self.predictor_updates };
+                self.halted = Some(e.to_string());
+                Err(e.into())
+            }
+            Err(e) => {
+                self.halted = Some(e.to_string());
+                Err(TrainError::Predictor(e).into())
+            }
+        }
+    }
+
+    /// Writes the current policy blob (see [`crate::blob`]).
+    pub fn export_policy(&self, version: u64, out: &mut Vec<u8>) {
+        self.agent.export_policy(version, out);
+    }
+
+    /// The agent.
+    pub fn agent(&self) -> &SacAgent {
+        &self.agent
+    }
+
+    /// The replay buffer.
+    pub fn replay(&self) -> &ReplayBuffer {
+        &self.replay
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &TrainerConfig {
+        &self.cfg
+    }
+
+    /// Stats of the last successful SAC step.
+    pub fn last_stats(&self) -> Option<UpdateStats> {
+        self.last_stats
+    }
+
+    /// Predictor steps taken.
+    pub fn predictor_updates(&self) -> u64 {
+        self.predictor_updates
+    }
+
+    /// Why the trainer halted, if it did.
+    pub fn halted(&self) -> Option<&str> {
+        self.halted.as_deref()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::{NetConfig, ReplayConfig, SacConfig};
+
+    #[derive(Debug, Default)]
+    struct Counting {
+        calls: usize,
+        bytes: usize,
+    }
+    impl ForwardStateTrainer for Counting {
+        fn train_on_states(&mut self, bev: &[u8], n: usize) -> Result<f32, Box<dyn std::error::Error + Send + Sync>> {
+            self.calls += 1;
+            self.bytes += bev.len() / n;
+            Ok(0.5)
+        }
+    }
+
+    fn cfg() -> TrainerConfig {
+        TrainerConfig {
+            sac: SacConfig { net: NetConfig { obs_dim: 3, hidden: 8 }, batch_size: 4, threads: 1, ..SacConfig::default() },
+            replay: ReplayConfig { capacity: 64, bev_len: 5 },
+            warmup: 4,
+            predictor: crate::config::PredictorSchedule { updates_per_insert: 0.5, batch_size: 2 },
+            ..TrainerConfig::default()
+        }
+    }
+
+    #[test]
+    fn schedule_follows_the_ratios_after_warmup() -> Result<(), Error> {
+        let mut t = Trainer::new(cfg())?.with_predictor(Box::new(Counting::default()))?;
+        let o = [0.1f32, 0.2, 0.3];
+        let bev = [1u8; 5];
+        let tr = Transition { obs: &o, bev: &bev, action: 1, reward: 0.0, next_obs: &o, done: false, truncated: false };
+        let mut steps = 0;
+        for _ in 0..10 {
+            t.insert(&tr)?;
+            steps += t.train_pending()?;
+        }
+        // Ready from the 4th insert on: 7 credited inserts.
+        assert_eq!(steps, 7);
+        assert_eq!(t.agent().updates(), 7);
+        assert_eq!(t.predictor_updates(), 3);
+        Ok(())
+    }
+
+    #[test]
+    fn non_finite_loss_halts() -> Result<(), Error> {
+        let mut t = Trainer::new(TrainerConfig { warmup: 1, ..cfg() })?;
+        let o = [0.1f32, 0.2, 0.3];
+        let bev = [1u8; 5];
+        let tr = Transition { obs: &o, bev: &bev, action: 0, reward: 3e38, next_obs: &o, done: true, truncated: false };
+        t.insert(&tr)?;
+        let before: Vec<f32> = t.agent().named_parameters().iter().flat_map(|n| n.data.to_vec()).collect();
+        let err = t.train_step();
+        assert!(matches!(err, Err(Error::Train(TrainError::NonFiniteLoss { loss: "critic", .. }))), "{err:?}");
+        let after: Vec<f32> = t.agent().named_parameters().iter().flat_map(|n| n.data.to_vec()).collect();
+        assert_eq!(before, after, "parameters untouched");
+        assert!(matches!(t.train_step(), Err(Error::Train(TrainError::Halted(_)))));
+        Ok(())
+    }
+}
