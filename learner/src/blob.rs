@@ -3,8 +3,8 @@
 //! little-endian `f32` in the order `l1.weight [h, obs], l1.bias, l2.weight [h, h], l2.bias,
 //! l3.weight [3, h], l3.bias` (weights output-major).
 
-use crate::error::BlobError;
-use crate::layout::{policy_id, policy_len};
+use crate::error::{BlobError, LayoutId};
+use crate::layout::policy_len;
 use crate::sac::SacAgent;
 
 /// First 8 bytes of every policy blob.
@@ -41,13 +41,11 @@ pub fn decode_header(bytes: &[u8]) -> Result<BlobHeader, BlobError> {
 }
 
 /// Checks a blob against a policy shape and returns its header and the parameter bytes.
-pub(crate) fn check_blob(bytes: &[u8], obs: usize, hidden: usize) -> Result<(BlobHeader, &[u8]), BlobError> {
+pub(crate) fn check_blob<'a>(bytes: &'a [u8], id: &LayoutId, expected: usize) -> Result<(BlobHeader, &'a [u8]), BlobError> {
     let h = decode_header(bytes)?;
-    let id = policy_id(obs, hidden);
     if h.layout_hash != id.hash {
-        return Err(BlobError::LayoutMismatch { expected: id, found: h.layout_hash });
+        return Err(BlobError::LayoutMismatch { expected: id.clone(), found: h.layout_hash });
     }
-    let expected = policy_len(obs, hidden);
     let in_header = usize::try_from(h.param_count).unwrap_or(usize::MAX);
     let payload = &bytes[BLOB_HEADER_LEN..];
     if in_header != expected || payload.len() != 4 * expected {
@@ -62,13 +60,12 @@ impl SacAgent {
     /// reused, so publishing at a fixed shape allocates once).
     pub fn export_policy(&self, version: u64, out: &mut Vec<u8>) {
         let l = self.layout();
-        let id = policy_id(l.obs, l.hidden);
         let n = policy_len(l.obs, l.hidden);
         out.clear();
         out.reserve(BLOB_HEADER_LEN + 4 * n);
         out.extend_from_slice(&BLOB_MAGIC);
         out.extend_from_slice(&version.to_le_bytes());
-        out.extend_from_slice(&id.hash.to_le_bytes());
+        out.extend_from_slice(&l.policy.hash.to_le_bytes());
         out.extend_from_slice(&(n as u64).to_le_bytes());
         let s = self.state();
         let a = &l.actor;
@@ -81,6 +78,7 @@ impl SacAgent {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::layout::policy_id;
 
     #[test]
     fn header_errors() {
@@ -92,11 +90,11 @@ mod tests {
         b.extend_from_slice(&(policy_len(2, 3) as u64).to_le_bytes());
         b.extend(std::iter::repeat_n(0u8, 4 * policy_len(2, 3)));
         assert_eq!(decode_header(&b).map(|h| h.version), Ok(7));
-        assert!(check_blob(&b, 2, 3).is_ok());
-        assert!(matches!(check_blob(&b, 3, 3), Err(BlobError::LayoutMismatch { .. })));
+        assert!(check_blob(&b, &policy_id(2, 3), policy_len(2, 3)).is_ok());
+        assert!(matches!(check_blob(&b, &policy_id(3, 3), policy_len(3, 3)), Err(BlobError::LayoutMismatch { .. })));
         b.truncate(b.len() - 4);
         assert_eq!(
-            check_blob(&b, 2, 3).map(|_| ()),
+            check_blob(&b, &policy_id(2, 3), policy_len(2, 3)).map(|_| ()),
             Err(BlobError::Length { expected: policy_len(2, 3), found: policy_len(2, 3) - 1 })
         );
     }

@@ -67,6 +67,8 @@ pub(crate) struct AgentLayout {
     pub actor: NetOffsets,
     pub tq1: NetOffsets,
     pub tq2: NetOffsets,
+    /// Layout identity of the exported policy (cached: computing it allocates).
+    pub policy: LayoutId,
 }
 
 impl AgentLayout {
@@ -102,6 +104,7 @@ impl AgentLayout {
             actor,
             tq1,
             tq2,
+            policy: policy_id(d, h),
         }
     }
 

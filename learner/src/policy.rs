@@ -9,7 +9,7 @@
 use crate::blob::check_blob;
 use crate::config::NUM_ACTIONS;
 use crate::error::{BlobError, Error, LayoutId};
-use crate::layout::policy_id;
+use crate::layout::{policy_id, policy_len};
 
 const A: usize = NUM_ACTIONS;
 
@@ -87,7 +87,7 @@ impl InferencePolicy {
     /// Replaces the weights with those of `blob` (refused, and the old weights kept, if its
     /// layout hash or length does not match). Returns the blob's version.
     pub fn load_blob(&mut self, blob: &[u8]) -> Result<u64, BlobError> {
-        let (header, payload) = check_blob(blob, self.obs, self.hidden)?;
+        let (header, payload) = check_blob(blob, &self.id, policy_len(self.obs, self.hidden))?;
         let (d, h) = (self.obs, self.hidden);
         let mut at = 0;
         let mut take = |n: usize| {
