@@ -43,7 +43,14 @@ pub(crate) struct Segment {
 }
 
 /// The scalar kernel; written as zipped iterators so it vectorises.
-fn kernel(p: &mut [f32], g: &[f32], m: &mut [f32], v: &mut [f32], tgt: Option<&mut [f32]>, c: &AdamCoef) {
+fn kernel(
+    p: &mut [f32],
+    g: &[f32],
+    m: &mut [f32],
+    v: &mut [f32],
+    tgt: Option<&mut [f32]>,
+    c: &AdamCoef,
+) {
     for (((p, g), m), v) in p.iter_mut().zip(g).zip(m.iter_mut()).zip(v.iter_mut()) {
         *m = c.beta1 * *m + c.one_m_beta1 * g;
         *v = c.beta2 * *v + c.one_m_beta2 * g * g;
@@ -107,7 +114,12 @@ pub(crate) fn adam_polyak(
     for s in segments {
         let r = s.start..s.start + s.len;
         let tgt = s.target.map(|t| &mut target[t..t + s.len]);
-        let (p, g, m, v) = (&mut params[r.clone()], &grads[r.clone()], &mut m[r.clone()], &mut v[r]);
+        let (p, g, m, v) = (
+            &mut params[r.clone()],
+            &grads[r.clone()],
+            &mut m[r.clone()],
+            &mut v[r],
+        );
         split(p, g, m, v, tgt, coef, threads);
     }
 }
@@ -137,8 +149,16 @@ mod tests {
         let (mut m, mut v) = (vec![0.0f32; n], vec![0.0f32; n]);
         let (mut pr, mut mr, mut vr, mut tr) = (p.clone(), m.clone(), v.clone(), tgt.clone());
         let segs = [
-            Segment { start: 0, len: n / 2, target: Some(0) },
-            Segment { start: n / 2, len: n / 2, target: None },
+            Segment {
+                start: 0,
+                len: n / 2,
+                target: Some(0),
+            },
+            Segment {
+                start: n / 2,
+                len: n / 2,
+                target: None,
+            },
         ];
         for t in 1..=3u64 {
             let c = AdamCoef::new(1e-3, 0.9, 0.999, 1e-8, 0.005, t);

@@ -32,7 +32,14 @@ pub struct BenchOptions {
 
 impl Default for BenchOptions {
     fn default() -> Self {
-        Self { obs: 128, hidden: 512, batch: 256, reps: 7, updates_per_rep: 10, infer_calls: 2000 }
+        Self {
+            obs: 128,
+            hidden: 512,
+            batch: 256,
+            reps: 7,
+            updates_per_rep: 10,
+            infer_calls: 2000,
+        }
     }
 }
 
@@ -57,12 +64,18 @@ fn median(mut v: Vec<f64>) -> f64 {
 fn filled_trainer(o: &BenchOptions, threads: usize) -> Result<Trainer, Error> {
     let cfg = TrainerConfig {
         sac: SacConfig {
-            net: NetConfig { obs_dim: o.obs, hidden: o.hidden },
+            net: NetConfig {
+                obs_dim: o.obs,
+                hidden: o.hidden,
+            },
             batch_size: o.batch,
             threads,
             ..SacConfig::default()
         },
-        replay: ReplayConfig { capacity: 50_000, bev_len: 0 },
+        replay: ReplayConfig {
+            capacity: 50_000,
+            bev_len: 0,
+        },
         ..TrainerConfig::default()
     };
     let mut t = Trainer::new(cfg)?;
@@ -74,7 +87,15 @@ fn filled_trainer(o: &BenchOptions, threads: usize) -> Result<Trainer, Error> {
         next.iter_mut().for_each(|x| *x = rng.uniform(-1.0, 1.0));
         let action = rng.below(3) as usize;
         let done = rng.below(100) == 0;
-        t.insert(&Transition { obs: &obs, bev: &[], action, reward: rng.uniform(-1.0, 1.0), next_obs: &next, done, truncated: false })?;
+        t.insert(&Transition {
+            obs: &obs,
+            bev: &[],
+            action,
+            reward: rng.uniform(-1.0, 1.0),
+            next_obs: &next,
+            done,
+            truncated: false,
+        })?;
     }
     Ok(t)
 }
@@ -103,7 +124,9 @@ pub fn policy_infer_us(o: &BenchOptions) -> Result<f64, Error> {
     t.export_policy(1, &mut blob);
     let mut p = InferencePolicy::from_blob(o.obs, o.hidden, &blob)?;
     let mut rng = Rng::new(5);
-    let inputs: Vec<Vec<f32>> = (0..64).map(|_| (0..o.obs).map(|_| rng.uniform(-1.0, 1.0)).collect()).collect();
+    let inputs: Vec<Vec<f32>> = (0..64)
+        .map(|_| (0..o.obs).map(|_| rng.uniform(-1.0, 1.0)).collect())
+        .collect();
     let mut sink = 0.0f32;
     for x in inputs.iter().cycle().take(200) {
         sink += p.probs(x)?[0];

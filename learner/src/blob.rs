@@ -37,19 +37,34 @@ pub fn decode_header(bytes: &[u8]) -> Result<BlobHeader, BlobError> {
     if bytes[..8] != BLOB_MAGIC {
         return Err(BlobError::BadMagic);
     }
-    Ok(BlobHeader { version: u64_at(bytes, 8), layout_hash: u64_at(bytes, 16), param_count: u64_at(bytes, 24) })
+    Ok(BlobHeader {
+        version: u64_at(bytes, 8),
+        layout_hash: u64_at(bytes, 16),
+        param_count: u64_at(bytes, 24),
+    })
 }
 
 /// Checks a blob against a policy shape and returns its header and the parameter bytes.
-pub(crate) fn check_blob<'a>(bytes: &'a [u8], id: &LayoutId, expected: usize) -> Result<(BlobHeader, &'a [u8]), BlobError> {
+pub(crate) fn check_blob<'a>(
+    bytes: &'a [u8],
+    id: &LayoutId,
+    expected: usize,
+) -> Result<(BlobHeader, &'a [u8]), BlobError> {
     let h = decode_header(bytes)?;
     if h.layout_hash != id.hash {
-        return Err(BlobError::LayoutMismatch { expected: id.clone(), found: h.layout_hash });
+        return Err(BlobError::LayoutMismatch {
+            expected: id.clone(),
+            found: h.layout_hash,
+        });
     }
     let in_header = usize::try_from(h.param_count).unwrap_or(usize::MAX);
     let payload = &bytes[BLOB_HEADER_LEN..];
     if in_header != expected || payload.len() != 4 * expected {
-        let found = if in_header == expected { payload.len() / 4 } else { in_header };
+        let found = if in_header == expected {
+            payload.len() / 4
+        } else {
+            in_header
+        };
         return Err(BlobError::Length { expected, found });
     }
     Ok((h, payload))
@@ -69,7 +84,10 @@ impl SacAgent {
         out.extend_from_slice(&(n as u64).to_le_bytes());
         let s = self.state();
         let a = &l.actor;
-        for x in s.params[a.w1..a.w1 + l.w1_len].iter().chain(&s.params[a.b1..a.b1 + l.rest]) {
+        for x in s.params[a.w1..a.w1 + l.w1_len]
+            .iter()
+            .chain(&s.params[a.b1..a.b1 + l.rest])
+        {
             out.extend_from_slice(&x.to_le_bytes());
         }
     }
@@ -91,11 +109,17 @@ mod tests {
         b.extend(std::iter::repeat_n(0u8, 4 * policy_len(2, 3)));
         assert_eq!(decode_header(&b).map(|h| h.version), Ok(7));
         assert!(check_blob(&b, &policy_id(2, 3), policy_len(2, 3)).is_ok());
-        assert!(matches!(check_blob(&b, &policy_id(3, 3), policy_len(3, 3)), Err(BlobError::LayoutMismatch { .. })));
+        assert!(matches!(
+            check_blob(&b, &policy_id(3, 3), policy_len(3, 3)),
+            Err(BlobError::LayoutMismatch { .. })
+        ));
         b.truncate(b.len() - 4);
         assert_eq!(
             check_blob(&b, &policy_id(2, 3), policy_len(2, 3)).map(|_| ()),
-            Err(BlobError::Length { expected: policy_len(2, 3), found: policy_len(2, 3) - 1 })
+            Err(BlobError::Length {
+                expected: policy_len(2, 3),
+                found: policy_len(2, 3) - 1
+            })
         );
     }
 }

@@ -59,20 +59,35 @@ struct Manifest {
 }
 
 fn st_err(path: &Path) -> impl Fn(candle_core::Error) -> CheckpointError + '_ {
-    move |e| CheckpointError::Safetensors { path: path.to_owned(), msg: e.to_string() }
+    move |e| CheckpointError::Safetensors {
+        path: path.to_owned(),
+        msg: e.to_string(),
+    }
 }
 
 fn sync_dir(dir: &Path) -> Result<(), CheckpointError> {
-    fs::File::open(dir).and_then(|f| f.sync_all()).map_err(CheckpointError::io(dir))
+    fs::File::open(dir)
+        .and_then(|f| f.sync_all())
+        .map_err(CheckpointError::io(dir))
 }
 
 /// Writes tensors as safetensors, syncs the file and returns its manifest entry.
-fn write_tensors(dir: &Path, file: &str, tensors: &HashMap<String, Tensor>) -> Result<FileEntry, CheckpointError> {
+fn write_tensors(
+    dir: &Path,
+    file: &str,
+    tensors: &HashMap<String, Tensor>,
+) -> Result<FileEntry, CheckpointError> {
     let path = dir.join(file);
     candle_core::safetensors::save(tensors, &path).map_err(st_err(&path))?;
-    fs::File::open(&path).and_then(|f| f.sync_all()).map_err(CheckpointError::io(&path))?;
+    fs::File::open(&path)
+        .and_then(|f| f.sync_all())
+        .map_err(CheckpointError::io(&path))?;
     let bytes = fs::read(&path).map_err(CheckpointError::io(&path))?;
-    Ok(FileEntry { file: file.to_owned(), len: bytes.len() as u64, fnv1a64: fnv1a64(&bytes) })
+    Ok(FileEntry {
+        file: file.to_owned(),
+        len: bytes.len() as u64,
+        fnv1a64: fnv1a64(&bytes),
+    })
 }
 
 /// Reads a data file and checks it against its manifest entry.
@@ -80,11 +95,19 @@ fn read_checked(dir: &Path, e: &FileEntry) -> Result<HashMap<String, Tensor>, Ch
     let path = dir.join(&e.file);
     let bytes = fs::read(&path).map_err(CheckpointError::io(&path))?;
     if bytes.len() as u64 != e.len {
-        return Err(CheckpointError::Length { path, expected: e.len, found: bytes.len() as u64 });
+        return Err(CheckpointError::Length {
+            path,
+            expected: e.len,
+            found: bytes.len() as u64,
+        });
     }
     let sum = fnv1a64(&bytes);
     if sum != e.fnv1a64 {
-        return Err(CheckpointError::Checksum { path, expected: e.fnv1a64, found: sum });
+        return Err(CheckpointError::Checksum {
+            path,
+            expected: e.fnv1a64,
+            found: sum,
+        });
     }
     candle_core::safetensors::load_buffer(&bytes, &Device::Cpu).map_err(st_err(&path))
 }
@@ -102,7 +125,11 @@ fn take<T: candle_core::WithDType>(
     path: &Path,
 ) -> Result<Vec<T>, CheckpointError> {
     let Some(t) = map.get(name) else {
-        return Err(CheckpointError::Tensor { name: name.into(), expected: format!("{dtype:?} {shape:?}"), found: "nothing".into() });
+        return Err(CheckpointError::Tensor {
+            name: name.into(),
+            expected: format!("{dtype:?} {shape:?}"),
+            found: "nothing".into(),
+        });
     };
     if t.dims() != shape || t.dtype() != dtype {
         return Err(CheckpointError::Tensor {
@@ -111,7 +138,9 @@ fn take<T: candle_core::WithDType>(
             found: format!("{:?} {:?}", t.dtype(), t.dims()),
         });
     }
-    t.flatten_all().and_then(|t| t.to_vec1::<T>()).map_err(st_err(path))
+    t.flatten_all()
+        .and_then(|t| t.to_vec1::<T>())
+        .map_err(st_err(path))
 }
 
 /// The complete checkpoint folders under `root`, oldest first.
@@ -120,7 +149,10 @@ fn complete_checkpoints(root: &Path) -> Result<Vec<PathBuf>, CheckpointError> {
         .map_err(CheckpointError::io(root))?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| {
-            p.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.starts_with("ckpt-")) && p.join(MANIFEST).is_file()
+            p.file_name()
+                .and_then(|n| n.to_str())
+                .is_some_and(|n| n.starts_with("ckpt-"))
+                && p.join(MANIFEST).is_file()
         })
         .collect();
     v.sort();
@@ -129,16 +161,23 @@ fn complete_checkpoints(root: &Path) -> Result<Vec<PathBuf>, CheckpointError> {
 
 /// The newest complete checkpoint folder under `root`.
 pub fn latest_checkpoint(root: &Path) -> Result<PathBuf, CheckpointError> {
-    complete_checkpoints(root)?.pop().ok_or_else(|| CheckpointError::NotFound(root.to_owned()))
+    complete_checkpoints(root)?
+        .pop()
+        .ok_or_else(|| CheckpointError::NotFound(root.to_owned()))
 }
 
 fn read_manifest(dir: &Path) -> Result<Manifest, CheckpointError> {
     let path = dir.join(MANIFEST);
     let text = fs::read_to_string(&path).map_err(CheckpointError::io(&path))?;
-    let m: Manifest =
-        serde_json::from_str(&text).map_err(|e| CheckpointError::Manifest { path: path.clone(), msg: e.to_string() })?;
+    let m: Manifest = serde_json::from_str(&text).map_err(|e| CheckpointError::Manifest {
+        path: path.clone(),
+        msg: e.to_string(),
+    })?;
     if m.format != CHECKPOINT_FORMAT {
-        return Err(CheckpointError::Version { expected: CHECKPOINT_FORMAT, found: m.format });
+        return Err(CheckpointError::Version {
+            expected: CHECKPOINT_FORMAT,
+            found: m.format,
+        });
     }
     Ok(m)
 }
@@ -147,8 +186,12 @@ impl Trainer {
     fn network_specs(&self) -> Vec<(String, TensorSpec, u8)> {
         // (tensor name, where it lives, 0 params / 1 adam m / 2 adam v)
         let l = self.agent.layout();
-        let mut v: Vec<(String, TensorSpec, u8)> =
-            l.online_tensors().into_iter().chain(l.target_tensors()).map(|t| (t.name.clone(), t, 0)).collect();
+        let mut v: Vec<(String, TensorSpec, u8)> = l
+            .online_tensors()
+            .into_iter()
+            .chain(l.target_tensors())
+            .map(|t| (t.name.clone(), t, 0))
+            .collect();
         for t in l.online_tensors() {
             v.push((format!("adam-m.{}", t.name), t.clone(), 1));
             v.push((format!("adam-v.{}", t.name), t, 2));
@@ -180,7 +223,10 @@ impl Trainer {
                 1 => s.adam_m,
                 _ => s.adam_v,
             };
-            tensors.insert(name, f32_tensor(&src[t.offset..t.offset + t.len()], &t.shape, &net_path)?);
+            tensors.insert(
+                name,
+                f32_tensor(&src[t.offset..t.offset + t.len()], &t.shape, &net_path)?,
+            );
         }
         let networks = write_tensors(&tmp, NETWORKS, &tensors)?;
         drop(tensors);
@@ -190,15 +236,26 @@ impl Trainer {
             let (n, d, l) = (ring.len, self.replay.obs_dim(), self.replay.bev_len());
             let r = &self.replay;
             let dev = &Device::Cpu;
-            let u8t = |v: &[u8], shape: &[usize]| Tensor::from_slice(v, shape, dev).map_err(st_err(&path));
+            let u8t = |v: &[u8], shape: &[usize]| {
+                Tensor::from_slice(v, shape, dev).map_err(st_err(&path))
+            };
             let mut m = HashMap::new();
-            m.insert("obs".to_owned(), f32_tensor(&r.obs[..n * d], &[n, d], &path)?);
-            m.insert("next-obs".to_owned(), f32_tensor(&r.next_obs[..n * d], &[n, d], &path)?);
+            m.insert(
+                "obs".to_owned(),
+                f32_tensor(&r.obs[..n * d], &[n, d], &path)?,
+            );
+            m.insert(
+                "next-obs".to_owned(),
+                f32_tensor(&r.next_obs[..n * d], &[n, d], &path)?,
+            );
             if l > 0 {
                 m.insert("bev".to_owned(), u8t(&r.bev[..n * l], &[n, l])?);
             }
             m.insert("action".to_owned(), u8t(&r.action[..n], &[n])?);
-            m.insert("reward".to_owned(), f32_tensor(&r.reward[..n], &[n], &path)?);
+            m.insert(
+                "reward".to_owned(),
+                f32_tensor(&r.reward[..n], &[n], &path)?,
+            );
             m.insert("done".to_owned(), u8t(&r.done[..n], &[n])?);
             m.insert("truncated".to_owned(), u8t(&r.truncated[..n], &[n])?);
             Some(write_tensors(&tmp, REPLAY, &m)?)
@@ -225,10 +282,14 @@ impl Trainer {
             config: self.cfg.clone(),
         };
         let mpath = tmp.join(MANIFEST);
-        let text = serde_json::to_vec_pretty(&manifest)
-            .map_err(|e| CheckpointError::Manifest { path: mpath.clone(), msg: e.to_string() })?;
+        let text = serde_json::to_vec_pretty(&manifest).map_err(|e| CheckpointError::Manifest {
+            path: mpath.clone(),
+            msg: e.to_string(),
+        })?;
         let mut f = fs::File::create(&mpath).map_err(CheckpointError::io(&mpath))?;
-        f.write_all(&text).and_then(|()| f.sync_all()).map_err(CheckpointError::io(&mpath))?;
+        f.write_all(&text)
+            .and_then(|()| f.sync_all())
+            .map_err(CheckpointError::io(&mpath))?;
         sync_dir(&tmp)?;
 
         // Same counters as an existing checkpoint (e.g. saved twice): move the old one aside.
@@ -257,14 +318,21 @@ impl Trainer {
         let m = read_manifest(dir)?;
         let expected = self.agent.layout().agent_id();
         if m.layout_hash != expected.hash {
-            let found = LayoutId { hash: m.layout_hash, desc: m.layout_desc };
+            let found = LayoutId {
+                hash: m.layout_hash,
+                desc: m.layout_desc,
+            };
             return Err(CheckpointError::LayoutMismatch { expected, found }.into());
         }
         let net_path = dir.join(NETWORKS);
         let map = read_checked(dir, &m.networks)?;
         let mut loaded = Vec::new();
         for (name, t, kind) in self.network_specs() {
-            loaded.push((take::<f32>(&map, &name, &t.shape, DType::F32, &net_path)?, t, kind));
+            loaded.push((
+                take::<f32>(&map, &name, &t.shape, DType::F32, &net_path)?,
+                t,
+                kind,
+            ));
         }
         drop(map);
 
@@ -281,7 +349,11 @@ impl Trainer {
                     .into());
                 }
                 let map = read_checked(dir, e)?;
-                let bev = if l > 0 { take::<u8>(&map, "bev", &[n, l], DType::U8, &path)? } else { Vec::new() };
+                let bev = if l > 0 {
+                    take::<u8>(&map, "bev", &[n, l], DType::U8, &path)?
+                } else {
+                    Vec::new()
+                };
                 Some((
                     take::<f32>(&map, "obs", &[n, d], DType::F32, &path)?,
                     take::<f32>(&map, "next-obs", &[n, d], DType::F32, &path)?,
@@ -327,7 +399,11 @@ impl Trainer {
                 r.truncated[..n].copy_from_slice(&trunc);
                 r.set_ring(m.ring);
             }
-            None => self.replay.set_ring(RingState { len: 0, head: 0, inserted: m.ring.inserted }),
+            None => self.replay.set_ring(RingState {
+                len: 0,
+                head: 0,
+                inserted: m.ring.inserted,
+            }),
         }
         Ok(())
     }

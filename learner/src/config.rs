@@ -20,7 +20,10 @@ pub struct NetConfig {
 
 impl Default for NetConfig {
     fn default() -> Self {
-        Self { obs_dim: 128, hidden: 512 }
+        Self {
+            obs_dim: 128,
+            hidden: 512,
+        }
     }
 }
 
@@ -89,7 +92,10 @@ pub struct ReplayConfig {
 
 impl Default for ReplayConfig {
     fn default() -> Self {
-        Self { capacity: 50_000, bev_len: 0 }
+        Self {
+            capacity: 50_000,
+            bev_len: 0,
+        }
     }
 }
 
@@ -105,7 +111,10 @@ pub struct PredictorSchedule {
 
 impl Default for PredictorSchedule {
     fn default() -> Self {
-        Self { updates_per_insert: 1.0, batch_size: 256 }
+        Self {
+            updates_per_insert: 1.0,
+            batch_size: 256,
+        }
     }
 }
 

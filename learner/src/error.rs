@@ -63,7 +63,9 @@ pub enum ReplayError {
     #[error("the replay buffer is empty")]
     Empty,
     /// The batch was built for another buffer shape.
-    #[error("batch shape (obs {batch_obs}, bev {batch_bev}) does not fit buffer (obs {obs}, bev {bev})")]
+    #[error(
+        "batch shape (obs {batch_obs}, bev {batch_bev}) does not fit buffer (obs {obs}, bev {bev})"
+    )]
     BatchShape {
         /// Batch obs length.
         batch_obs: usize,
@@ -93,7 +95,9 @@ pub enum TrainError {
     #[error("training halted after an earlier failure: {0}")]
     Halted(String),
     /// The batch does not match the agent.
-    #[error("batch of size {batch} / obs {obs} does not fit the agent (batch {max_batch}, obs {agent_obs})")]
+    #[error(
+        "batch of size {batch} / obs {obs} does not fit the agent (batch {max_batch}, obs {agent_obs})"
+    )]
     BatchShape {
         /// Batch size given.
         batch: usize,

@@ -8,7 +8,11 @@ pub(crate) use gemm::Parallelism;
 
 /// Number of elements a `rows x cols` view with these strides can touch (0 when empty).
 fn extent(rows: usize, cols: usize, rs: usize, cs: usize) -> usize {
-    if rows == 0 || cols == 0 { 0 } else { (rows - 1) * rs + (cols - 1) * cs + 1 }
+    if rows == 0 || cols == 0 {
+        0
+    } else {
+        (rows - 1) * rs + (cols - 1) * cs + 1
+    }
 }
 
 /// Read-only strided matrix view.
@@ -24,8 +28,17 @@ pub(crate) struct Mat<'a> {
 impl<'a> Mat<'a> {
     /// View with explicit strides; panics if it would reach past `data` (a shape bug).
     pub fn strided(data: &'a [f32], rows: usize, cols: usize, rs: usize, cs: usize) -> Self {
-        assert!(extent(rows, cols, rs, cs) <= data.len(), "matrix view out of bounds");
-        Self { data, rows, cols, rs, cs }
+        assert!(
+            extent(rows, cols, rs, cs) <= data.len(),
+            "matrix view out of bounds"
+        );
+        Self {
+            data,
+            rows,
+            cols,
+            rs,
+            cs,
+        }
     }
 
     /// Dense row-major `rows x cols` view of the start of `data`.
@@ -35,13 +48,23 @@ impl<'a> Mat<'a> {
 
     /// The transpose (strides swapped).
     pub fn t(self) -> Self {
-        Self { rows: self.cols, cols: self.rows, rs: self.cs, cs: self.rs, ..self }
+        Self {
+            rows: self.cols,
+            cols: self.rows,
+            rs: self.cs,
+            cs: self.rs,
+            ..self
+        }
     }
 
     /// Columns `start..start + n`.
     pub fn cols(self, start: usize, n: usize) -> Self {
         assert!(start + n <= self.cols, "column block out of range");
-        let data = if n == 0 { &self.data[..0] } else { &self.data[start * self.cs..] };
+        let data = if n == 0 {
+            &self.data[..0]
+        } else {
+            &self.data[start * self.cs..]
+        };
         Self::strided(data, self.rows, n, self.rs, self.cs)
     }
 }
@@ -59,11 +82,23 @@ pub(crate) struct MatMut<'a> {
 impl<'a> MatMut<'a> {
     /// View with explicit strides; panics if out of bounds or if two elements could alias.
     pub fn strided(data: &'a mut [f32], rows: usize, cols: usize, rs: usize, cs: usize) -> Self {
-        assert!(extent(rows, cols, rs, cs) <= data.len(), "matrix view out of bounds");
+        assert!(
+            extent(rows, cols, rs, cs) <= data.len(),
+            "matrix view out of bounds"
+        );
         let row_major = cs >= 1 && rs >= cols * cs;
         let col_major = rs >= 1 && cs >= rows * rs;
-        assert!(rows <= 1 || cols <= 1 || row_major || col_major, "aliasing matrix view");
-        Self { data, rows, cols, rs, cs }
+        assert!(
+            rows <= 1 || cols <= 1 || row_major || col_major,
+            "aliasing matrix view"
+        );
+        Self {
+            data,
+            rows,
+            cols,
+            rs,
+            cs,
+        }
     }
 
     /// Dense row-major `rows x cols` view of the start of `data`.
@@ -74,7 +109,10 @@ impl<'a> MatMut<'a> {
 
 /// `dst = a · b` (or `dst += a · b` when `accumulate`).
 pub(crate) fn matmul(dst: MatMut<'_>, a: Mat<'_>, b: Mat<'_>, accumulate: bool, par: Parallelism) {
-    assert!(a.rows == dst.rows && b.cols == dst.cols && a.cols == b.rows, "matmul shape mismatch");
+    assert!(
+        a.rows == dst.rows && b.cols == dst.cols && a.cols == b.rows,
+        "matmul shape mismatch"
+    );
     if dst.rows == 0 || dst.cols == 0 {
         return;
     }
@@ -112,7 +150,13 @@ pub(crate) fn matmul(dst: MatMut<'_>, a: Mat<'_>, b: Mat<'_>, accumulate: bool, 
 mod tests {
     use super::*;
 
-    fn naive(m: usize, n: usize, k: usize, a: impl Fn(usize, usize) -> f32, b: impl Fn(usize, usize) -> f32) -> Vec<f32> {
+    fn naive(
+        m: usize,
+        n: usize,
+        k: usize,
+        a: impl Fn(usize, usize) -> f32,
+        b: impl Fn(usize, usize) -> f32,
+    ) -> Vec<f32> {
         let mut out = vec![0.0; m * n];
         for i in 0..m {
             for j in 0..n {
@@ -158,7 +202,13 @@ mod tests {
         let blk = Mat::rows(&a, m, k).cols(1, 2);
         let mut d2 = vec![0.0; m];
         let ones = [1.0f32, 1.0];
-        matmul(MatMut::rows(&mut d2, m, 1), blk, Mat::rows(&ones, 2, 1), false, Parallelism::None);
+        matmul(
+            MatMut::rows(&mut d2, m, 1),
+            blk,
+            Mat::rows(&ones, 2, 1),
+            false,
+            Parallelism::None,
+        );
         for i in 0..m {
             assert!((d2[i] - a[i * k + 1] - a[i * k + 2]).abs() < 1e-6);
         }
@@ -189,7 +239,12 @@ impl Compute {
             threads
         };
         let pool = if n > 1 {
-            Some(rayon::ThreadPoolBuilder::new().num_threads(n).thread_name(|i| format!("learner-{i}")).build()?)
+            Some(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(n)
+                    .thread_name(|i| format!("learner-{i}"))
+                    .build()?,
+            )
         } else {
             None
         };
@@ -203,7 +258,11 @@ impl Compute {
 
     /// Parallelism to pass to gemm (valid inside [`Compute::install`]).
     pub fn par(&self) -> Parallelism {
-        if self.threads > 1 { Parallelism::Rayon(self.threads) } else { Parallelism::None }
+        if self.threads > 1 {
+            Parallelism::Rayon(self.threads)
+        } else {
+            Parallelism::None
+        }
     }
 
     /// Runs `f` inside the private pool (or on the calling thread for one thread).

@@ -165,7 +165,10 @@ impl AgentLayout {
             "sac-discrete v1: obs={} hidden={}x2 actions={} nets=actor,q1,q2,q1-target,q2-target relu out-major f32",
             self.obs, self.hidden, NUM_ACTIONS
         );
-        LayoutId { hash: fnv1a64(desc.as_bytes()), desc }
+        LayoutId {
+            hash: fnv1a64(desc.as_bytes()),
+            desc,
+        }
     }
 }
 
@@ -175,7 +178,10 @@ pub(crate) fn policy_id(obs: usize, hidden: usize) -> LayoutId {
         "policy-mlp v1: obs={obs} hidden={hidden}x2 actions={NUM_ACTIONS} relu softmax \
          order=l1.weight[h,obs],l1.bias,l2.weight[h,h],l2.bias,l3.weight[a,h],l3.bias f32-le"
     );
-    LayoutId { hash: fnv1a64(desc.as_bytes()), desc }
+    LayoutId {
+        hash: fnv1a64(desc.as_bytes()),
+        desc,
+    }
 }
 
 /// Parameter count of one policy network.
@@ -189,7 +195,10 @@ mod tests {
 
     #[test]
     fn tensors_tile_the_buffer_exactly() {
-        let l = AgentLayout::new(&NetConfig { obs_dim: 5, hidden: 7 });
+        let l = AgentLayout::new(&NetConfig {
+            obs_dim: 5,
+            hidden: 7,
+        });
         let mut covered = vec![0u8; l.total_len];
         for t in l.online_tensors().iter().chain(l.target_tensors().iter()) {
             for c in &mut covered[t.offset..t.offset + t.len()] {
@@ -197,7 +206,11 @@ mod tests {
             }
         }
         assert!(covered.iter().all(|&c| c == 1));
-        assert!(l.online_tensors().iter().all(|t| t.offset + t.len() <= l.online_len));
+        assert!(
+            l.online_tensors()
+                .iter()
+                .all(|t| t.offset + t.len() <= l.online_len)
+        );
         // Fused first layers are contiguous.
         assert_eq!(l.q2.w1, l.q1.w1 + l.w1_len);
         assert_eq!(l.actor.w1, l.q2.w1 + l.w1_len);

@@ -62,7 +62,9 @@ mod sac;
 mod trainer;
 
 pub use checkpoint::{CHECKPOINT_FORMAT, latest_checkpoint};
-pub use config::{NUM_ACTIONS, NetConfig, PredictorSchedule, ReplayConfig, SacConfig, TrainerConfig};
+pub use config::{
+    NUM_ACTIONS, NetConfig, PredictorSchedule, ReplayConfig, SacConfig, TrainerConfig,
+};
 pub use error::{BlobError, CheckpointError, Error, LayoutId, ReplayError, Result, TrainError};
 pub use policy::InferencePolicy;
 pub use predictor::ForwardStateTrainer;

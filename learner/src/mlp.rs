@@ -33,7 +33,10 @@ pub(crate) fn bias_add(x: &mut [f32], bias: &[f32]) {
 /// `d[r, start..start+n] *= (h[r, start..start+n] > 0)`, both with row stride `ld`.
 pub(crate) fn relu_mask(d: &mut [f32], h: &[f32], ld: usize, start: usize, n: usize) {
     for (drow, hrow) in d.chunks_exact_mut(ld).zip(h.chunks_exact(ld)) {
-        for (dv, hv) in drow[start..start + n].iter_mut().zip(&hrow[start..start + n]) {
+        for (dv, hv) in drow[start..start + n]
+            .iter_mut()
+            .zip(&hrow[start..start + n])
+        {
             if *hv <= 0.0 {
                 *dv = 0.0;
             }
@@ -123,11 +126,23 @@ pub(crate) fn backward_tail(
     relu_mask(bw.dh2, bw.h2, h, 0, h);
     // dW2 = dh2ᵀ · h1, db2 = Σ_rows dh2
     let dh2 = Mat::rows(bw.dh2, b, h);
-    matmul(MatMut::rows(&mut grads[net.w2..net.w2 + h * h], h, h), dh2.t(), bw.h1, false, par);
+    matmul(
+        MatMut::rows(&mut grads[net.w2..net.w2 + h * h], h, h),
+        dh2.t(),
+        bw.h1,
+        false,
+        par,
+    );
     col_sum(&mut grads[net.b2..net.b2 + h], bw.dh2, h, 0);
     // dh1 = dh2 · W2 into this network's block, masked by the first ReLU
     let w2 = Mat::rows(&params[net.w2..net.w2 + h * h], h, h);
-    matmul(MatMut::strided(&mut bw.dh1[bw.block..], b, h, bw.ld, 1), dh2, w2, false, par);
+    matmul(
+        MatMut::strided(&mut bw.dh1[bw.block..], b, h, bw.ld, 1),
+        dh2,
+        w2,
+        false,
+        par,
+    );
 }
 
 #[cfg(test)]

@@ -118,7 +118,11 @@ impl InferencePolicy {
     /// Action probabilities for one observation.
     pub fn probs(&mut self, obs: &[f32]) -> Result<[f32; A], Error> {
         if obs.len() != self.obs {
-            return Err(Error::Config(format!("observation of length {}, policy takes {}", obs.len(), self.obs)));
+            return Err(Error::Config(format!(
+                "observation of length {}, policy takes {}",
+                obs.len(),
+                self.obs
+            )));
         }
         axpy_layer(obs, &self.w1t, &self.b1, &mut self.h1);
         self.h1.iter_mut().for_each(|v| *v = v.max(0.0));
@@ -137,12 +141,24 @@ impl InferencePolicy {
     /// The most probable action.
     pub fn greedy(&mut self, obs: &[f32]) -> Result<usize, Error> {
         let p = self.probs(obs)?;
-        Ok(if p[0] >= p[1] && p[0] >= p[2] { 0 } else if p[1] >= p[2] { 1 } else { 2 })
+        Ok(if p[0] >= p[1] && p[0] >= p[2] {
+            0
+        } else if p[1] >= p[2] {
+            1
+        } else {
+            2
+        })
     }
 
     /// An action drawn from the policy with a uniform number `u` in `[0, 1)`.
     pub fn sample(&mut self, obs: &[f32], u: f32) -> Result<usize, Error> {
         let p = self.probs(obs)?;
-        Ok(if u < p[0] { 0 } else if u < p[0] + p[1] { 1 } else { 2 })
+        Ok(if u < p[0] {
+            0
+        } else if u < p[0] + p[1] {
+            1
+        } else {
+            2
+        })
     }
 }

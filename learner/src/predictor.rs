@@ -6,5 +6,9 @@
 pub trait ForwardStateTrainer: Send + std::fmt::Debug {
     /// One gradient step on `n` masks laid out back to back (`bev.len() == n · bev_len`).
     /// Returns the training loss.
-    fn train_on_states(&mut self, bev: &[u8], n: usize) -> Result<f32, Box<dyn std::error::Error + Send + Sync>>;
+    fn train_on_states(
+        &mut self,
+        bev: &[u8],
+        n: usize,
+    ) -> Result<f32, Box<dyn std::error::Error + Send + Sync>>;
 }

@@ -122,7 +122,11 @@ impl ReplayBuffer {
             capacity: c,
             obs_dim,
             bev_len: cfg.bev_len,
-            ring: RingState { len: 0, head: 0, inserted: 0 },
+            ring: RingState {
+                len: 0,
+                head: 0,
+                inserted: 0,
+            },
             obs: vec![0.0; c * obs_dim],
             next_obs: vec![0.0; c * obs_dim],
             bev: vec![0; c * cfg.bev_len],
@@ -170,7 +174,15 @@ impl ReplayBuffer {
     /// Copies one transition into the ring, overwriting the oldest when full.
     pub fn insert(&mut self, t: &Transition<'_>) -> Result<(), ReplayError> {
         let check = |field, found: usize, expected| {
-            if found == expected { Ok(()) } else { Err(ReplayError::FieldLength { field, expected, found }) }
+            if found == expected {
+                Ok(())
+            } else {
+                Err(ReplayError::FieldLength {
+                    field,
+                    expected,
+                    found,
+                })
+            }
         };
         check("obs", t.obs.len(), self.obs_dim)?;
         check("next_obs", t.next_obs.len(), self.obs_dim)?;
@@ -258,12 +270,26 @@ mod tests {
     use super::*;
 
     fn tr<'a>(obs: &'a [f32], next: &'a [f32], bev: &'a [u8], a: usize) -> Transition<'a> {
-        Transition { obs, bev, action: a, reward: obs[0], next_obs: next, done: a == 2, truncated: a == 1 }
+        Transition {
+            obs,
+            bev,
+            action: a,
+            reward: obs[0],
+            next_obs: next,
+            done: a == 2,
+            truncated: a == 1,
+        }
     }
 
     #[test]
     fn ring_overwrites_oldest_and_samples_what_was_stored() -> Result<(), ReplayError> {
-        let mut rb = ReplayBuffer::new(&ReplayConfig { capacity: 4, bev_len: 2 }, 3);
+        let mut rb = ReplayBuffer::new(
+            &ReplayConfig {
+                capacity: 4,
+                bev_len: 2,
+            },
+            3,
+        );
         for k in 0..6u8 {
             let o = [f32::from(k), 0.0, 1.0];
             let n = [f32::from(k) + 0.5, 0.0, 1.0];
@@ -290,9 +316,18 @@ mod tests {
 
     #[test]
     fn sampling_is_seeded_and_inputs_are_checked() -> Result<(), ReplayError> {
-        let mut rb = ReplayBuffer::new(&ReplayConfig { capacity: 100, bev_len: 0 }, 1);
+        let mut rb = ReplayBuffer::new(
+            &ReplayConfig {
+                capacity: 100,
+                bev_len: 0,
+            },
+            1,
+        );
         let mut b1 = Batch::new(8, 1, 0);
-        assert_eq!(rb.sample(&mut Rng::new(1), &mut b1), Err(ReplayError::Empty));
+        assert_eq!(
+            rb.sample(&mut Rng::new(1), &mut b1),
+            Err(ReplayError::Empty)
+        );
         for k in 0..50 {
             let o = [k as f32];
             rb.insert(&tr(&o, &o, &[], 0))?;
@@ -302,11 +337,20 @@ mod tests {
         rb.sample(&mut Rng::new(9), &mut b2)?;
         assert_eq!(b1.indices, b2.indices);
         let o = [1.0f32];
-        assert!(matches!(rb.insert(&tr(&o, &o, &[], 3)), Err(ReplayError::BadAction(3))));
+        assert!(matches!(
+            rb.insert(&tr(&o, &o, &[], 3)),
+            Err(ReplayError::BadAction(3))
+        ));
         let nan = [f32::NAN];
-        assert_eq!(rb.insert(&tr(&o, &nan, &[], 0)), Err(ReplayError::NonFinite("next_obs")));
+        assert_eq!(
+            rb.insert(&tr(&o, &nan, &[], 0)),
+            Err(ReplayError::NonFinite("next_obs"))
+        );
         let two = [1.0f32, 2.0];
-        assert!(matches!(rb.insert(&tr(&two, &o, &[], 0)), Err(ReplayError::FieldLength { .. })));
+        assert!(matches!(
+            rb.insert(&tr(&two, &o, &[], 0)),
+            Err(ReplayError::FieldLength { .. })
+        ));
         Ok(())
     }
 }

@@ -134,32 +134,57 @@ fn fused_first_layer(
     nets: [&NetOffsets; 3],
     x: &[f32],
     h1: &mut [f32],
-    b: usize,
     par: Parallelism,
 ) {
     let (d, h) = (l.obs, l.hidden);
+    let b = x.len() / d;
     let w1 = Mat::rows(&params[w1_start..w1_start + 3 * h * d], 3 * h, d).t();
-    matmul(MatMut::rows(h1, b, 3 * h), Mat::rows(x, b, d), w1, false, par);
+    matmul(
+        MatMut::rows(h1, b, 3 * h),
+        Mat::rows(x, b, d),
+        w1,
+        false,
+        par,
+    );
     for (k, n) in nets.iter().enumerate() {
         bias_relu(h1, 3 * h, k * h, &params[n.b1..n.b1 + h]);
     }
 }
 
 /// Runs layers 2 and 3 of three networks on their blocks of the fused activations.
-fn forward_tails(params: &[f32], l: &AgentLayout, nets: [&NetOffsets; 3], ws: &mut Workspace, par: Parallelism) {
+fn forward_tails(
+    params: &[f32],
+    l: &AgentLayout,
+    nets: [&NetOffsets; 3],
+    ws: &mut Workspace,
+    par: Parallelism,
+) {
     let (h, b) = (l.hidden, ws.b);
     let h1 = Mat::rows(&ws.h1, b, 3 * h);
-    for (k, (h2, z3)) in ws.h2.chunks_exact_mut(b * h).zip(ws.z3.chunks_exact_mut(b * A)).enumerate() {
+    for (k, (h2, z3)) in ws
+        .h2
+        .chunks_exact_mut(b * h)
+        .zip(ws.z3.chunks_exact_mut(b * A))
+        .enumerate()
+    {
         forward_tail(params, nets[k], h, h1.cols(k * h, h), h2, z3, par);
     }
 }
 
 impl Core {
     fn alpha(&self) -> f32 {
-        if self.cfg.auto_alpha { self.temp.log_alpha.exp() } else { self.cfg.alpha }
+        if self.cfg.auto_alpha {
+            self.temp.log_alpha.exp()
+        } else {
+            self.cfg.alpha
+        }
     }
 
-    fn compute_gradients(&mut self, batch: &Batch, par: Parallelism) -> Result<UpdateStats, TrainError> {
+    fn compute_gradients(
+        &mut self,
+        batch: &Batch,
+        par: Parallelism,
+    ) -> Result<UpdateStats, TrainError> {
         let l = &self.layout;
         let (h, d, b) = (l.hidden, l.obs, self.ws.b);
         if batch.size() != b || batch.obs_dim() != d {
@@ -178,7 +203,15 @@ impl Core {
 
         // Target on s': fused [A | Q̄1 | Q̄2].
         let next_nets = [&l.actor, &l.tq1, &l.tq2];
-        fused_first_layer(p, l, l.fused_next(), next_nets, &batch.next_obs, &mut ws.h1, b, par);
+        fused_first_layer(
+            p,
+            l,
+            l.fused_next(),
+            next_nets,
+            &batch.next_obs,
+            &mut ws.h1,
+            par,
+        );
         forward_tails(p, l, next_nets, ws, par);
         let (logits, rest) = ws.z3.split_at(b * A);
         let (tq1, tq2) = rest.split_at(b * A);
@@ -198,7 +231,7 @@ impl Core {
 
         // Online on s: fused [Q1 | Q2 | A].
         let nets = [&l.q1, &l.q2, &l.actor];
-        fused_first_layer(p, l, l.fused_s(), nets, &batch.obs, &mut ws.h1, b, par);
+        fused_first_layer(p, l, l.fused_s(), nets, &batch.obs, &mut ws.h1, par);
         forward_tails(p, l, nets, ws, par);
 
         // Losses and output gradients.
@@ -206,7 +239,8 @@ impl Core {
         let (q2, logits) = rest.split_at(b * A);
         let (dq1, rest) = ws.dz3.split_at_mut(b * A);
         let (dq2, dlogits) = rest.split_at_mut(b * A);
-        let (mut q1_loss, mut q2_loss, mut actor_loss, mut entropy, mut mean_q) = (0.0f32, 0.0f32, 0.0f32, 0.0f32, 0.0f32);
+        let (mut q1_loss, mut q2_loss, mut actor_loss, mut entropy, mut mean_q) =
+            (0.0f32, 0.0f32, 0.0f32, 0.0f32, 0.0f32);
         for r in 0..b {
             let row = r * A..(r + 1) * A;
             let a = usize::from(batch.action[r]).min(A - 1);
@@ -246,14 +280,30 @@ impl Core {
         };
         let critic = stats.q1_loss + stats.q2_loss;
         if !critic.is_finite() {
-            return Err(TrainError::NonFiniteLoss { loss: "critic", value: critic, update: self.updates });
+            return Err(TrainError::NonFiniteLoss {
+                loss: "critic",
+                value: critic,
+                update: self.updates,
+            });
         }
         if !stats.actor_loss.is_finite() {
-            return Err(TrainError::NonFiniteLoss { loss: "actor", value: stats.actor_loss, update: self.updates });
+            return Err(TrainError::NonFiniteLoss {
+                loss: "actor",
+                value: stats.actor_loss,
+                update: self.updates,
+            });
         }
-        self.temp.grad = if self.cfg.auto_alpha { alpha * (stats.entropy - self.target_entropy) } else { 0.0 };
+        self.temp.grad = if self.cfg.auto_alpha {
+            alpha * (stats.entropy - self.target_entropy)
+        } else {
+            0.0
+        };
         if !self.temp.grad.is_finite() {
-            return Err(TrainError::NonFiniteLoss { loss: "alpha", value: self.temp.grad, update: self.updates });
+            return Err(TrainError::NonFiniteLoss {
+                loss: "alpha",
+                value: self.temp.grad,
+                update: self.updates,
+            });
         }
 
         // Backward through layers 3 and 2 of each network, into the fused dh1.
@@ -292,7 +342,16 @@ impl Core {
         let c = &self.cfg;
         let coef = AdamCoef::new(c.lr, c.beta1, c.beta2, c.adam_eps, c.tau, self.adam_t);
         let (online, target) = self.params.split_at_mut(self.layout.online_len);
-        adam_polyak(online, target, &self.grads, &mut self.adam_m, &mut self.adam_v, &self.segments, &coef, threads);
+        adam_polyak(
+            online,
+            target,
+            &self.grads,
+            &mut self.adam_m,
+            &mut self.adam_v,
+            &self.segments,
+            &coef,
+            threads,
+        );
         if c.auto_alpha {
             let t = &mut self.temp;
             adam_scalar(&mut t.log_alpha, t.grad, &mut t.m, &mut t.v, &coef);
@@ -316,10 +375,16 @@ impl SacAgent {
     pub fn new(cfg: &SacConfig) -> Result<Self, Error> {
         let n = &cfg.net;
         if n.obs_dim == 0 || n.hidden == 0 || cfg.batch_size == 0 {
-            return Err(Error::Config("obs-dim, hidden and batch-size must be positive".into()));
+            return Err(Error::Config(
+                "obs-dim, hidden and batch-size must be positive".into(),
+            ));
         }
-        if !(cfg.tau > 0.0 && cfg.tau <= 1.0) || !(0.0..=1.0).contains(&cfg.gamma) || cfg.alpha <= 0.0 {
-            return Err(Error::Config("need 0 < tau <= 1, 0 <= gamma <= 1, alpha > 0".into()));
+        let in_range =
+            cfg.tau > 0.0 && cfg.tau <= 1.0 && (0.0..=1.0).contains(&cfg.gamma) && cfg.alpha > 0.0;
+        if !in_range {
+            return Err(Error::Config(
+                "need 0 < tau <= 1, 0 <= gamma <= 1, alpha > 0".into(),
+            ));
         }
         let layout = AgentLayout::new(n);
         let mut params = vec![0.0f32; layout.total_len];
@@ -328,7 +393,11 @@ impl SacAgent {
             let fan_in = *t.shape.last().unwrap_or(&1);
             // Biases take the fan-in of their layer's weight.
             let fan_in = if t.shape.len() == 1 {
-                if t.name.ends_with("l1.bias") { n.obs_dim } else { n.hidden }
+                if t.name.ends_with("l1.bias") {
+                    n.obs_dim
+                } else {
+                    n.hidden
+                }
             } else {
                 fan_in
             };
@@ -348,14 +417,22 @@ impl SacAgent {
             adam_v: vec![0.0; layout.online_len],
             adam_t: 0,
             segments,
-            temp: Temperature { log_alpha: cfg.alpha.ln(), m: 0.0, v: 0.0, grad: 0.0 },
+            temp: Temperature {
+                log_alpha: cfg.alpha.ln(),
+                m: 0.0,
+                v: 0.0,
+                grad: 0.0,
+            },
             target_entropy: cfg.target_entropy_scale * (A as f32).ln(),
             ws: Workspace::new(cfg.batch_size, n.hidden),
             updates: 0,
             layout,
             params,
         };
-        Ok(Self { core, compute: Compute::new(cfg.threads)? })
+        Ok(Self {
+            core,
+            compute: Compute::new(cfg.threads)?,
+        })
     }
 
     /// One gradient step: gradients, then Adam and the Polyak update. On a non-finite loss
@@ -399,7 +476,11 @@ impl SacAgent {
     fn named<'a>(&self, specs: Vec<TensorSpec>, data: &'a [f32]) -> Vec<NamedTensor<'a>> {
         specs
             .into_iter()
-            .map(|t| NamedTensor { data: &data[t.offset..t.offset + t.len()], name: t.name, shape: t.shape })
+            .map(|t| NamedTensor {
+                data: &data[t.offset..t.offset + t.len()],
+                name: t.name,
+                shape: t.shape,
+            })
             .collect()
     }
 
@@ -423,7 +504,14 @@ impl SacAgent {
     /// Flat state for checkpoints: (params, adam m, adam v, adam t, temperature, updates).
     pub(crate) fn state(&self) -> AgentState<'_> {
         let c = &self.core;
-        AgentState { params: &c.params, adam_m: &c.adam_m, adam_v: &c.adam_v, adam_t: c.adam_t, temp: c.temp, updates: c.updates }
+        AgentState {
+            params: &c.params,
+            adam_m: &c.adam_m,
+            adam_v: &c.adam_v,
+            adam_t: c.adam_t,
+            temp: c.temp,
+            updates: c.updates,
+        }
     }
 
     /// Mutable flat state for restoring a checkpoint.
@@ -467,10 +555,26 @@ fn segments(l: &AgentLayout) -> Vec<Segment> {
     let [(rest_on, rest_tg, rest_len), (w1_on, w1_tg, w1_len)] = l.polyak_ranges();
     let on = l.online_len;
     vec![
-        Segment { start: rest_on, len: rest_len, target: Some(rest_tg - on) },
-        Segment { start: rest_on + rest_len, len: l.rest, target: None },
-        Segment { start: w1_on, len: w1_len, target: Some(w1_tg - on) },
-        Segment { start: w1_on + w1_len, len: l.w1_len, target: None },
+        Segment {
+            start: rest_on,
+            len: rest_len,
+            target: Some(rest_tg - on),
+        },
+        Segment {
+            start: rest_on + rest_len,
+            len: l.rest,
+            target: None,
+        },
+        Segment {
+            start: w1_on,
+            len: w1_len,
+            target: Some(w1_tg - on),
+        },
+        Segment {
+            start: w1_on + w1_len,
+            len: l.w1_len,
+            target: None,
+        },
     ]
 }
 
@@ -481,7 +585,10 @@ mod tests {
 
     #[test]
     fn segments_cover_online_vector_once() {
-        let l = AgentLayout::new(&NetConfig { obs_dim: 6, hidden: 5 });
+        let l = AgentLayout::new(&NetConfig {
+            obs_dim: 6,
+            hidden: 5,
+        });
         let s = segments(&l);
         let mut pos = 0;
         for seg in &s {
@@ -501,13 +608,31 @@ mod tests {
 
     #[test]
     fn targets_start_equal_and_move_by_tau() -> Result<(), Error> {
-        let cfg = SacConfig { net: NetConfig { obs_dim: 4, hidden: 8 }, batch_size: 4, threads: 1, ..SacConfig::default() };
+        let cfg = SacConfig {
+            net: NetConfig {
+                obs_dim: 4,
+                hidden: 8,
+            },
+            batch_size: 4,
+            threads: 1,
+            ..SacConfig::default()
+        };
         let mut agent = SacAgent::new(&cfg)?;
         let get = |a: &SacAgent, n: &str| -> Vec<f32> {
-            a.named_parameters().into_iter().find(|t| t.name == n).map(|t| t.data.to_vec()).unwrap_or_default()
+            a.named_parameters()
+                .into_iter()
+                .find(|t| t.name == n)
+                .map(|t| t.data.to_vec())
+                .unwrap_or_default()
         };
-        assert_eq!(get(&agent, "q1.l2.weight"), get(&agent, "q1-target.l2.weight"));
-        assert_eq!(get(&agent, "q2.l1.weight"), get(&agent, "q2-target.l1.weight"));
+        assert_eq!(
+            get(&agent, "q1.l2.weight"),
+            get(&agent, "q1-target.l2.weight")
+        );
+        assert_eq!(
+            get(&agent, "q2.l1.weight"),
+            get(&agent, "q2-target.l1.weight")
+        );
         let mut b = Batch::new(4, 4, 0);
         for (i, x) in b.obs.iter_mut().enumerate() {
             *x = (i as f32).sin();
@@ -526,7 +651,12 @@ mod tests {
         assert_ne!(q_before[0], q_after[0]);
         assert_eq!(q_before[1..], q_after[1..]);
         // The actor has no target: its tensors never appear twice.
-        assert!(agent.named_parameters().iter().all(|t| !t.name.starts_with("actor-target")));
+        assert!(
+            agent
+                .named_parameters()
+                .iter()
+                .all(|t| !t.name.starts_with("actor-target"))
+        );
         Ok(())
     }
 }

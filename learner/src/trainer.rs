@@ -55,7 +55,9 @@ impl Trainer {
     /// `cfg.predictor.updates-per-insert` steps per inserted transition.
     pub fn with_predictor(mut self, p: Box<dyn ForwardStateTrainer>) -> Result<Self, Error> {
         if self.replay.bev_len() == 0 {
-            return Err(Error::Config("a forward-state predictor needs replay.bev-len > 0".into()));
+            return Err(Error::Config(
+                "a forward-state predictor needs replay.bev-len > 0".into(),
+            ));
         }
         self.predictor_bev = vec![0; self.cfg.predictor.batch_size * self.replay.bev_len()];
         self.predictor = Some(p);
@@ -121,15 +123,22 @@ impl Trainer {
     /// One predictor step on sampled forward-state masks (no-op without a predictor).
     pub fn train_predictor(&mut self) -> Result<Option<f32>, Error> {
         self.check_halted()?;
-        let Some(p) = self.predictor.as_mut() else { return Ok(None) };
-        self.replay.sample_bev(&mut self.rng, &mut self.predictor_bev)?;
+        let Some(p) = self.predictor.as_mut() else {
+            return Ok(None);
+        };
+        self.replay
+            .sample_bev(&mut self.rng, &mut self.predictor_bev)?;
         match p.train_on_states(&self.predictor_bev, self.cfg.predictor.batch_size) {
             Ok(loss) if loss.is_finite() => {
                 self.predictor_updates += 1;
                 Ok(Some(loss))
             }
             Ok(loss) => {
-                let e = TrainError::NonFiniteLoss { loss: "predictor", value: loss, update: self.predictor_updates };
+                let e = TrainError::NonFiniteLoss {
+                    loss: "predictor",
+                    value: loss,
+                    update: self.predictor_updates,
+                };
                 self.halted = Some(e.to_string());
                 Err(e.into())
             }
@@ -187,7 +196,11 @@ mod tests {
         bytes: usize,
     }
     impl ForwardStateTrainer for Counting {
-        fn train_on_states(&mut self, bev: &[u8], n: usize) -> Result<f32, Box<dyn std::error::Error + Send + Sync>> {
+        fn train_on_states(
+            &mut self,
+            bev: &[u8],
+            n: usize,
+        ) -> Result<f32, Box<dyn std::error::Error + Send + Sync>> {
             self.calls += 1;
             self.bytes += bev.len() / n;
             Ok(0.5)
@@ -196,10 +209,24 @@ mod tests {
 
     fn cfg() -> TrainerConfig {
         TrainerConfig {
-            sac: SacConfig { net: NetConfig { obs_dim: 3, hidden: 8 }, batch_size: 4, threads: 1, ..SacConfig::default() },
-            replay: ReplayConfig { capacity: 64, bev_len: 5 },
+            sac: SacConfig {
+                net: NetConfig {
+                    obs_dim: 3,
+                    hidden: 8,
+                },
+                batch_size: 4,
+                threads: 1,
+                ..SacConfig::default()
+            },
+            replay: ReplayConfig {
+                capacity: 64,
+                bev_len: 5,
+            },
             warmup: 4,
-            predictor: crate::config::PredictorSchedule { updates_per_insert: 0.5, batch_size: 2 },
+            predictor: crate::config::PredictorSchedule {
+                updates_per_insert: 0.5,
+                batch_size: 2,
+            },
             ..TrainerConfig::default()
         }
     }
@@ -209,7 +236,15 @@ mod tests {
         let mut t = Trainer::new(cfg())?.with_predictor(Box::new(Counting::default()))?;
         let o = [0.1f32, 0.2, 0.3];
         let bev = [1u8; 5];
-        let tr = Transition { obs: &o, bev: &bev, action: 1, reward: 0.0, next_obs: &o, done: false, truncated: false };
+        let tr = Transition {
+            obs: &o,
+            bev: &bev,
+            action: 1,
+            reward: 0.0,
+            next_obs: &o,
+            done: false,
+            truncated: false,
+        };
         let mut steps = 0;
         for _ in 0..10 {
             t.insert(&tr)?;
@@ -227,14 +262,44 @@ mod tests {
         let mut t = Trainer::new(TrainerConfig { warmup: 1, ..cfg() })?;
         let o = [0.1f32, 0.2, 0.3];
         let bev = [1u8; 5];
-        let tr = Transition { obs: &o, bev: &bev, action: 0, reward: 3e38, next_obs: &o, done: true, truncated: false };
+        let tr = Transition {
+            obs: &o,
+            bev: &bev,
+            action: 0,
+            reward: 3e38,
+            next_obs: &o,
+            done: true,
+            truncated: false,
+        };
         t.insert(&tr)?;
-        let before: Vec<f32> = t.agent().named_parameters().iter().flat_map(|n| n.data.to_vec()).collect();
+        let before: Vec<f32> = t
+            .agent()
+            .named_parameters()
+            .iter()
+            .flat_map(|n| n.data.to_vec())
+            .collect();
         let err = t.train_step();
-        assert!(matches!(err, Err(Error::Train(TrainError::NonFiniteLoss { loss: "critic", .. }))), "{err:?}");
-        let after: Vec<f32> = t.agent().named_parameters().iter().flat_map(|n| n.data.to_vec()).collect();
+        assert!(
+            matches!(
+                err,
+                Err(Error::Train(TrainError::NonFiniteLoss {
+                    loss: "critic",
+                    ..
+                }))
+            ),
+            "{err:?}"
+        );
+        let after: Vec<f32> = t
+            .agent()
+            .named_parameters()
+            .iter()
+            .flat_map(|n| n.data.to_vec())
+            .collect();
         assert_eq!(before, after, "parameters untouched");
-        assert!(matches!(t.train_step(), Err(Error::Train(TrainError::Halted(_)))));
+        assert!(matches!(
+            t.train_step(),
+            Err(Error::Train(TrainError::Halted(_)))
+        ));
         Ok(())
     }
 }

@@ -23,7 +23,12 @@ struct Cli {
 
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
-    let opts = BenchOptions { obs: cli.obs, reps: cli.reps, updates_per_rep: cli.updates, ..BenchOptions::default() };
+    let opts = BenchOptions {
+        obs: cli.obs,
+        reps: cli.reps,
+        updates_per_rep: cli.updates,
+        ..BenchOptions::default()
+    };
     match run(&opts) {
         Ok(r) if cli.json => match serde_json::to_string(&r) {
             Ok(s) => {
@@ -43,7 +48,14 @@ fn main() -> std::process::ExitCode {
             std::process::ExitCode::SUCCESS
         }
         Err(e) => {
-            eprintln!("error: {}", anyhow::Error::from(e).chain().map(ToString::to_string).collect::<Vec<_>>().join(": "));
+            eprintln!(
+                "error: {}",
+                anyhow::Error::from(e)
+                    .chain()
+                    .map(ToString::to_string)
+                    .collect::<Vec<_>>()
+                    .join(": ")
+            );
             std::process::ExitCode::FAILURE
         }
     }

@@ -65,12 +65,26 @@ fn hot_paths_do_not_allocate() -> Result<(), learner::Error> {
     let mut t = Trainer::new(cfg)?;
     let obs = [0.25f32; 32];
     let bev = [7u8; 16];
-    let tr = Transition { obs: &obs, bev: &bev, action: 1, reward: 0.5, next_obs: &obs, done: false, truncated: true };
+    let tr = Transition {
+        obs: &obs,
+        bev: &bev,
+        action: 1,
+        reward: 0.5,
+        next_obs: &obs,
+        done: false,
+        truncated: true,
+    };
     for _ in 0..100 {
         t.insert(&tr)?;
     }
     t.train_step()?;
-    let mut replay = learner::ReplayBuffer::new(&learner::ReplayConfig { capacity: 100, bev_len: 16 }, 32);
+    let mut replay = learner::ReplayBuffer::new(
+        &learner::ReplayConfig {
+            capacity: 100,
+            bev_len: 16,
+        },
+        32,
+    );
     let mut batch = learner::Batch::new(64, 32, 16);
     let mut rng = learner::Rng::new(1);
     let mut blob = Vec::new();
@@ -92,7 +106,10 @@ fn hot_paths_do_not_allocate() -> Result<(), learner::Error> {
         })();
     });
     res?;
-    assert_eq!(n, 0, "allocations in insert / sample / export / import / inference");
+    assert_eq!(
+        n, 0,
+        "allocations in insert / sample / export / import / inference"
+    );
 
     let mut res: Result<(), learner::Error> = Ok(());
     let one = count_allocs(|| res = t.train_step().map(|_| ()));
@@ -109,6 +126,9 @@ fn hot_paths_do_not_allocate() -> Result<(), learner::Error> {
     res?;
     eprintln!("allocations per update (all inside gemm): {one}");
     assert_eq!(twenty, 20 * one, "per-update allocations must not vary");
-    assert!(one <= 2 * 27, "more allocations than gemm calls can explain: {one}");
+    assert!(
+        one <= 2 * 27,
+        "more allocations than gemm calls can explain: {one}"
+    );
     Ok(())
 }

@@ -11,8 +11,14 @@ type R<T> = Result<T, Box<dyn std::error::Error>>;
 fn random_batch(b: usize, d: usize, seed: u64) -> Batch {
     let mut rng = Rng::new(seed);
     let mut batch = Batch::new(b, d, 0);
-    batch.obs.iter_mut().for_each(|x| *x = rng.uniform(-1.0, 1.0));
-    batch.next_obs.iter_mut().for_each(|x| *x = rng.uniform(-1.0, 1.0));
+    batch
+        .obs
+        .iter_mut()
+        .for_each(|x| *x = rng.uniform(-1.0, 1.0));
+    batch
+        .next_obs
+        .iter_mut()
+        .for_each(|x| *x = rng.uniform(-1.0, 1.0));
     for i in 0..b {
         batch.action[i] = rng.below(3) as u8;
         batch.reward[i] = rng.uniform(-2.0, 2.0);
@@ -44,9 +50,16 @@ impl Reference {
 
     fn p(&self, name: &str, detach: bool) -> R<Tensor> {
         if let Some(v) = self.vars.get(name) {
-            return Ok(if detach { v.as_tensor().detach() } else { v.as_tensor().clone() });
+            return Ok(if detach {
+                v.as_tensor().detach()
+            } else {
+                v.as_tensor().clone()
+            });
         }
-        self.consts.get(name).cloned().ok_or_else(|| format!("no tensor {name}").into())
+        self.consts
+            .get(name)
+            .cloned()
+            .ok_or_else(|| format!("no tensor {name}").into())
     }
 
     fn mlp(&self, net: &str, x: &Tensor, detach: bool) -> R<Tensor> {
@@ -70,7 +83,13 @@ fn f64_tensor(v: &[f32], shape: &[usize]) -> R<Tensor> {
 
 /// Guards the hand-written backward: a wrong stride, mask or fused block shows up here.
 fn check_gradients(threads: usize, hidden: usize, b: usize, d: usize, seed: u64) -> R<()> {
-    let cfg = SacConfig { net: NetConfig { obs_dim: d, hidden }, batch_size: b, threads, init_seed: seed, ..SacConfig::default() };
+    let cfg = SacConfig {
+        net: NetConfig { obs_dim: d, hidden },
+        batch_size: b,
+        threads,
+        init_seed: seed,
+        ..SacConfig::default()
+    };
     let mut agent = SacAgent::new(&cfg)?;
     // Move the targets away from the online critics so they are really distinct inputs.
     let warm = random_batch(b, d, seed + 100);
@@ -85,7 +104,11 @@ fn check_gradients(threads: usize, hidden: usize, b: usize, d: usize, seed: u64)
     let s = f64_tensor(&batch.obs, &[b, d])?;
     let s2 = f64_tensor(&batch.next_obs, &[b, d])?;
     let r = f64_tensor(&batch.reward, &[b, 1])?;
-    let not_done: Vec<f32> = batch.done.iter().map(|&x| if x { 0.0 } else { 1.0 }).collect();
+    let not_done: Vec<f32> = batch
+        .done
+        .iter()
+        .map(|&x| if x { 0.0 } else { 1.0 })
+        .collect();
     let not_done = f64_tensor(&not_done, &[b, 1])?;
     let mut onehot = vec![0.0f32; b * 3];
     for i in 0..b {
@@ -95,7 +118,9 @@ fn check_gradients(threads: usize, hidden: usize, b: usize, d: usize, seed: u64)
 
     // Target (no gradient).
     let logp2 = candle_nn::ops::log_softmax(&reference.mlp("actor", &s2, true)?, 1)?;
-    let qmin2 = reference.mlp("q1-target", &s2, true)?.minimum(&reference.mlp("q2-target", &s2, true)?)?;
+    let qmin2 = reference
+        .mlp("q1-target", &s2, true)?
+        .minimum(&reference.mlp("q2-target", &s2, true)?)?;
     let v2 = (logp2.exp()? * (qmin2 - (&logp2 * alpha)?)?)?.sum_keepdim(1)?;
     let y = (r + ((not_done * v2)? * gamma)?)?.detach();
 
@@ -109,7 +134,9 @@ fn check_gradients(threads: usize, hidden: usize, b: usize, d: usize, seed: u64)
     // Actor loss.
     let logp = candle_nn::ops::log_softmax(&reference.mlp("actor", &s, false)?, 1)?;
     let qmin = q1.minimum(&q2)?.detach();
-    let actor = (logp.exp()? * ((&logp * alpha)? - qmin)?)?.sum_keepdim(1)?.mean_all()?;
+    let actor = (logp.exp()? * ((&logp * alpha)? - qmin)?)?
+        .sum_keepdim(1)?
+        .mean_all()?;
     let total = ((&l1 + &l2)? + &actor)?;
     let grads = total.backward()?;
 
@@ -128,7 +155,9 @@ fn check_gradients(threads: usize, hidden: usize, b: usize, d: usize, seed: u64)
     let mut worst = 0.0f64;
     for g in agent.named_gradients() {
         let var = reference.vars.get(&g.name).ok_or("missing var")?;
-        let want = grads.get(var.as_tensor()).ok_or(format!("no candle grad for {}", g.name))?;
+        let want = grads
+            .get(var.as_tensor())
+            .ok_or(format!("no candle grad for {}", g.name))?;
         assert_eq!(want.dims(), g.shape.as_slice(), "{}", g.name);
         let want: Vec<f64> = want.to_dtype(DType::F64)?.flatten_all()?.to_vec1()?;
         let scale = want.iter().fold(0.0f64, |m, x| m.max(x.abs()));
@@ -139,8 +168,17 @@ fn check_gradients(threads: usize, hidden: usize, b: usize, d: usize, seed: u64)
             checked += 1;
         }
     }
-    assert_eq!(checked, agent.named_gradients().iter().map(|g| g.data.len()).sum::<usize>());
-    eprintln!("grad check threads={threads} hidden={hidden}: {checked} values, worst abs error {worst:e}");
+    assert_eq!(
+        checked,
+        agent
+            .named_gradients()
+            .iter()
+            .map(|g| g.data.len())
+            .sum::<usize>()
+    );
+    eprintln!(
+        "grad check threads={threads} hidden={hidden}: {checked} values, worst abs error {worst:e}"
+    );
     Ok(())
 }
 
@@ -158,7 +196,16 @@ fn gradients_match_candle_autograd_two_threads_wide() -> R<()> {
 #[test]
 fn exported_policy_matches_candle_forward() -> R<()> {
     let (d, h) = (9, 24);
-    let cfg = SacConfig { net: NetConfig { obs_dim: d, hidden: h }, batch_size: 8, threads: 1, init_seed: 3, ..SacConfig::default() };
+    let cfg = SacConfig {
+        net: NetConfig {
+            obs_dim: d,
+            hidden: h,
+        },
+        batch_size: 8,
+        threads: 1,
+        init_seed: 3,
+        ..SacConfig::default()
+    };
     let mut agent = SacAgent::new(&cfg)?;
     agent.update(&random_batch(8, d, 4))?;
     let mut blob = Vec::new();
@@ -168,11 +215,15 @@ fn exported_policy_matches_candle_forward() -> R<()> {
     let reference = Reference::new(&agent)?;
     let batch = random_batch(8, d, 5);
     let x = f64_tensor(&batch.obs, &[8, d])?;
-    let probs: Vec<Vec<f64>> = candle_nn::ops::softmax(&reference.mlp("actor", &x, true)?, 1)?.to_vec2()?;
+    let probs: Vec<Vec<f64>> =
+        candle_nn::ops::softmax(&reference.mlp("actor", &x, true)?, 1)?.to_vec2()?;
     for (i, want) in probs.iter().enumerate() {
         let got = policy.probs(&batch.obs[i * d..(i + 1) * d])?;
         for j in 0..3 {
-            assert!((f64::from(got[j]) - want[j]).abs() < 1e-6, "row {i}: {got:?} vs {want:?}");
+            assert!(
+                (f64::from(got[j]) - want[j]).abs() < 1e-6,
+                "row {i}: {got:?} vs {want:?}"
+            );
         }
     }
     Ok(())
@@ -181,7 +232,15 @@ fn exported_policy_matches_candle_forward() -> R<()> {
 /// Guards the import checks: another shape or a cut blob is refused with both sides named.
 #[test]
 fn mismatched_blobs_are_refused() -> R<()> {
-    let cfg = SacConfig { net: NetConfig { obs_dim: 6, hidden: 8 }, batch_size: 4, threads: 1, ..SacConfig::default() };
+    let cfg = SacConfig {
+        net: NetConfig {
+            obs_dim: 6,
+            hidden: 8,
+        },
+        batch_size: 4,
+        threads: 1,
+        ..SacConfig::default()
+    };
     let agent = SacAgent::new(&cfg)?;
     let mut blob = Vec::new();
     agent.export_policy(1, &mut blob);
@@ -194,7 +253,13 @@ fn mismatched_blobs_are_refused() -> R<()> {
     }
     let mut policy = InferencePolicy::from_blob(6, 8, &blob)?;
     let n = (blob.len() - 32) / 4;
-    assert_eq!(policy.load_blob(&blob[..blob.len() - 8]), Err(learner::BlobError::Length { expected: n, found: n - 2 }));
+    assert_eq!(
+        policy.load_blob(&blob[..blob.len() - 8]),
+        Err(learner::BlobError::Length {
+            expected: n,
+            found: n - 2
+        })
+    );
     assert_eq!(policy.version(), 1, "old weights kept");
     Ok(())
 }
