@@ -42,8 +42,59 @@ pub(crate) struct Segment {
     pub target: Option<usize>,
 }
 
-/// The scalar kernel; written as zipped iterators so it vectorises.
+/// The element-wise kernel, compiled for the widest vector unit the CPU reports.
 fn kernel(
+    p: &mut [f32],
+    g: &[f32],
+    m: &mut [f32],
+    v: &mut [f32],
+    tgt: Option<&mut [f32]>,
+    c: &AdamCoef,
+) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports the feature this function was compiled for.
+            return unsafe { kernel_avx512(p, g, m, v, tgt, c) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: as above.
+            return unsafe { kernel_avx2(p, g, m, v, tgt, c) };
+        }
+    }
+    kernel_body(p, g, m, v, tgt, c);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn kernel_avx512(
+    p: &mut [f32],
+    g: &[f32],
+    m: &mut [f32],
+    v: &mut [f32],
+    tgt: Option<&mut [f32]>,
+    c: &AdamCoef,
+) {
+    kernel_body(p, g, m, v, tgt, c);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn kernel_avx2(
+    p: &mut [f32],
+    g: &[f32],
+    m: &mut [f32],
+    v: &mut [f32],
+    tgt: Option<&mut [f32]>,
+    c: &AdamCoef,
+) {
+    kernel_body(p, g, m, v, tgt, c);
+}
+
+/// The kernel body; zipped iterators so it vectorises (no fused multiply-add, so every
+/// variant rounds identically and results do not depend on the CPU).
+#[inline(always)]
+fn kernel_body(
     p: &mut [f32],
     g: &[f32],
     m: &mut [f32],

@@ -30,16 +30,26 @@ pub(crate) fn bias_add(x: &mut [f32], bias: &[f32]) {
     }
 }
 
-/// `d[r, start..start+n] *= (h[r, start..start+n] > 0)`, both with row stride `ld`.
-pub(crate) fn relu_mask(d: &mut [f32], h: &[f32], ld: usize, start: usize, n: usize) {
+/// `d[r, start..start+n] *= (h[r, start..start+n] > 0)`, both with row stride `ld`, and
+/// `out = Σ_r` of the masked rows (the bias gradient) in the same pass. Branch-free so it
+/// vectorises.
+pub(crate) fn relu_mask_col_sum(
+    d: &mut [f32],
+    h: &[f32],
+    ld: usize,
+    start: usize,
+    out: &mut [f32],
+) {
+    out.fill(0.0);
+    let n = out.len();
     for (drow, hrow) in d.chunks_exact_mut(ld).zip(h.chunks_exact(ld)) {
-        for (dv, hv) in drow[start..start + n]
+        for ((dv, hv), o) in drow[start..start + n]
             .iter_mut()
             .zip(&hrow[start..start + n])
+            .zip(out.iter_mut())
         {
-            if *hv <= 0.0 {
-                *dv = 0.0;
-            }
+            *dv = if *hv > 0.0 { *dv } else { 0.0 };
+            *o += *dv;
         }
     }
 }
@@ -123,8 +133,8 @@ pub(crate) fn backward_tail(
     // dh2 = dz3 · W3, masked by the ReLU
     let w3 = Mat::rows(&params[net.w3..net.w3 + A * h], A, h);
     matmul(MatMut::rows(bw.dh2, b, h), dz3, w3, false, par);
-    relu_mask(bw.dh2, bw.h2, h, 0, h);
-    // dW2 = dh2ᵀ · h1, db2 = Σ_rows dh2
+    relu_mask_col_sum(bw.dh2, bw.h2, h, 0, &mut grads[net.b2..net.b2 + h]);
+    // dW2 = dh2ᵀ · h1
     let dh2 = Mat::rows(bw.dh2, b, h);
     matmul(
         MatMut::rows(&mut grads[net.w2..net.w2 + h * h], h, h),
@@ -133,8 +143,7 @@ pub(crate) fn backward_tail(
         false,
         par,
     );
-    col_sum(&mut grads[net.b2..net.b2 + h], bw.dh2, h, 0);
-    // dh1 = dh2 · W2 into this network's block, masked by the first ReLU
+    // dh1 = dh2 · W2 into this network's block (the caller masks it by the first ReLU)
     let w2 = Mat::rows(&params[net.w2..net.w2 + h * h], h, h);
     matmul(
         MatMut::strided(&mut bw.dh1[bw.block..], b, h, bw.ld, 1),
@@ -154,9 +163,11 @@ mod tests {
         let mut x = vec![-1.0, 2.0, 3.0, -4.0, 5.0, 6.0];
         bias_relu(&mut x, 3, 1, &[1.0, -10.0]);
         assert_eq!(x, vec![-1.0, 3.0, 0.0, -4.0, 6.0, 0.0]);
-        let mut d = vec![1.0; 6];
-        relu_mask(&mut d, &x, 3, 1, 2);
-        assert_eq!(d, vec![1.0, 1.0, 0.0, 1.0, 1.0, 0.0]);
+        let mut d = vec![1.0, 1.0, 2.0, 1.0, 3.0, 4.0];
+        let mut db = vec![9.0; 2];
+        relu_mask_col_sum(&mut d, &x, 3, 1, &mut db);
+        assert_eq!(d, vec![1.0, 1.0, 0.0, 1.0, 3.0, 0.0]);
+        assert_eq!(db, vec![4.0, 0.0]);
         let mut s = vec![9.0; 2];
         col_sum(&mut s, &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0], 3, 1);
         assert_eq!(s, vec![7.0, 9.0]);

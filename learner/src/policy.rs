@@ -44,18 +44,54 @@ fn read_transposed(bytes: &[u8], rows_out: usize, cols_in: usize, out: &mut [f32
     }
 }
 
-/// `h = b + Σ_i x_i · W[i, :]` with `W` input-major; skips zero inputs.
-#[inline]
-fn axpy_layer(x: &[f32], wt: &[f32], b: &[f32], h: &mut [f32]) {
+/// `h = b + Σ_i x_i · W[i, :]` with `W` input-major; skips zero inputs. `FMA` selects fused
+/// multiply-add (only where the CPU has it: elsewhere `mul_add` is a slow library call).
+#[inline(always)]
+fn axpy_body<const FMA: bool>(x: &[f32], wt: &[f32], b: &[f32], h: &mut [f32]) {
     h.copy_from_slice(b);
     let n = h.len();
     for (xi, row) in x.iter().zip(wt.chunks_exact(n)) {
         if *xi != 0.0 {
             for (hv, w) in h.iter_mut().zip(row) {
-                *hv += xi * w;
+                *hv = if FMA {
+                    xi.mul_add(*w, *hv)
+                } else {
+                    *hv + xi * w
+                };
             }
         }
     }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,fma")]
+fn axpy_avx512(x: &[f32], wt: &[f32], b: &[f32], h: &mut [f32]) {
+    axpy_body::<true>(x, wt, b, h);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn axpy_avx2(x: &[f32], wt: &[f32], b: &[f32], h: &mut [f32]) {
+    axpy_body::<true>(x, wt, b, h);
+}
+
+/// One dense layer at batch 1, compiled for the widest vector unit the CPU reports.
+fn axpy_layer(x: &[f32], wt: &[f32], b: &[f32], h: &mut [f32]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU supports the features this function was compiled for.
+            return unsafe { axpy_avx512(x, wt, b, h) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: as above.
+            return unsafe { axpy_avx2(x, wt, b, h) };
+        }
+    }
+    axpy_body::<false>(x, wt, b, h);
 }
 
 impl InferencePolicy {

@@ -18,7 +18,7 @@ use crate::config::{NUM_ACTIONS, SacConfig};
 use crate::error::{Error, TrainError};
 use crate::gemm_ops::{Compute, Mat, MatMut, Parallelism, matmul};
 use crate::layout::{AgentLayout, NetOffsets, TensorSpec};
-use crate::mlp::{TailBackward, backward_tail, bias_relu, col_sum, forward_tail, relu_mask};
+use crate::mlp::{TailBackward, backward_tail, bias_relu, forward_tail, relu_mask_col_sum};
 use crate::replay::Batch;
 use crate::rng::Rng;
 
@@ -321,7 +321,15 @@ impl Core {
             };
             backward_tail(p, g, net, h, bw, par);
         }
-        relu_mask(&mut ws.dh1, &ws.h1, 3 * h, 0, 3 * h);
+        for (k, net) in nets.iter().enumerate() {
+            relu_mask_col_sum(
+                &mut ws.dh1,
+                &ws.h1,
+                3 * h,
+                k * h,
+                &mut g[net.b1..net.b1 + h],
+            );
+        }
         // Fused first-layer weight gradient: dW1[3h, d] = dh1ᵀ · x. No input gradient.
         let w1 = l.fused_s();
         matmul(
@@ -331,9 +339,6 @@ impl Core {
             false,
             par,
         );
-        for (k, net) in nets.iter().enumerate() {
-            col_sum(&mut g[net.b1..net.b1 + h], &ws.dh1, 3 * h, k * h);
-        }
         Ok(stats)
     }
 
