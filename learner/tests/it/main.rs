@@ -4,3 +4,4 @@ mod alloc_count;
 mod checkpoint;
 mod convergence;
 mod grad_check;
+mod sim_oracle;
