@@ -38,12 +38,12 @@ pub mod bench;
 pub mod blob;
 /// Safetensors checkpoints with a JSON manifest; atomic writes, exact resume.
 mod checkpoint;
+/// Thread control: gemm parallelism and a private rayon pool.
+mod compute;
 /// Configuration structs (Table I defaults).
 mod config;
 /// Error types.
 mod error;
-/// Strided matrix views and the `gemm` entry point; thread control.
-mod gemm_ops;
 /// Parameter layout of the five networks and layout hashes.
 mod layout;
 /// Layers 2–3 of one MLP, forward and backward, and element-wise kernels.

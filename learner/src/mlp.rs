@@ -5,8 +5,8 @@
 //! product (see `layout`), then hands each network its column block of the fused activations.
 
 use crate::config::NUM_ACTIONS;
-use crate::gemm_ops::{Mat, MatMut, Parallelism, matmul};
 use crate::layout::NetOffsets;
+use novelty::linalg::{Mat, MatMut, Parallelism, matmul};
 
 const A: usize = NUM_ACTIONS;
 

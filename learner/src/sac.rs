@@ -14,13 +14,14 @@
 //! and both target critics as one product on `s'`. No gradient is formed for the input.
 
 use crate::adam::{AdamCoef, Segment, adam_polyak, adam_scalar};
+use crate::compute::Compute;
 use crate::config::{NUM_ACTIONS, SacConfig};
 use crate::error::{Error, TrainError};
-use crate::gemm_ops::{Compute, Mat, MatMut, Parallelism, matmul};
 use crate::layout::{AgentLayout, NetOffsets, TensorSpec};
 use crate::mlp::{TailBackward, backward_tail, bias_relu, forward_tail, relu_mask_col_sum};
 use crate::replay::Batch;
 use crate::rng::Rng;
+use novelty::linalg::{Mat, MatMut, Parallelism, matmul};
 
 const A: usize = NUM_ACTIONS;
 

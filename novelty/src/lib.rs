@@ -51,8 +51,8 @@ mod curriculum;
 mod error;
 /// Training buffer of forward-phase states with cached target features.
 mod forward_buffer;
-/// Bounds-checked wrapper around the `gemm` crate.
-mod matmul;
+/// Strided matrix views and the one `gemm` call (shared with the learner).
+pub mod linalg;
 /// Per-pixel running mean/std input normalisation.
 mod normaliser;
 /// Per-initial-state reset buffers and `e_i`.

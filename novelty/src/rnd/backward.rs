@@ -7,7 +7,7 @@ use super::layout::{
     C1, C2, C3, FEATURES, FLAT, HIDDEN, Layout, P1, P2, P3, PATCH2, PATCH3, Params,
 };
 use super::workspace::{Backward, Workspace};
-use crate::matmul::{Mat, Threads, matmul};
+use crate::linalg::{Mat, matmul_into};
 
 /// Writes into `ws.back.grads` the gradient of `Σ_shard (ŷ − f)² / (total · 256)` — this
 /// shard's share of the batch-mean MSE over `total` states — after [`super::forward::forward`]
@@ -59,88 +59,79 @@ pub(crate) fn backward(
     }
 
     // fc2: ŷ = a4 · W5 + b5
-    matmul(
+    matmul_into(
         g.w5,
-        Mat::new(a4, n, HIDDEN).t(),
-        Mat::new(g5, n, FEATURES),
+        Mat::rows(a4, n, HIDDEN).t(),
+        Mat::rows(g5, n, FEATURES),
         false,
-        Threads::One,
     );
     col_sum(&g5[..n * FEATURES], g.b5);
-    matmul(
+    matmul_into(
         ga4,
-        Mat::new(g5, n, FEATURES),
-        Mat::new(p.w5, HIDDEN, FEATURES).t(),
+        Mat::rows(g5, n, FEATURES),
+        Mat::rows(p.w5, HIDDEN, FEATURES).t(),
         false,
-        Threads::One,
     );
     relu_mask(&mut ga4[..n * HIDDEN], &a4[..n * HIDDEN]);
 
     // fc1: a4 = relu(a3 · W4 + b4)
-    matmul(
+    matmul_into(
         g.w4,
-        Mat::new(a3, n, FLAT).t(),
-        Mat::new(ga4, n, HIDDEN),
+        Mat::rows(a3, n, FLAT).t(),
+        Mat::rows(ga4, n, HIDDEN),
         false,
-        Threads::One,
     );
     col_sum(&ga4[..n * HIDDEN], g.b4);
-    matmul(
+    matmul_into(
         ga3,
-        Mat::new(ga4, n, HIDDEN),
-        Mat::new(p.w4, FLAT, HIDDEN).t(),
+        Mat::rows(ga4, n, HIDDEN),
+        Mat::rows(p.w4, FLAT, HIDDEN).t(),
         false,
-        Threads::One,
     );
     relu_mask(&mut ga3[..n * FLAT], &a3[..n * FLAT]);
 
     // conv3: a3 = relu(P3 · W3 + b3), P3 = patches of a2
     let rows3 = n * P3;
-    matmul(
+    matmul_into(
         g.w3,
-        Mat::new(p3, rows3, PATCH3).t(),
-        Mat::new(ga3, rows3, C3),
+        Mat::rows(p3, rows3, PATCH3).t(),
+        Mat::rows(ga3, rows3, C3),
         false,
-        Threads::One,
     );
     col_sum(&ga3[..rows3 * C3], g.b3);
-    matmul(
+    matmul_into(
         gp3,
-        Mat::new(ga3, rows3, C3),
-        Mat::new(p.w3, PATCH3, C3).t(),
+        Mat::rows(ga3, rows3, C3),
+        Mat::rows(p.w3, PATCH3, C3).t(),
         false,
-        Threads::One,
     );
     conv3_patches_adjoint(gp3, n, ga2);
     relu_mask(&mut ga2[..n * P2 * C2], &a2[..n * P2 * C2]);
 
     // conv2: a2 = relu(a1' · W2 + b2), a1' = a1 viewed as (n·25 × 512)
     let rows2 = n * P2;
-    matmul(
+    matmul_into(
         g.w2,
-        Mat::new(a1, rows2, PATCH2).t(),
-        Mat::new(ga2, rows2, C2),
+        Mat::rows(a1, rows2, PATCH2).t(),
+        Mat::rows(ga2, rows2, C2),
         false,
-        Threads::One,
     );
     col_sum(&ga2[..rows2 * C2], g.b2);
-    matmul(
+    matmul_into(
         ga1,
-        Mat::new(ga2, rows2, C2),
-        Mat::new(p.w2, PATCH2, C2).t(),
+        Mat::rows(ga2, rows2, C2),
+        Mat::rows(p.w2, PATCH2, C2).t(),
         false,
-        Threads::One,
     );
     relu_mask(&mut ga1[..n * P1 * C1], &a1[..n * P1 * C1]);
 
     // conv1: a1 = relu(P1 · W1 + b1); only the weight gradient (k = n·400, the long thin one)
     let rows1 = n * P1;
-    matmul(
+    matmul_into(
         g.w1,
-        Mat::new(p1, rows1, patch1).t(),
-        Mat::new(ga1, rows1, C1),
+        Mat::rows(p1, rows1, patch1).t(),
+        Mat::rows(ga1, rows1, C1),
         false,
-        Threads::One,
     );
     col_sum(&ga1[..rows1 * C1], g.b1);
     sse

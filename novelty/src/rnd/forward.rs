@@ -7,7 +7,7 @@ use super::layout::{
     C1, C2, C3, FEATURES, FLAT, HIDDEN, Layout, P1, P2, P3, PATCH2, PATCH3, Params,
 };
 use super::workspace::Workspace;
-use crate::matmul::{Mat, Threads, matmul};
+use crate::linalg::{Mat, matmul_into};
 
 /// Which feature buffer of the workspace the forward pass writes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -52,42 +52,38 @@ pub(crate) fn forward_from_patches(
         ..
     } = ws;
     let rows1 = n * P1;
-    matmul(
+    matmul_into(
         a1,
-        Mat::new(p1, rows1, patch1),
-        Mat::new(p.w1, patch1, C1),
+        Mat::rows(p1, rows1, patch1),
+        Mat::rows(p.w1, patch1, C1),
         false,
-        Threads::One,
     );
     bias_relu(&mut a1[..rows1 * C1], p.b1);
 
     let rows2 = n * P2;
-    matmul(
+    matmul_into(
         a2,
-        Mat::new(a1, rows2, PATCH2),
-        Mat::new(p.w2, PATCH2, C2),
+        Mat::rows(a1, rows2, PATCH2),
+        Mat::rows(p.w2, PATCH2, C2),
         false,
-        Threads::One,
     );
     bias_relu(&mut a2[..rows2 * C2], p.b2);
 
     conv3_patches(a2, n, p3);
     let rows3 = n * P3;
-    matmul(
+    matmul_into(
         a3,
-        Mat::new(p3, rows3, PATCH3),
-        Mat::new(p.w3, PATCH3, C3),
+        Mat::rows(p3, rows3, PATCH3),
+        Mat::rows(p.w3, PATCH3, C3),
         false,
-        Threads::One,
     );
     bias_relu(&mut a3[..rows3 * C3], p.b3);
 
-    matmul(
+    matmul_into(
         a4,
-        Mat::new(a3, n, FLAT),
-        Mat::new(p.w4, FLAT, HIDDEN),
+        Mat::rows(a3, n, FLAT),
+        Mat::rows(p.w4, FLAT, HIDDEN),
         false,
-        Threads::One,
     );
     bias_relu(&mut a4[..n * HIDDEN], p.b4);
 
@@ -95,12 +91,11 @@ pub(crate) fn forward_from_patches(
         Net::Target => yt,
         Net::Predictor => y,
     };
-    matmul(
+    matmul_into(
         out,
-        Mat::new(a4, n, HIDDEN),
-        Mat::new(p.w5, HIDDEN, FEATURES),
+        Mat::rows(a4, n, HIDDEN),
+        Mat::rows(p.w5, HIDDEN, FEATURES),
         false,
-        Threads::One,
     );
     bias(&mut out[..n * FEATURES], p.b5);
 }

@@ -1,10 +1,12 @@
-//! Safe strided matrix views over flat `f32` slices and the one `gemm` entry point.
+//! Safe strided matrix views over flat `f32` slices and the project's one `gemm` entry point,
+//! shared by the RND networks here and the SAC networks of the `learner` crate.
 //!
 //! Transposes are strides, never copies: `Mat::t` swaps the row and column strides. The bounds
 //! of every view are checked once when it is made, which is what makes the `unsafe` call to
-//! `gemm::gemm` sound.
+//! `gemm::gemm` sound. The checks panic: shapes come from fixed network layouts, so a failed
+//! check is a bug in the caller, never the result of bad input.
 
-pub(crate) use gemm::Parallelism;
+pub use gemm::Parallelism;
 
 /// Number of elements a `rows x cols` view with these strides can touch (0 when empty).
 fn extent(rows: usize, cols: usize, rs: usize, cs: usize) -> usize {
@@ -17,7 +19,7 @@ fn extent(rows: usize, cols: usize, rs: usize, cs: usize) -> usize {
 
 /// Read-only strided matrix view.
 #[derive(Clone, Copy, Debug)]
-pub(crate) struct Mat<'a> {
+pub struct Mat<'a> {
     data: &'a [f32],
     rows: usize,
     cols: usize,
@@ -71,7 +73,7 @@ impl<'a> Mat<'a> {
 
 /// Writable strided matrix view whose elements are pairwise distinct.
 #[derive(Debug)]
-pub(crate) struct MatMut<'a> {
+pub struct MatMut<'a> {
     data: &'a mut [f32],
     rows: usize,
     cols: usize,
@@ -108,7 +110,7 @@ impl<'a> MatMut<'a> {
 }
 
 /// `dst = a · b` (or `dst += a · b` when `accumulate`).
-pub(crate) fn matmul(dst: MatMut<'_>, a: Mat<'_>, b: Mat<'_>, accumulate: bool, par: Parallelism) {
+pub fn matmul(dst: MatMut<'_>, a: Mat<'_>, b: Mat<'_>, accumulate: bool, par: Parallelism) {
     assert!(
         a.rows == dst.rows && b.cols == dst.cols && a.cols == b.rows,
         "matmul shape mismatch"
@@ -144,6 +146,14 @@ pub(crate) fn matmul(dst: MatMut<'_>, a: Mat<'_>, b: Mat<'_>, accumulate: bool, 
             par,
         );
     }
+}
+
+/// `dst[..m*n] = a · b` (or `+=`) into a contiguous row-major destination, on the calling
+/// thread.
+#[inline]
+pub fn matmul_into(dst: &mut [f32], a: Mat<'_>, b: Mat<'_>, accumulate: bool) {
+    let (m, n) = (a.rows, b.cols);
+    matmul(MatMut::rows(dst, m, n), a, b, accumulate, Parallelism::None);
 }
 
 #[cfg(test)]
@@ -219,57 +229,5 @@ mod tests {
     fn out_of_bounds_view_panics() {
         let v = [0.0f32; 5];
         let _ = Mat::rows(&v, 2, 3);
-    }
-}
-
-/// Thread setting of the hot path: the gemm parallelism and, for more than one thread, a
-/// private rayon pool (so the learner never competes with a global pool).
-#[derive(Debug)]
-pub(crate) struct Compute {
-    threads: usize,
-    pool: Option<rayon::ThreadPool>,
-}
-
-impl Compute {
-    /// `threads = 0` means every available core.
-    pub fn new(threads: usize) -> Result<Self, rayon::ThreadPoolBuildError> {
-        let n = if threads == 0 {
-            std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
-        } else {
-            threads
-        };
-        let pool = if n > 1 {
-            Some(
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(n)
-                    .thread_name(|i| format!("learner-{i}"))
-                    .build()?,
-            )
-        } else {
-            None
-        };
-        Ok(Self { threads: n, pool })
-    }
-
-    /// Threads used.
-    pub fn threads(&self) -> usize {
-        self.threads
-    }
-
-    /// Parallelism to pass to gemm (valid inside [`Compute::install`]).
-    pub fn par(&self) -> Parallelism {
-        if self.threads > 1 {
-            Parallelism::Rayon(self.threads)
-        } else {
-            Parallelism::None
-        }
-    }
-
-    /// Runs `f` inside the private pool (or on the calling thread for one thread).
-    pub fn install<R: Send>(&self, f: impl FnOnce() -> R + Send) -> R {
-        match &self.pool {
-            Some(p) => p.install(f),
-            None => f(),
-        }
     }
 }
