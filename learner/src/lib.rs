@@ -30,8 +30,6 @@
 //! # Ok::<(), learner::Error>(())
 //! ```
 
-/// Fused Adam with the Polyak update folded in.
-mod adam;
 /// Benchmark measurements behind the `learner-bench` binary.
 pub mod bench;
 /// Policy weight blob format (export side; import is [`InferencePolicy`]).

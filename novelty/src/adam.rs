@@ -1,9 +1,9 @@
-//! Adam (Kingma & Ba) as one fused pass over the flat parameter vector: the per-shard
-//! gradients are summed, the moments updated and the parameters stepped in a single sweep.
+//! Adam (Kingma & Ba) as one fused pass over flat parameter vectors, shared by the RND
+//! predictor here and the SAC networks of the `learner` crate (which folds the Polyak update
+//! of its target critics into the same pass).
 //!
-//! The update is the one candle's `AdamW` applies with weight decay 0 (and PyTorch's `Adam`):
-//! `m ← β₁m + (1−β₁)g`, `v ← β₂v + (1−β₂)g²`, `θ ← θ − lr · m̂ / (√v̂ + ε)` with the bias
-//! corrections `m̂ = m / (1−β₁ᵗ)`, `v̂ = v / (1−β₂ᵗ)`.
+//! The update is PyTorch's `Adam` (and candle's `AdamW` with weight decay 0):
+//! `m ← β₁m + (1−β₁)g`, `v ← β₂v + (1−β₂)g²`, `θ ← θ − (lr/(1−β₁ᵗ)) · m / (√v/√(1−β₂ᵗ) + ε)`.
 
 use serde::{Deserialize, Serialize};
 
@@ -65,9 +65,7 @@ impl Adam {
             beta2,
             eps,
         } = self.cfg;
-        let t = self.t.min(i32::MAX as u64) as i32;
-        let scale_m = (1.0 / (1.0 - f64::from(beta1).powi(t))) as f32;
-        let scale_v = (1.0 / (1.0 - f64::from(beta2).powi(t))) as f32;
+        let coef = AdamCoef::new(lr, beta1, beta2, eps, 0.0, self.t);
         let mut g = [0.0f32; CHUNK];
         let mut start = 0;
         while start < params.len() {
@@ -84,21 +82,204 @@ impl Adam {
                 }
                 None => g.fill(0.0),
             }
-            for (((p, m), v), &gi) in params[start..end]
-                .iter_mut()
-                .zip(&mut self.m[start..end])
-                .zip(&mut self.v[start..end])
-                .zip(g.iter())
-            {
-                *m = beta1 * *m + (1.0 - beta1) * gi;
-                *v = beta2 * *v + (1.0 - beta2) * gi * gi;
-                let m_hat = *m * scale_m;
-                let v_hat = *v * scale_v;
-                *p -= lr * m_hat / (v_hat.sqrt() + eps);
-            }
+            adam_step(
+                &mut params[start..end],
+                g,
+                &mut self.m[start..end],
+                &mut self.v[start..end],
+                None,
+                &coef,
+            );
             start = end;
         }
     }
+}
+
+/// Scalars of one Adam step.
+#[derive(Clone, Copy, Debug)]
+pub struct AdamCoef {
+    beta1: f32,
+    beta2: f32,
+    one_m_beta1: f32,
+    one_m_beta2: f32,
+    step_size: f32,
+    inv_bc2_sqrt: f32,
+    eps: f32,
+    tau: f32,
+}
+
+impl AdamCoef {
+    /// Coefficients of step `t` (1-based), as `torch.optim.Adam` computes them.
+    pub fn new(lr: f32, beta1: f32, beta2: f32, eps: f32, tau: f32, t: u64) -> Self {
+        let ti = i32::try_from(t).unwrap_or(i32::MAX);
+        let bc1 = 1.0 - f64::from(beta1).powi(ti);
+        let bc2 = 1.0 - f64::from(beta2).powi(ti);
+        Self {
+            beta1,
+            beta2,
+            one_m_beta1: 1.0 - beta1,
+            one_m_beta2: 1.0 - beta2,
+            step_size: (f64::from(lr) / bc1) as f32,
+            inv_bc2_sqrt: (1.0 / bc2.sqrt()) as f32,
+            eps,
+            tau,
+        }
+    }
+}
+
+/// One contiguous stretch of the online parameters, optionally mirrored by a target range.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Segment {
+    pub start: usize,
+    pub len: usize,
+    /// Start of the target range (relative to the target slice) this stretch is blended into.
+    pub target: Option<usize>,
+}
+
+/// One Adam step over equal-length slices (optionally blending `tgt` towards the new `p` with
+/// `tau`), compiled for the widest vector unit the CPU reports.
+pub fn adam_step(
+    p: &mut [f32],
+    g: &[f32],
+    m: &mut [f32],
+    v: &mut [f32],
+    tgt: Option<&mut [f32]>,
+    c: &AdamCoef,
+) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports the feature this function was compiled for.
+            return unsafe { kernel_avx512(p, g, m, v, tgt, c) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: as above.
+            return unsafe { kernel_avx2(p, g, m, v, tgt, c) };
+        }
+    }
+    kernel_body(p, g, m, v, tgt, c);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn kernel_avx512(
+    p: &mut [f32],
+    g: &[f32],
+    m: &mut [f32],
+    v: &mut [f32],
+    tgt: Option<&mut [f32]>,
+    c: &AdamCoef,
+) {
+    kernel_body(p, g, m, v, tgt, c);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn kernel_avx2(
+    p: &mut [f32],
+    g: &[f32],
+    m: &mut [f32],
+    v: &mut [f32],
+    tgt: Option<&mut [f32]>,
+    c: &AdamCoef,
+) {
+    kernel_body(p, g, m, v, tgt, c);
+}
+
+/// The kernel body; zipped iterators so it vectorises (no fused multiply-add, so every
+/// variant rounds identically and results do not depend on the CPU).
+#[inline(always)]
+fn kernel_body(
+    p: &mut [f32],
+    g: &[f32],
+    m: &mut [f32],
+    v: &mut [f32],
+    tgt: Option<&mut [f32]>,
+    c: &AdamCoef,
+) {
+    for (((p, g), m), v) in p.iter_mut().zip(g).zip(m.iter_mut()).zip(v.iter_mut()) {
+        *m = c.beta1 * *m + c.one_m_beta1 * g;
+        *v = c.beta2 * *v + c.one_m_beta2 * g * g;
+        let denom = v.sqrt() * c.inv_bc2_sqrt + c.eps;
+        *p -= c.step_size * *m / denom;
+    }
+    if let Some(t) = tgt {
+        // Blend while `p` is still hot in cache.
+        for (t, p) in t.iter_mut().zip(p.iter()) {
+            *t += c.tau * (*p - *t);
+        }
+    }
+}
+
+/// Splits the work in halves with `rayon::join` (stack jobs, no allocation) down to `chunk`.
+fn split(
+    p: &mut [f32],
+    g: &[f32],
+    m: &mut [f32],
+    v: &mut [f32],
+    tgt: Option<&mut [f32]>,
+    c: &AdamCoef,
+    parts: usize,
+) {
+    if parts <= 1 || p.len() < 16_384 {
+        adam_step(p, g, m, v, tgt, c);
+        return;
+    }
+    let mid = p.len() / 2;
+    let (p0, p1) = p.split_at_mut(mid);
+    let (g0, g1) = g.split_at(mid);
+    let (m0, m1) = m.split_at_mut(mid);
+    let (v0, v1) = v.split_at_mut(mid);
+    let (t0, t1) = match tgt {
+        Some(t) => {
+            let (a, b) = t.split_at_mut(mid);
+            (Some(a), Some(b))
+        }
+        None => (None, None),
+    };
+    let half = parts / 2;
+    rayon::join(
+        || split(p0, g0, m0, v0, t0, c, half),
+        || split(p1, g1, m1, v1, t1, c, parts - half),
+    );
+}
+
+/// Applies one Adam step to `params` (the online vector) from `grads`, and blends every
+/// segment that has a target into `target` with coefficient `tau`.
+#[allow(clippy::too_many_arguments)]
+pub fn adam_polyak(
+    params: &mut [f32],
+    target: &mut [f32],
+    grads: &[f32],
+    m: &mut [f32],
+    v: &mut [f32],
+    segments: &[Segment],
+    coef: &AdamCoef,
+    threads: usize,
+) {
+    for s in segments {
+        let r = s.start..s.start + s.len;
+        let tgt = s.target.map(|t| &mut target[t..t + s.len]);
+        let (p, g, m, v) = (
+            &mut params[r.clone()],
+            &grads[r.clone()],
+            &mut m[r.clone()],
+            &mut v[r],
+        );
+        split(p, g, m, v, tgt, coef, threads);
+    }
+}
+
+/// Adam on one scalar (the log-temperature).
+pub fn adam_scalar(p: &mut f32, g: f32, m: &mut f32, v: &mut f32, c: &AdamCoef) {
+    adam_step(
+        std::slice::from_mut(p),
+        &[g],
+        std::slice::from_mut(m),
+        std::slice::from_mut(v),
+        None,
+        c,
+    );
 }
 
 #[cfg(test)]
@@ -140,5 +321,57 @@ mod tests {
         for (a, b) in ours.iter().zip(&theirs) {
             assert!((a - b).abs() <= 1e-6, "{a} vs {b}");
         }
+    }
+}
+
+#[cfg(test)]
+mod polyak_tests {
+    use super::*;
+
+    #[test]
+    fn matches_reference_adam_and_polyak() {
+        let n = 40_000;
+        let mut p: Vec<f32> = (0..n).map(|i| (i as f32 * 0.001).sin()).collect();
+        let g: Vec<f32> = (0..n).map(|i| (i as f32 * 0.0007).cos()).collect();
+        let mut tgt = vec![0.5f32; n];
+        let (mut m, mut v) = (vec![0.0f32; n], vec![0.0f32; n]);
+        let (mut pr, mut mr, mut vr, mut tr) = (p.clone(), m.clone(), v.clone(), tgt.clone());
+        let segs = [
+            Segment {
+                start: 0,
+                len: n / 2,
+                target: Some(0),
+            },
+            Segment {
+                start: n / 2,
+                len: n / 2,
+                target: None,
+            },
+        ];
+        for t in 1..=3u64 {
+            let c = AdamCoef::new(1e-3, 0.9, 0.999, 1e-8, 0.005, t);
+            adam_polyak(&mut p, &mut tgt, &g, &mut m, &mut v, &segs, &c, 2);
+            // Reference in f64, PyTorch's formula.
+            let (b1, b2) = (0.9f64, 0.999f64);
+            for i in 0..n {
+                let gi = f64::from(g[i]);
+                let mi = b1 * f64::from(mr[i]) + (1.0 - b1) * gi;
+                let vi = b2 * f64::from(vr[i]) + (1.0 - b2) * gi * gi;
+                let bc1 = 1.0 - b1.powi(t as i32);
+                let bc2 = 1.0 - b2.powi(t as i32);
+                let pi = f64::from(pr[i]) - 1e-3 / bc1 * mi / (vi.sqrt() / bc2.sqrt() + 1e-8);
+                mr[i] = mi as f32;
+                vr[i] = vi as f32;
+                pr[i] = pi as f32;
+                if i < n / 2 {
+                    tr[i] = (f64::from(tr[i]) + 0.005 * (pi - f64::from(tr[i]))) as f32;
+                }
+            }
+        }
+        for i in 0..n {
+            assert!((p[i] - pr[i]).abs() < 1e-6, "{i}: {} vs {}", p[i], pr[i]);
+            assert!((tgt[i] - tr[i]).abs() < 1e-6);
+        }
+        assert!(tgt[n / 2..].iter().all(|&x| x == 0.5));
     }
 }

@@ -33,8 +33,9 @@
 //! # use novelty::Rng64;
 //! ```
 
-/// Fused Adam over the flat parameter vector.
-mod adam;
+/// Fused Adam (with optional Polyak blending), shared with the learner.
+pub mod adam;
+
 /// Benchmark of training and inference throughput (used by `novelty-bench`).
 pub mod bench;
 /// Flat little-endian weight blob export/import.
