@@ -134,11 +134,6 @@ pub fn corners(centre: Point2, heading: Real, half: Vec2) -> [Point2; 4] {
     ]
 }
 
-/// A point at `(x, y)` (helper for tests and map building).
-pub fn point(x: Real, y: Real) -> Point2 {
-    pt(x, y)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -89,12 +89,10 @@ pub(crate) fn build(
         connector[approach][goal_arm],
         arms[goal_arm].outbound,
     ];
-    let mut ego_return = map
+    // Every arm ends in a loop, so this route exists (a test checks every task is closed).
+    let ego_return = map
         .shortest_route(arms[goal_arm].outbound, arms[approach].inbound)
         .unwrap_or_default();
-    if ego_return.is_empty() {
-        ego_return = vec![arms[goal_arm].outbound];
-    }
     let mut traffic_routes = Vec::new();
     for (i, from) in arms.iter().enumerate() {
         if i == approach {
