@@ -2,7 +2,7 @@
 //! steering and steering-rate limits, a footprint, and its low-level controllers (pure
 //! pursuit for steering, a proportional speed controller).
 
-use crate::math::{Iso2, Point2, Real, Vec2, pt, unit, vec2, wrap_angle};
+use crate::math::{Iso2, Point2, Real, Vec2, unit, vec2, wrap_angle};
 use crate::road::Path;
 use serde::{Deserialize, Serialize};
 
@@ -137,6 +137,7 @@ pub fn corners(centre: Point2, heading: Real, half: Vec2) -> [Point2; 4] {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math::pt;
     use crate::road::{Segment, SpeedProfile};
 
     #[test]
