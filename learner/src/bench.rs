@@ -7,9 +7,11 @@ use std::time::Instant;
 use serde::Serialize;
 
 use crate::config::{NetConfig, ReplayConfig, SacConfig, TrainerConfig};
-use crate::error::Error;
+use crate::error::{Error, TrainError};
 use crate::policy::InferencePolicy;
+use crate::predictor::ForwardStateTrainer;
 use crate::replay::Transition;
+use crate::rnd::RndPredictor;
 use crate::rng::Rng;
 use crate::trainer::Trainer;
 
@@ -28,6 +30,8 @@ pub struct BenchOptions {
     pub updates_per_rep: usize,
     /// Policy calls per repetition.
     pub infer_calls: usize,
+    /// BEV channels of the RND predictor measurement (the simulator's masks have 4).
+    pub bev_channels: usize,
 }
 
 impl Default for BenchOptions {
@@ -39,6 +43,7 @@ impl Default for BenchOptions {
             reps: 7,
             updates_per_rep: 10,
             infer_calls: 2000,
+            bev_channels: 4,
         }
     }
 }
@@ -50,8 +55,11 @@ pub struct BenchReport {
     pub sac_updates_per_s_t1: f64,
     /// SAC updates per second, two threads.
     pub sac_updates_per_s_t2: f64,
-    /// RND predictor updates per second: supplied by the `novelty` crate, `null` here.
-    pub rnd_updates_per_s: Option<f64>,
+    /// RND predictor updates per second (batch 256, 2 threads, `f(s)` cached when a state
+    /// enters the forward-state buffer), through [`RndPredictor`].
+    pub rnd_updates_per_s: f64,
+    /// BEV channels of that measurement.
+    pub rnd_bev_channels: usize,
     /// Policy inference latency at batch 1, microseconds.
     pub policy_infer_us_b1: f64,
 }
@@ -143,12 +151,43 @@ pub fn policy_infer_us(o: &BenchOptions) -> Result<f64, Error> {
     Ok(median(us))
 }
 
+/// Median RND predictor updates per second through the learner's hook.
+pub fn rnd_updates_per_s(o: &BenchOptions) -> Result<f64, Error> {
+    let rnd = novelty::RndConfig {
+        threads: 2,
+        ..novelty::RndConfig::default()
+    };
+    let train = novelty::TrainConfig {
+        batch_size: o.batch,
+        forward_buffer_capacity: 1024,
+        ..novelty::TrainConfig::default()
+    };
+    let cfg_err = |e: novelty::Error| Error::Config(format!("RND predictor: {e}"));
+    let mut p = RndPredictor::new(rnd, train, o.bev_channels, 7).map_err(cfg_err)?;
+    let mut rng = novelty::SplitMix64::new(11);
+    let states = novelty::bench::synthetic_states(p.bev_len(), o.bev_channels, 1024, &mut rng);
+    p.observe_batch(&states).map_err(cfg_err)?;
+    let step = |p: &mut RndPredictor| p.step().map_err(|e| Error::Train(TrainError::Predictor(e)));
+    step(&mut p)?;
+    let per_rep = 4;
+    let mut rates = Vec::with_capacity(o.reps);
+    for _ in 0..o.reps {
+        let start = Instant::now();
+        for _ in 0..per_rep {
+            step(&mut p)?;
+        }
+        rates.push(per_rep as f64 / start.elapsed().as_secs_f64());
+    }
+    Ok(median(rates))
+}
+
 /// Runs every measurement.
 pub fn run(o: &BenchOptions) -> Result<BenchReport, Error> {
     Ok(BenchReport {
         sac_updates_per_s_t1: sac_updates_per_s(o, 1)?,
         sac_updates_per_s_t2: sac_updates_per_s(o, 2)?,
-        rnd_updates_per_s: None,
+        rnd_updates_per_s: rnd_updates_per_s(o)?,
+        rnd_bev_channels: o.bev_channels,
         policy_infer_us_b1: policy_infer_us(o)?,
     })
 }

@@ -103,17 +103,15 @@ impl Default for ReplayConfig {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields, rename_all = "kebab-case")]
 pub struct PredictorSchedule {
-    /// Predictor gradient steps per inserted transition (may be fractional, e.g. 0.25).
+    /// Predictor gradient steps per inserted transition (may be fractional, e.g. 0.25; the
+    /// predictor's own configuration sets its batch size).
     pub updates_per_insert: f64,
-    /// Number of BEV masks per predictor step.
-    pub batch_size: usize,
 }
 
 impl Default for PredictorSchedule {
     fn default() -> Self {
         Self {
-            updates_per_insert: 1.0,
-            batch_size: 256,
+            updates_per_insert: novelty::TrainConfig::default().updates_per_inserted_state,
         }
     }
 }

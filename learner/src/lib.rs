@@ -52,6 +52,8 @@ mod policy;
 mod predictor;
 /// Preallocated replay ring and batches.
 mod replay;
+/// The RND predictor of the `novelty` crate as the forward-state trainer.
+mod rnd;
 /// Seeded deterministic RNG.
 mod rng;
 /// The discrete SAC agent.
@@ -65,8 +67,9 @@ pub use config::{
 };
 pub use error::{BlobError, CheckpointError, Error, LayoutId, ReplayError, Result, TrainError};
 pub use policy::InferencePolicy;
-pub use predictor::ForwardStateTrainer;
+pub use predictor::{ForwardStateTrainer, PredictorError};
 pub use replay::{Batch, ReplayBuffer, RingState, Transition};
+pub use rnd::RndPredictor;
 pub use rng::Rng;
 pub use sac::{NamedTensor, SacAgent, UpdateStats};
 pub use trainer::Trainer;

@@ -1,14 +1,18 @@
-//! The hook through which a model trained on forward states (the RND predictor of the
-//! `novelty` crate) is driven by the trainer at its own rate, on BEV masks sampled from the
-//! forward replay buffer. This crate does not implement RND.
+//! The hook through which a model trained on forward states (the RND predictor) is driven by
+//! the trainer: it sees the BEV mask of every inserted forward transition and takes the
+//! gradient steps the trainer's schedule owes it. The model keeps its own store of states
+//! (for RND: `novelty::ForwardBuffer`, which caches `f(s)` once per state), so the replay
+//! buffer need not hold 28 KB masks as well. [`crate::RndPredictor`] is the RND implementation.
 
-/// A model trained on batches of forward-state BEV masks.
+/// Boxed error of a predictor.
+pub type PredictorError = Box<dyn std::error::Error + Send + Sync>;
+
+/// A model trained on forward-phase states.
 pub trait ForwardStateTrainer: Send + std::fmt::Debug {
-    /// One gradient step on `n` masks laid out back to back (`bev.len() == n · bev_len`).
-    /// Returns the training loss.
-    fn train_on_states(
-        &mut self,
-        bev: &[u8],
-        n: usize,
-    ) -> Result<f32, Box<dyn std::error::Error + Send + Sync>>;
+    /// Length of one state's BEV mask, in bytes.
+    fn bev_len(&self) -> usize;
+    /// A forward transition with this mask of `s` was inserted.
+    fn observe(&mut self, bev: &[u8]) -> Result<(), PredictorError>;
+    /// One gradient step; returns the training loss.
+    fn step(&mut self) -> Result<f32, PredictorError>;
 }

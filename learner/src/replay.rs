@@ -186,7 +186,10 @@ impl ReplayBuffer {
         };
         check("obs", t.obs.len(), self.obs_dim)?;
         check("next_obs", t.next_obs.len(), self.obs_dim)?;
-        check("bev", t.bev.len(), self.bev_len)?;
+        // A buffer without masks ignores the one offered (a predictor may keep it instead).
+        if self.bev_len > 0 {
+            check("bev", t.bev.len(), self.bev_len)?;
+        }
         if t.action >= NUM_ACTIONS {
             return Err(ReplayError::BadAction(t.action));
         }
@@ -203,7 +206,9 @@ impl ReplayBuffer {
         let (d, l) = (self.obs_dim, self.bev_len);
         self.obs[i * d..(i + 1) * d].copy_from_slice(t.obs);
         self.next_obs[i * d..(i + 1) * d].copy_from_slice(t.next_obs);
-        self.bev[i * l..(i + 1) * l].copy_from_slice(t.bev);
+        if l > 0 {
+            self.bev[i * l..(i + 1) * l].copy_from_slice(t.bev);
+        }
         // In range: checked against NUM_ACTIONS above.
         self.action[i] = t.action as u8;
         self.reward[i] = t.reward;
@@ -243,23 +248,6 @@ impl ReplayBuffer {
             batch.reward[k] = self.reward[i];
             batch.done[k] = self.done[i] != 0;
             batch.truncated[k] = self.truncated[i] != 0;
-        }
-        Ok(())
-    }
-
-    /// Fills `out` (`n · bev_len` bytes) with `n` BEV masks of uniformly drawn states.
-    pub fn sample_bev(&self, rng: &mut Rng, out: &mut [u8]) -> Result<(), ReplayError> {
-        if self.ring.len == 0 {
-            return Err(ReplayError::Empty);
-        }
-        let l = self.bev_len;
-        if l == 0 {
-            return Ok(());
-        }
-        let n = self.ring.len as u64;
-        for chunk in out.chunks_exact_mut(l) {
-            let i = rng.below(n) as usize;
-            chunk.copy_from_slice(&self.bev[i * l..(i + 1) * l]);
         }
         Ok(())
     }

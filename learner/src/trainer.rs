@@ -22,7 +22,6 @@ pub struct Trainer {
     predictor: Option<Box<dyn ForwardStateTrainer>>,
     pub(crate) predictor_credit: f64,
     pub(crate) predictor_updates: u64,
-    predictor_bev: Vec<u8>,
     pub(crate) halted: Option<String>,
     last_stats: Option<UpdateStats>,
 }
@@ -43,7 +42,6 @@ impl Trainer {
             predictor: None,
             predictor_credit: 0.0,
             predictor_updates: 0,
-            predictor_bev: Vec::new(),
             halted: None,
             last_stats: None,
             agent,
@@ -51,22 +49,39 @@ impl Trainer {
         })
     }
 
-    /// Attaches the forward-state predictor, trained on BEV masks of `s` from this buffer at
-    /// `cfg.predictor.updates-per-insert` steps per inserted transition.
+    /// Attaches the forward-state predictor: it observes the BEV mask of every inserted
+    /// transition and is stepped `cfg.predictor.updates-per-insert` times per insert.
     pub fn with_predictor(mut self, p: Box<dyn ForwardStateTrainer>) -> Result<Self, Error> {
-        if self.replay.bev_len() == 0 {
-            return Err(Error::Config(
-                "a forward-state predictor needs replay.bev-len > 0".into(),
-            ));
+        let (r, q) = (self.replay.bev_len(), p.bev_len());
+        if r != 0 && r != q {
+            return Err(Error::Config(format!(
+                "replay.bev-len {r} differs from the predictor's mask length {q}"
+            )));
         }
-        self.predictor_bev = vec![0; self.cfg.predictor.batch_size * self.replay.bev_len()];
         self.predictor = Some(p);
         Ok(self)
     }
 
-    /// Copies a transition into the replay buffer and credits the update schedule.
+    /// Copies a transition into the replay buffer (its mask only if the buffer stores masks),
+    /// shows the mask to the predictor, and credits the update schedule.
     pub fn insert(&mut self, t: &Transition<'_>) -> Result<(), Error> {
+        if let Some(p) = &self.predictor
+            && t.bev.len() != p.bev_len()
+        {
+            return Err(crate::error::ReplayError::FieldLength {
+                field: "bev",
+                expected: p.bev_len(),
+                found: t.bev.len(),
+            }
+            .into());
+        }
         self.replay.insert(t)?;
+        if let Some(p) = self.predictor.as_mut()
+            && let Err(e) = p.observe(t.bev)
+        {
+            self.halted = Some(e.to_string());
+            return Err(TrainError::Predictor(e).into());
+        }
         if self.ready() {
             self.credit += self.cfg.updates_per_insert;
             if self.predictor.is_some() {
@@ -120,15 +135,13 @@ impl Trainer {
         }
     }
 
-    /// One predictor step on sampled forward-state masks (no-op without a predictor).
+    /// One predictor step (no-op without a predictor).
     pub fn train_predictor(&mut self) -> Result<Option<f32>, Error> {
         self.check_halted()?;
         let Some(p) = self.predictor.as_mut() else {
             return Ok(None);
         };
-        self.replay
-            .sample_bev(&mut self.rng, &mut self.predictor_bev)?;
-        match p.train_on_states(&self.predictor_bev, self.cfg.predictor.batch_size) {
+        match p.step() {
             Ok(loss) if loss.is_finite() => {
                 self.predictor_updates += 1;
                 Ok(Some(loss))
@@ -192,17 +205,20 @@ mod tests {
 
     #[derive(Debug, Default)]
     struct Counting {
-        calls: usize,
-        bytes: usize,
+        observed: usize,
+        steps: usize,
     }
     impl ForwardStateTrainer for Counting {
-        fn train_on_states(
-            &mut self,
-            bev: &[u8],
-            n: usize,
-        ) -> Result<f32, Box<dyn std::error::Error + Send + Sync>> {
-            self.calls += 1;
-            self.bytes += bev.len() / n;
+        fn bev_len(&self) -> usize {
+            5
+        }
+        fn observe(&mut self, bev: &[u8]) -> Result<(), crate::predictor::PredictorError> {
+            assert_eq!(bev.len(), 5);
+            self.observed += 1;
+            Ok(())
+        }
+        fn step(&mut self) -> Result<f32, crate::predictor::PredictorError> {
+            self.steps += 1;
             Ok(0.5)
         }
     }
@@ -225,7 +241,6 @@ mod tests {
             warmup: 4,
             predictor: crate::config::PredictorSchedule {
                 updates_per_insert: 0.5,
-                batch_size: 2,
             },
             ..TrainerConfig::default()
         }

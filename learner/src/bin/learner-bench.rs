@@ -19,6 +19,9 @@ struct Cli {
     /// SAC updates per repetition.
     #[arg(long, default_value_t = 10)]
     updates: usize,
+    /// BEV channels for the RND predictor measurement.
+    #[arg(long, default_value_t = 4)]
+    bev_channels: usize,
 }
 
 fn main() -> std::process::ExitCode {
@@ -27,6 +30,7 @@ fn main() -> std::process::ExitCode {
         obs: cli.obs,
         reps: cli.reps,
         updates_per_rep: cli.updates,
+        bev_channels: cli.bev_channels,
         ..BenchOptions::default()
     };
     match run(&opts) {
@@ -42,8 +46,12 @@ fn main() -> std::process::ExitCode {
         },
         Ok(r) => {
             println!(
-                "SAC updates/s: {:.1} (1 thread), {:.1} (2 threads); policy batch-1: {:.1} us; RND: supplied by novelty",
-                r.sac_updates_per_s_t1, r.sac_updates_per_s_t2, r.policy_infer_us_b1
+                "SAC updates/s: {:.1} (1 thread), {:.1} (2 threads); policy batch-1: {:.1} us; RND predictor updates/s: {:.1} ({} channels, 2 threads)",
+                r.sac_updates_per_s_t1,
+                r.sac_updates_per_s_t2,
+                r.policy_infer_us_b1,
+                r.rnd_updates_per_s,
+                r.rnd_bev_channels
             );
             std::process::ExitCode::SUCCESS
         }
