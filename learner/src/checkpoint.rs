@@ -17,6 +17,7 @@ use serde::{Deserialize, Serialize};
 use crate::config::TrainerConfig;
 use crate::error::{CheckpointError, Error, LayoutId};
 use crate::layout::{TensorSpec, fnv1a64};
+use crate::predictor::ForwardStateTrainer;
 use crate::replay::RingState;
 use crate::rng::Rng;
 use crate::sac::Temperature;
@@ -290,6 +291,10 @@ impl Trainer {
         f.write_all(&text)
             .and_then(|()| f.sync_all())
             .map_err(CheckpointError::io(&mpath))?;
+        if let Some(p) = &self.predictor {
+            p.save(&tmp)
+                .map_err(|e| CheckpointError::Predictor(e.to_string()))?;
+        }
         sync_dir(&tmp)?;
 
         // Same counters as an existing checkpoint (e.g. saved twice): move the old one aside.
@@ -367,6 +372,12 @@ impl Trainer {
             None => None,
         };
 
+        // The predictor last among the checks: its own load validates before it changes.
+        if let Some(p) = self.predictor.as_mut() {
+            p.load(dir)
+                .map_err(|e| CheckpointError::Predictor(e.to_string()))?;
+        }
+
         // Every check passed: commit.
         let s = self.agent.state_mut();
         for (data, t, kind) in loaded {
@@ -414,6 +425,19 @@ impl Trainer {
         let dir = latest_checkpoint(root)?;
         let m = read_manifest(&dir)?;
         let mut t = Trainer::new(m.config)?;
+        t.load_checkpoint(&dir)?;
+        Ok(t)
+    }
+
+    /// As [`Trainer::resume`], with a forward-state predictor (built with the same shapes)
+    /// whose state the checkpoint also restores.
+    pub fn resume_with_predictor(
+        root: &Path,
+        p: Box<dyn ForwardStateTrainer>,
+    ) -> Result<Self, Error> {
+        let dir = latest_checkpoint(root)?;
+        let m = read_manifest(&dir)?;
+        let mut t = Trainer::new(m.config)?.with_predictor(p)?;
         t.load_checkpoint(&dir)?;
         Ok(t)
     }

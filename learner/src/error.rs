@@ -219,6 +219,9 @@ pub enum CheckpointError {
     /// The trainer is halted after a failed step; its state is not worth saving.
     #[error("refusing to checkpoint a halted trainer: {0}")]
     Halted(String),
+    /// The attached forward-state predictor could not save or load its state.
+    #[error("forward-state predictor checkpoint: {0}")]
+    Predictor(String),
 }
 
 impl CheckpointError {

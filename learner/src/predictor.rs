@@ -15,4 +15,10 @@ pub trait ForwardStateTrainer: Send + std::fmt::Debug {
     fn observe(&mut self, bev: &[u8]) -> Result<(), PredictorError>;
     /// One gradient step; returns the training loss.
     fn step(&mut self) -> Result<f32, PredictorError>;
+    /// Appends the model's weight blob (what the runtime broadcasts to actors) to `out`.
+    fn export(&self, out: &mut Vec<u8>);
+    /// Writes the model's weights and optimiser state into the checkpoint folder `dir`.
+    fn save(&self, dir: &std::path::Path) -> Result<(), PredictorError>;
+    /// Restores what [`ForwardStateTrainer::save`] wrote into `dir`.
+    fn load(&mut self, dir: &std::path::Path) -> Result<(), PredictorError>;
 }

@@ -5,6 +5,10 @@
 
 use crate::predictor::{ForwardStateTrainer, PredictorError};
 use novelty::{ForwardBuffer, Rnd, RndConfig, SplitMix64, TrainConfig};
+use std::path::Path;
+
+/// File of the RND networks inside a learner checkpoint folder.
+const RND_FILE: &str = "rnd.safetensors";
 
 /// RND predictor training on forward-phase states.
 #[derive(Debug)]
@@ -73,6 +77,21 @@ impl ForwardStateTrainer for RndPredictor {
             .trainer
             .step(&mut self.rnd, &self.buffer, &mut self.rng)?
             .loss)
+    }
+
+    /// `novelty`'s flat blob: versioned, layout-hashed weights and normaliser.
+    fn export(&self, out: &mut Vec<u8>) {
+        self.rnd.export(out);
+    }
+
+    /// Target, predictor, normaliser, calibration and Adam state (not the buffered states:
+    /// like the replay's contents they refill from new transitions after a resume).
+    fn save(&self, dir: &Path) -> Result<(), PredictorError> {
+        Ok(self.rnd.save(dir.join(RND_FILE), Some(&self.trainer))?)
+    }
+
+    fn load(&mut self, dir: &Path) -> Result<(), PredictorError> {
+        Ok(self.rnd.load(dir.join(RND_FILE), Some(&mut self.trainer))?)
     }
 }
 
@@ -154,6 +173,73 @@ mod tests {
             truncated: false,
         };
         assert!(t.insert(&bad).is_err());
+    }
+
+    /// A checkpoint carries the predictor: resuming gives the same novelty bit for bit.
+    #[test]
+    fn checkpoint_round_trips_the_predictor() {
+        let rnd_cfg = RndConfig {
+            threads: 1,
+            ..RndConfig::default()
+        };
+        let train = TrainConfig {
+            batch_size: 8,
+            forward_buffer_capacity: 32,
+            ..TrainConfig::default()
+        };
+        let mut p = RndPredictor::new(rnd_cfg.clone(), train.clone(), 1, 3).unwrap();
+        let mut rng = SplitMix64::new(4);
+        let states = novelty::bench::synthetic_states(p.bev_len(), 1, 4, &mut rng);
+        p.observe_batch(&states).unwrap();
+        for _ in 0..5 {
+            p.step().unwrap();
+        }
+        let cfg = TrainerConfig {
+            sac: SacConfig {
+                net: NetConfig {
+                    obs_dim: 4,
+                    hidden: 8,
+                },
+                batch_size: 4,
+                threads: 1,
+                ..SacConfig::default()
+            },
+            replay: ReplayConfig {
+                capacity: 16,
+                bev_len: 0,
+            },
+            ..TrainerConfig::default()
+        };
+        let mut want = Vec::new();
+        p.export(&mut want);
+        let t = Trainer::new(cfg.clone())
+            .unwrap()
+            .with_predictor(Box::new(p))
+            .unwrap();
+        let dir = std::env::temp_dir().join(format!("learner-rnd-ckpt-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        t.save_checkpoint(&dir).unwrap();
+        let fresh = RndPredictor::new(
+            RndConfig {
+                seed: 999,
+                ..rnd_cfg
+            },
+            train,
+            1,
+            3,
+        )
+        .unwrap();
+        let mut before = Vec::new();
+        fresh.export(&mut before);
+        assert_ne!(before, want, "a different seed starts elsewhere");
+        let resumed = Trainer::resume_with_predictor(&dir, Box::new(fresh)).unwrap();
+        let _ = std::fs::remove_dir_all(&dir);
+        let mut got = Vec::new();
+        assert!(resumed.export_predictor(&mut got));
+        assert_eq!(
+            got, want,
+            "weights, normaliser and version restored bit for bit"
+        );
     }
 
     #[test]

@@ -19,7 +19,7 @@ pub struct Trainer {
     pub(crate) rng: Rng,
     /// SAC steps owed to the inserted transitions.
     pub(crate) credit: f64,
-    predictor: Option<Box<dyn ForwardStateTrainer>>,
+    pub(crate) predictor: Option<Box<dyn ForwardStateTrainer>>,
     pub(crate) predictor_credit: f64,
     pub(crate) predictor_updates: u64,
     pub(crate) halted: Option<String>,
@@ -167,6 +167,17 @@ impl Trainer {
         self.agent.export_policy(version, out);
     }
 
+    /// Appends the predictor's weight blob to `out`; false without a predictor.
+    pub fn export_predictor(&self, out: &mut Vec<u8>) -> bool {
+        match &self.predictor {
+            Some(p) => {
+                p.export(out);
+                true
+            }
+            None => false,
+        }
+    }
+
     /// The agent.
     pub fn agent(&self) -> &SacAgent {
         &self.agent
@@ -220,6 +231,13 @@ mod tests {
         fn step(&mut self) -> Result<f32, crate::predictor::PredictorError> {
             self.steps += 1;
             Ok(0.5)
+        }
+        fn export(&self, _out: &mut Vec<u8>) {}
+        fn save(&self, _dir: &std::path::Path) -> Result<(), crate::predictor::PredictorError> {
+            Ok(())
+        }
+        fn load(&mut self, _dir: &std::path::Path) -> Result<(), crate::predictor::PredictorError> {
+            Ok(())
         }
     }
 
