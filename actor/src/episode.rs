@@ -1,0 +1,333 @@
+//! Algorithm 1 as a state machine over one simulator: a forward phase driven by the policy
+//! (aborted when the state is too novel), then — for methods with a way back — the
+//! rule-based agent drives on to the goal (its states feed the reset buffer of the episode's
+//! initial state) and back to the next initial state. Every collision, failure to reach the
+//! goal and failure to return is a manual reset (a teleport); for teleport methods every
+//! episode ends in one. What the learning side does with transitions is the [`Brain`]'s
+//! business, so the same machine runs in-process or over a transport.
+
+use crate::error::ActorError;
+use crate::method::{AbortRule, Driver, Method, NextInitialState, Strategies, WayBack};
+use learner::Transition;
+use serde::Serialize;
+use sim::math::{Rng, mix_seed};
+use sim::{Action, BEV_LEN, Env, EnvConfig, Events, POLICY_OBS_LEN, Task};
+
+/// The learning side of an actor.
+pub trait Brain {
+    /// The forward policy's action for `obs`.
+    fn act(&mut self, obs: &[f32]) -> Result<Action, ActorError>;
+    /// Whether the state with this BEV is novel enough to abort.
+    fn should_abort(&mut self, bev: &[u8]) -> Result<bool, ActorError>;
+    /// A forward-phase transition (SAC, and RND on `bev` when it is non-empty).
+    fn forward_transition(&mut self, t: &Transition<'_>) -> Result<(), ActorError>;
+    /// A state the rule-based agent passed between an abort and the goal, for the reset
+    /// buffer of `initial_state`.
+    fn reset_state(&mut self, initial_state: usize, bev: &[u8]) -> Result<(), ActorError>;
+    /// The next initial state (out of `n`) under the method's rule.
+    fn next_initial_state(&mut self, n: usize) -> Result<usize, ActorError>;
+}
+
+/// Why a person had to reset the car.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ManualReset {
+    /// The method teleports after every episode.
+    Teleport,
+    /// A collision (forward or rule-based).
+    Collision,
+    /// The rule-based agent did not reach the goal in time.
+    GoalFailure,
+    /// The rule-based agent did not get back to the next initial state in time.
+    ReturnFailure,
+}
+
+/// What one episode did.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct EpisodeOutcome {
+    /// Initial state it started from.
+    pub initial_state: usize,
+    /// Steps under the forward policy.
+    pub forward_steps: u32,
+    /// Steps under the rule-based agent (to the goal and back).
+    pub reset_steps: u32,
+    /// The forward policy itself reached the goal.
+    pub reached_goal: bool,
+    /// The episode was aborted by the novelty rule.
+    pub aborted: bool,
+    /// The manual reset it ended in, if any.
+    pub manual_reset: Option<ManualReset>,
+    /// Initial state of the next episode.
+    pub next_initial_state: usize,
+}
+
+/// Counters over a run.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct RunCounters {
+    /// Episodes run.
+    pub episodes: u64,
+    /// Episodes whose forward policy reached the goal.
+    pub forward_successes: u64,
+    /// Episodes aborted by novelty.
+    pub aborts: u64,
+    /// Manual resets of every cause.
+    pub manual_resets: u64,
+    /// … of which collisions.
+    pub mr_collisions: u64,
+    /// … of which failures to reach the goal.
+    pub mr_goal_failures: u64,
+    /// … of which failures to return.
+    pub mr_return_failures: u64,
+    /// Forward-policy steps.
+    pub forward_steps: u64,
+    /// Rule-based steps.
+    pub reset_steps: u64,
+    /// Episodes started from each initial state.
+    pub visits: Vec<u64>,
+}
+
+impl RunCounters {
+    fn record(&mut self, o: &EpisodeOutcome) {
+        self.episodes += 1;
+        self.forward_successes += u64::from(o.reached_goal);
+        self.aborts += u64::from(o.aborted);
+        self.forward_steps += u64::from(o.forward_steps);
+        self.reset_steps += u64::from(o.reset_steps);
+        if let Some(v) = self.visits.get_mut(o.initial_state) {
+            *v += 1;
+        }
+        if let Some(m) = o.manual_reset {
+            self.manual_resets += 1;
+            match m {
+                ManualReset::Collision => self.mr_collisions += 1,
+                ManualReset::GoalFailure => self.mr_goal_failures += 1,
+                ManualReset::ReturnFailure => self.mr_return_failures += 1,
+                ManualReset::Teleport => {}
+            }
+        }
+    }
+}
+
+/// One simulator driven through Algorithm 1.
+#[derive(Debug)]
+pub struct EpisodeRunner {
+    env: Env,
+    strategies: Strategies,
+    obs: Vec<f32>,
+    next_obs: Vec<f32>,
+    bev: Vec<u8>,
+    rng: Rng,
+    seed: u64,
+    episode: u64,
+    current: usize,
+    counters: RunCounters,
+}
+
+impl EpisodeRunner {
+    /// A simulator of `task` for `method`; the first initial state comes from `brain` and the
+    /// car is placed there (the initial setup, not a manual reset).
+    pub fn new(
+        task: Task,
+        env: EnvConfig,
+        method: Method,
+        seed: u64,
+        brain: &mut dyn Brain,
+    ) -> Result<Self, ActorError> {
+        let env = Env::new(task, env);
+        let n = env.num_initial_states();
+        let mut r = Self {
+            env,
+            strategies: method.strategies(),
+            obs: vec![0.0; POLICY_OBS_LEN],
+            next_obs: vec![0.0; POLICY_OBS_LEN],
+            bev: vec![0; BEV_LEN],
+            rng: Rng::new(mix_seed(&[seed, 0xac70])),
+            seed,
+            episode: 0,
+            current: 0,
+            counters: RunCounters {
+                visits: vec![0; n],
+                ..RunCounters::default()
+            },
+        };
+        r.current = brain.next_initial_state(n)?;
+        r.env.reset(r.current, r.episode_seed())?;
+        Ok(r)
+    }
+
+    fn episode_seed(&self) -> u64 {
+        mix_seed(&[self.seed, self.episode])
+    }
+
+    /// Counters so far.
+    pub fn counters(&self) -> &RunCounters {
+        &self.counters
+    }
+
+    /// The simulator.
+    pub fn env(&self) -> &Env {
+        &self.env
+    }
+
+    fn teleport(&mut self, brain: &mut dyn Brain) -> Result<usize, ActorError> {
+        let next = brain.next_initial_state(self.env.num_initial_states())?;
+        self.episode += 1;
+        self.env.reset(next, self.episode_seed())?;
+        Ok(next)
+    }
+
+    /// Runs one episode and whatever way back the method has; the car ends at the next
+    /// episode's initial state.
+    pub fn run_episode(&mut self, brain: &mut dyn Brain) -> Result<EpisodeOutcome, ActorError> {
+        let s = self.strategies;
+        let i = self.current;
+        let mut out = EpisodeOutcome {
+            initial_state: i,
+            forward_steps: 0,
+            reset_steps: 0,
+            reached_goal: false,
+            aborted: false,
+            manual_reset: None,
+            next_initial_state: i,
+        };
+        // RND needs the BEV of every forward state (abort check and predictor training).
+        let needs_bev = s.abort == AbortRule::Novelty;
+        self.env.write_policy_obs(&mut self.obs)?;
+        let mut collided = false;
+        loop {
+            if needs_bev {
+                self.env.write_bev(&mut self.bev)?;
+                if brain.should_abort(&self.bev)? {
+                    out.aborted = true;
+                    break;
+                }
+            }
+            let action = match s.driver {
+                Driver::Random => Action::ALL[self.rng.below(Action::COUNT)],
+                Driver::Sac => brain.act(&self.obs)?,
+            };
+            let r = self.env.step(action);
+            out.forward_steps += 1;
+            self.env.write_policy_obs(&mut self.next_obs)?;
+            let bev: &[u8] = if needs_bev { &self.bev } else { &[] };
+            brain.forward_transition(&Transition {
+                obs: &self.obs,
+                bev,
+                action: action.index(),
+                reward: r.reward,
+                next_obs: &self.next_obs,
+                done: r.done,
+                truncated: r.truncated,
+            })?;
+            std::mem::swap(&mut self.obs, &mut self.next_obs);
+            if r.events.contains(Events::COLLISION) {
+                collided = true;
+                break;
+            }
+            if r.events.contains(Events::GOAL) {
+                out.reached_goal = true;
+                break;
+            }
+            if r.truncated {
+                break;
+            }
+        }
+        if collided || s.way_back == WayBack::Teleport {
+            out.manual_reset = Some(if collided {
+                ManualReset::Collision
+            } else {
+                ManualReset::Teleport
+            });
+            out.next_initial_state = self.teleport(brain)?;
+            return Ok(self.finish(out));
+        }
+        // Rule-based: on to the goal (after an abort or a time-out), collecting reset states.
+        if !out.reached_goal {
+            self.env.continue_to_goal();
+            let collect = s.next == NextInitialState::Informative;
+            loop {
+                if collect {
+                    self.env.write_bev(&mut self.bev)?;
+                    brain.reset_state(i, &self.bev)?;
+                }
+                let a = self.env.rule_based_action();
+                let r = self.env.step(a);
+                out.reset_steps += 1;
+                if r.events.contains(Events::COLLISION) || r.truncated {
+                    out.manual_reset = Some(if r.truncated {
+                        ManualReset::GoalFailure
+                    } else {
+                        ManualReset::Collision
+                    });
+                    out.next_initial_state = self.teleport(brain)?;
+                    return Ok(self.finish(out));
+                }
+                if r.events.contains(Events::GOAL) {
+                    break;
+                }
+            }
+        }
+        // Back to the next initial state.
+        let next = brain.next_initial_state(self.env.num_initial_states())?;
+        out.next_initial_state = next;
+        self.env.begin_return(next)?;
+        loop {
+            let a = self.env.rule_based_action();
+            let r = self.env.step(a);
+            out.reset_steps += 1;
+            if r.events.contains(Events::COLLISION) || r.truncated {
+                out.manual_reset = Some(if r.truncated {
+                    ManualReset::ReturnFailure
+                } else {
+                    ManualReset::Collision
+                });
+                self.episode += 1;
+                self.env.reset(next, self.episode_seed())?;
+                return Ok(self.finish(out));
+            }
+            if r.done {
+                break;
+            }
+        }
+        self.episode += 1;
+        self.env.begin_episode(next, self.episode_seed())?;
+        Ok(self.finish(out))
+    }
+
+    fn finish(&mut self, out: EpisodeOutcome) -> EpisodeOutcome {
+        self.current = out.next_initial_state;
+        self.counters.record(&out);
+        out
+    }
+}
+
+/// Success rate and average steps of `episodes` evaluation episodes with external resets
+/// (not manual resets of training), initial states in turn, actions from `act`.
+pub fn evaluate(
+    task: Task,
+    cfg: EnvConfig,
+    episodes: usize,
+    seed: u64,
+    mut act: impl FnMut(&[f32]) -> Result<Action, ActorError>,
+) -> Result<(f64, f64), ActorError> {
+    let mut env = Env::new(task, cfg);
+    let mut obs = vec![0.0f32; POLICY_OBS_LEN];
+    let (mut ok, mut steps) = (0usize, 0u64);
+    for ep in 0..episodes {
+        env.reset(
+            ep % env.num_initial_states(),
+            mix_seed(&[seed, 0xe7a1, ep as u64]),
+        )?;
+        loop {
+            env.write_policy_obs(&mut obs)?;
+            let r = env.step(act(&obs)?);
+            steps += 1;
+            if r.done || r.truncated {
+                ok += usize::from(r.events.contains(Events::GOAL));
+                break;
+            }
+        }
+    }
+    let n = episodes.max(1) as f64;
+    Ok((ok as f64 / n, steps as f64 / n))
+}

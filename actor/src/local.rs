@@ -1,0 +1,279 @@
+//! A whole training run in one process: the episode state machine with the learner (SAC,
+//! RND predictor) and the curriculum (reset buffers, `e_i`, informative set) in the same
+//! address space. The actor keeps inference copies of the policy and of RND and refreshes
+//! them from the learner's weight blobs every `sync-every` updates — the same data flow as
+//! the distributed runtime, without the transport.
+
+use crate::episode::{Brain, EpisodeRunner, RunCounters, evaluate};
+use crate::error::ActorError;
+use crate::method::{Method, NextInitialState};
+use learner::{InferencePolicy, RndPredictor, Trainer, TrainerConfig, Transition};
+use novelty::{
+    CurriculumConfig, InitialStateSampler, InitialStateSet, ResetBuffers, Rnd, RndConfig, Rng64,
+    SplitMix64, TrainConfig,
+};
+use serde::{Deserialize, Serialize};
+use sim::math::mix_seed;
+use sim::{Action, BEV_CHANNELS, EnvConfig, POLICY_OBS_LEN, Task};
+
+/// Everything configurable about a local run (one TOML under `deploy/`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields, rename_all = "kebab-case")]
+pub struct LocalConfig {
+    /// The simulator.
+    pub env: EnvConfig,
+    /// SAC and its replay (its `sac.net.obs-dim` is forced to the simulator's vector).
+    pub learner: TrainerConfig,
+    /// RND networks.
+    pub rnd: RndConfig,
+    /// RND predictor training (its batch size; the schedule is `learner.predictor`).
+    pub rnd_train: TrainConfig,
+    /// Reset buffers and the informative set.
+    pub curriculum: CurriculumConfig,
+    /// SAC updates between refreshes of the actor's policy and RND copies.
+    pub sync_every: u64,
+    /// Evaluation episodes at the end (external resets, greedy policy).
+    pub eval_episodes: usize,
+}
+
+impl Default for LocalConfig {
+    fn default() -> Self {
+        Self {
+            env: EnvConfig::default(),
+            learner: TrainerConfig::default(),
+            rnd: RndConfig::default(),
+            rnd_train: TrainConfig::default(),
+            curriculum: CurriculumConfig::default(),
+            sync_every: 50,
+            eval_episodes: 100,
+        }
+    }
+}
+
+/// The learning side of a local run.
+#[derive(Debug)]
+pub struct LocalBrain {
+    trainer: Trainer,
+    policy: InferencePolicy,
+    blob: Vec<u8>,
+    rnd: Option<Rnd>,
+    resets: Option<ResetBuffers>,
+    sampler: Option<Box<dyn InitialStateSampler>>,
+    set: InitialStateSet,
+    rng: SplitMix64,
+    sync_every: u64,
+    synced_at: u64,
+    hidden: usize,
+}
+
+impl LocalBrain {
+    /// Builds learner, RND (for methods that abort on novelty) and curriculum for a task
+    /// with `num_initial_states` initial states.
+    pub fn new(
+        method: Method,
+        cfg: &LocalConfig,
+        num_initial_states: usize,
+        seed: u64,
+    ) -> Result<Self, ActorError> {
+        let s = method.strategies();
+        let mut tcfg = cfg.learner.clone();
+        tcfg.sac.net.obs_dim = POLICY_OBS_LEN;
+        tcfg.replay.bev_len = 0;
+        tcfg.sample_seed = mix_seed(&[seed, 1]);
+        tcfg.sac.init_seed = mix_seed(&[seed, 2]);
+        let hidden = tcfg.sac.net.hidden;
+        let mut trainer = Trainer::new(tcfg)?;
+        let uses_rnd = s.abort == crate::method::AbortRule::Novelty;
+        let (mut rnd, mut resets) = (None, None);
+        if uses_rnd {
+            let rcfg = RndConfig {
+                seed: mix_seed(&[seed, 3]),
+                ..cfg.rnd.clone()
+            };
+            let p = RndPredictor::new(
+                rcfg.clone(),
+                cfg.rnd_train.clone(),
+                BEV_CHANNELS,
+                mix_seed(&[seed, 4]),
+            )?;
+            trainer = trainer.with_predictor(Box::new(p))?;
+            let local = Rnd::new(rcfg, BEV_CHANNELS)?;
+            resets = Some(ResetBuffers::new(
+                &local,
+                num_initial_states,
+                cfg.curriculum.reset_buffer_capacity,
+            )?);
+            rnd = Some(local);
+        }
+        let sampler = if s.next == NextInitialState::Informative {
+            Some(novelty::sampler(&cfg.curriculum)?)
+        } else {
+            None
+        };
+        let mut blob = Vec::new();
+        trainer.export_policy(0, &mut blob);
+        let policy = InferencePolicy::from_blob(POLICY_OBS_LEN, hidden, &blob)
+            .map_err(|e| ActorError::Blob(e.to_string()))?;
+        Ok(Self {
+            trainer,
+            policy,
+            blob,
+            rnd,
+            resets,
+            sampler,
+            set: InitialStateSet::new(),
+            rng: SplitMix64::new(mix_seed(&[seed, 5])),
+            sync_every: cfg.sync_every.max(1),
+            synced_at: 0,
+            hidden,
+        })
+    }
+
+    fn sync(&mut self) -> Result<(), ActorError> {
+        let updates = self.trainer.agent().updates();
+        if updates < self.synced_at + self.sync_every {
+            return Ok(());
+        }
+        self.synced_at = updates;
+        self.trainer.export_policy(updates, &mut self.blob);
+        self.policy
+            .load_blob(&self.blob)
+            .map_err(|e| ActorError::Blob(e.to_string()))?;
+        if let Some(rnd) = self.rnd.as_mut()
+            && self.trainer.export_predictor(&mut self.blob)
+        {
+            rnd.import(&self.blob)
+                .map_err(|e| ActorError::Blob(e.to_string()))?;
+        }
+        Ok(())
+    }
+
+    /// The learner.
+    pub fn trainer(&self) -> &Trainer {
+        &self.trainer
+    }
+
+    /// The actor's current policy copy.
+    pub fn policy_mut(&mut self) -> &mut InferencePolicy {
+        &mut self.policy
+    }
+
+    /// Hidden width of the policy.
+    pub fn hidden(&self) -> usize {
+        self.hidden
+    }
+}
+
+impl Brain for LocalBrain {
+    fn act(&mut self, obs: &[f32]) -> Result<Action, ActorError> {
+        let u = self.rng.next_f32();
+        let a = self.policy.sample(obs, u)?;
+        Action::from_index(a)
+            .ok_or_else(|| ActorError::Config(format!("policy returned action {a}")))
+    }
+
+    fn should_abort(&mut self, bev: &[u8]) -> Result<bool, ActorError> {
+        match &self.rnd {
+            Some(r) => Ok(r.should_abort(bev)?),
+            None => Ok(false),
+        }
+    }
+
+    fn forward_transition(&mut self, t: &Transition<'_>) -> Result<(), ActorError> {
+        self.trainer.insert(t)?;
+        self.trainer.train_pending()?;
+        self.sync()
+    }
+
+    fn reset_state(&mut self, initial_state: usize, bev: &[u8]) -> Result<(), ActorError> {
+        if let (Some(buf), Some(rnd)) = (self.resets.as_mut(), self.rnd.as_ref()) {
+            buf.push(rnd, initial_state, bev)?;
+        }
+        Ok(())
+    }
+
+    fn next_initial_state(&mut self, n: usize) -> Result<usize, ActorError> {
+        if let (Some(sampler), Some(rnd)) = (self.sampler.as_ref(), self.rnd.as_ref()) {
+            let resets = match self.resets.as_mut() {
+                Some(r) => r,
+                None => {
+                    return Err(ActorError::Config(
+                        "informative sampler without reset buffers".into(),
+                    ));
+                }
+            };
+            let e = resets.refresh(rnd)?;
+            let rng = &mut self.rng;
+            return Ok(sampler.next_initial_state(e, &mut self.set, &mut || rng.next_u64())?);
+        }
+        Ok(self.rng.below(n))
+    }
+}
+
+/// What a local run reports.
+#[derive(Clone, Debug, Serialize)]
+pub struct LocalSummary {
+    /// Task.
+    pub task: String,
+    /// Method.
+    pub method: String,
+    /// Seed.
+    pub seed: u64,
+    /// Training counters (episodes, manual resets by cause, steps, visits).
+    #[serde(flatten)]
+    pub counters: RunCounters,
+    /// Environment steps (forward + rule-based).
+    pub env_steps: u64,
+    /// SAC updates.
+    pub updates: u64,
+    /// RND predictor updates.
+    pub rnd_updates: u64,
+    /// Success rate of the final evaluation.
+    pub success_rate: f64,
+    /// Average steps of the final evaluation.
+    pub avg_steps: f64,
+}
+
+/// Trains `method` on `task` for `episodes` episodes in this process, then evaluates.
+/// `progress` is called after every episode.
+pub fn train_local(
+    task: Task,
+    method: Method,
+    episodes: u64,
+    seed: u64,
+    cfg: &LocalConfig,
+    mut progress: impl FnMut(&RunCounters),
+) -> Result<LocalSummary, ActorError> {
+    let n = sim::tasks::TaskSpec::build(task).initial_states.len();
+    let mut brain = LocalBrain::new(method, cfg, n, seed)?;
+    let mut runner = EpisodeRunner::new(task, cfg.env.clone(), method, seed, &mut brain)?;
+    for _ in 0..episodes {
+        runner.run_episode(&mut brain)?;
+        progress(runner.counters());
+    }
+    let counters = runner.counters().clone();
+    let (success_rate, avg_steps) = if method == Method::Random {
+        let mut rng = SplitMix64::new(mix_seed(&[seed, 6]));
+        evaluate(task, cfg.env.clone(), cfg.eval_episodes, seed, |_| {
+            Ok(Action::ALL[rng.below(Action::COUNT)])
+        })?
+    } else {
+        let policy = brain.policy_mut();
+        evaluate(task, cfg.env.clone(), cfg.eval_episodes, seed, |obs| {
+            let a = policy.greedy(obs)?;
+            Action::from_index(a)
+                .ok_or_else(|| ActorError::Config(format!("policy returned action {a}")))
+        })?
+    };
+    Ok(LocalSummary {
+        task: task.name().into(),
+        method: method.name().into(),
+        seed,
+        env_steps: counters.forward_steps + counters.reset_steps,
+        updates: brain.trainer().agent().updates(),
+        rnd_updates: brain.trainer().predictor_updates(),
+        counters,
+        success_rate,
+        avg_steps,
+    })
+}

@@ -1,0 +1,155 @@
+//! Methods as combinations of three strategies (DESIGN's method table): when to abort, how
+//! the car gets back, and where the next episode starts. Baselines are configuration.
+
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::str::FromStr;
+
+/// A training method of the paper's Table II.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    /// Random actions, teleport after every episode.
+    Random,
+    /// SAC with a teleport after every episode.
+    Oracle,
+    /// No aborts, rule-based way back, uniform initial states.
+    OursWoCurr,
+    /// Novelty aborts, rule-based way back, informative initial states.
+    Ours,
+}
+
+/// When a forward episode is cut short.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AbortRule {
+    /// Never.
+    Never,
+    /// When the RND novelty of the current state reaches λ0.
+    Novelty,
+}
+
+/// How the car gets to the next initial state.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum WayBack {
+    /// A person teleports it: a manual reset after every episode.
+    Teleport,
+    /// The rule-based agent drives on to the goal and back.
+    RuleBased,
+}
+
+/// Where the next episode starts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NextInitialState {
+    /// Uniform over all initial states.
+    Uniform,
+    /// Uniform over the informative set `{i : λ1 ≤ e_i ≤ λ2}`.
+    Informative,
+}
+
+/// Which learner drives the forward actions.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Driver {
+    /// Uniformly random actions (no learning).
+    Random,
+    /// The SAC policy.
+    Sac,
+}
+
+/// The strategies of one method.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Strategies {
+    /// Abort rule.
+    pub abort: AbortRule,
+    /// Way back.
+    pub way_back: WayBack,
+    /// Next initial state.
+    pub next: NextInitialState,
+    /// Forward driver.
+    pub driver: Driver,
+}
+
+impl Method {
+    /// Every method implemented, in Table II's order.
+    pub const ALL: [Method; 4] = [
+        Method::Random,
+        Method::Oracle,
+        Method::OursWoCurr,
+        Method::Ours,
+    ];
+
+    /// The method's strategies.
+    pub fn strategies(self) -> Strategies {
+        use AbortRule as A;
+        use NextInitialState as N;
+        use WayBack as W;
+        let (abort, way_back, next, driver) = match self {
+            Method::Random => (A::Never, W::Teleport, N::Uniform, Driver::Random),
+            Method::Oracle => (A::Never, W::Teleport, N::Uniform, Driver::Sac),
+            Method::OursWoCurr => (A::Never, W::RuleBased, N::Uniform, Driver::Sac),
+            Method::Ours => (A::Novelty, W::RuleBased, N::Informative, Driver::Sac),
+        };
+        Strategies {
+            abort,
+            way_back,
+            next,
+            driver,
+        }
+    }
+
+    /// Command-line name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Random => "random",
+            Method::Oracle => "oracle",
+            Method::OursWoCurr => "ours-wo-curr",
+            Method::Ours => "ours",
+        }
+    }
+}
+
+impl fmt::Display for Method {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Error for an unknown method name.
+#[derive(Debug, thiserror::Error)]
+#[error(
+    "unknown method '{0}' (expected one of: random, oracle, ours-wo-curr, ours; lnt is not implemented yet)"
+)]
+pub struct UnknownMethod(pub String);
+
+impl FromStr for Method {
+    type Err = UnknownMethod;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Method::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| UnknownMethod(s.to_owned()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table_of_strategies() {
+        assert_eq!(Method::Oracle.strategies().way_back, WayBack::Teleport);
+        assert_eq!(Method::Ours.strategies().abort, AbortRule::Novelty);
+        assert_eq!(
+            Method::Ours.strategies().next,
+            NextInitialState::Informative
+        );
+        assert_eq!(Method::OursWoCurr.strategies().abort, AbortRule::Never);
+        assert_eq!(
+            Method::OursWoCurr.strategies().next,
+            NextInitialState::Uniform
+        );
+        for m in Method::ALL {
+            assert_eq!(m.name().parse::<Method>().ok(), Some(m));
+        }
+        assert!("lnt".parse::<Method>().is_err());
+    }
+}
