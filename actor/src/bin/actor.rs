@@ -1,0 +1,145 @@
+//! `actor`: runs the training loop. `actor local` trains one method on one task in this
+//! process (learner and curriculum in the same address space) and writes a summary.
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+
+/// Reset-free training of a driving policy.
+#[derive(Parser, Debug)]
+#[command(name = "actor", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand, Debug)]
+enum Cmd {
+    /// Train one method on one task in this process, then evaluate.
+    Local {
+        #[arg(long)]
+        task: sim::Task,
+        #[arg(long)]
+        method: actor::Method,
+        #[arg(long, default_value_t = 50, value_parser = clap::value_parser!(u64).range(1..))]
+        episodes: u64,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// A TOML file of `LocalConfig` keys (unknown keys are refused).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Folder for `summary.json` and `episodes.jsonl`.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print the summary as one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn main() {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) if !e.use_stderr() => {
+            let _ = e.print();
+            return;
+        }
+        Err(e) => {
+            let msg = e.to_string();
+            eprintln!(
+                "actor: {}",
+                msg.lines()
+                    .next()
+                    .unwrap_or("invalid arguments")
+                    .trim_start_matches("error: ")
+            );
+            std::process::exit(2);
+        }
+    };
+    if let Err(e) = run(cli) {
+        eprintln!("actor: {e:#}");
+        std::process::exit(2);
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    let Cmd::Local {
+        task,
+        method,
+        episodes,
+        seed,
+        config,
+        out,
+        json,
+    } = cli.cmd;
+    let cfg: actor::LocalConfig = match &config {
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .with_context(|| format!("cannot read {}", p.display()))?;
+            toml::from_str(&text).map_err(|e| {
+                anyhow::anyhow!(
+                    "bad config {}: {}",
+                    p.display(),
+                    e.message().replace('\n', " ")
+                )
+            })?
+        }
+        None => actor::LocalConfig::default(),
+    };
+    let mut log = match &out {
+        Some(dir) => {
+            std::fs::create_dir_all(dir)
+                .with_context(|| format!("cannot create {}", dir.display()))?;
+            let f = std::fs::File::create(dir.join("episodes.jsonl"))
+                .with_context(|| format!("cannot write into {}", dir.display()))?;
+            Some(std::io::BufWriter::new(f))
+        }
+        None => None,
+    };
+    let t0 = std::time::Instant::now();
+    let mut io_err = None;
+    let summary = actor::train_local(task, method, episodes, seed, &cfg, |c| {
+        if let Some(w) = log.as_mut() {
+            use std::io::Write;
+            let line = serde_json::json!({"episode": c.episodes, "manual_resets": c.manual_resets, "aborts": c.aborts,
+                "forward_steps": c.forward_steps, "reset_steps": c.reset_steps, "wall_s": t0.elapsed().as_secs_f64()});
+            if let Err(e) = writeln!(w, "{line}").and_then(|()| w.flush()) {
+                io_err.get_or_insert(e);
+            }
+        }
+        if !json {
+            eprint!(
+                "\repisode {:>5}  manual resets {:>5}  aborts {:>5}  steps {:>8}  {:.0} s ",
+                c.episodes,
+                c.manual_resets,
+                c.aborts,
+                c.forward_steps + c.reset_steps,
+                t0.elapsed().as_secs_f64()
+            );
+        }
+    })?;
+    if let Some(e) = io_err {
+        bail!("writing episodes.jsonl: {e}");
+    }
+    let mut v = serde_json::to_value(&summary)?;
+    v["wall_s"] = serde_json::json!(t0.elapsed().as_secs_f64());
+    if let Some(dir) = &out {
+        std::fs::write(dir.join("summary.json"), format!("{v}\n"))
+            .with_context(|| format!("cannot write into {}", dir.display()))?;
+    }
+    if json {
+        println!("{v}");
+    } else {
+        eprintln!();
+        println!(
+            "{} on {}: {} episodes, {} manual resets, success rate {:.2}, avg steps {:.0}",
+            summary.method,
+            summary.task,
+            summary.counters.episodes,
+            summary.counters.manual_resets,
+            summary.success_rate,
+            summary.avg_steps
+        );
+    }
+    Ok(())
+}
