@@ -17,6 +17,8 @@ pub mod error;
 pub mod local;
 /// Methods as strategy combinations.
 pub mod method;
+/// The experiment harness behind `reproduce`.
+pub mod reproduce;
 
 pub use episode::{Brain, EpisodeOutcome, EpisodeRunner, ManualReset, RunCounters, evaluate};
 pub use error::ActorError;

@@ -1,0 +1,133 @@
+//! `reproduce`: runs the (task, method, seed) training runs that are missing under `--out`,
+//! then rebuilds `OUT/table.md` (Table II) from every run on disk.
+
+use anyhow::{Context, Result, bail};
+use clap::Parser;
+use std::path::PathBuf;
+
+/// Reproduce the paper's Table II.
+#[derive(Parser, Debug)]
+#[command(name = "reproduce", version, about)]
+struct Cli {
+    /// `all` or a comma-separated list of tasks.
+    #[arg(long, default_value = "all")]
+    tasks: String,
+    /// `all` or a comma-separated list of methods.
+    #[arg(long, default_value = "all")]
+    methods: String,
+    /// Seeds per (task, method): 0..N.
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(1..))]
+    seeds: u64,
+    /// Training profile: `cpu` or `paper` (read from `<config-dir>/profile-<name>.toml`).
+    #[arg(long, default_value = "cpu")]
+    profile: String,
+    /// Folder of the profile files.
+    #[arg(long, default_value = "deploy")]
+    config_dir: PathBuf,
+    /// Episodes per run (default: the paper's 600, 500 for the roundabout).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    episodes: Option<u64>,
+    /// Output folder (`runs/` and `table.md`).
+    #[arg(long, default_value = "results")]
+    out: PathBuf,
+}
+
+fn list<T>(s: &str, all: &[T]) -> Result<Vec<T>>
+where
+    T: Copy + std::str::FromStr,
+    T::Err: std::fmt::Display,
+{
+    if s == "all" {
+        return Ok(all.to_vec());
+    }
+    s.split(',')
+        .map(|x| x.trim().parse::<T>().map_err(|e| anyhow::anyhow!("{e}")))
+        .collect()
+}
+
+fn main() {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) if !e.use_stderr() => {
+            let _ = e.print();
+            return;
+        }
+        Err(e) => {
+            let msg = e.to_string();
+            eprintln!(
+                "reproduce: {}",
+                msg.lines()
+                    .next()
+                    .unwrap_or("invalid arguments")
+                    .trim_start_matches("error: ")
+            );
+            std::process::exit(2);
+        }
+    };
+    if let Err(e) = run(cli) {
+        eprintln!("reproduce: {e:#}");
+        std::process::exit(2);
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    let tasks = list(&cli.tasks, &sim::Task::ALL)?;
+    let methods = list(&cli.methods, &actor::Method::ALL)?;
+    if !matches!(cli.profile.as_str(), "cpu" | "paper") {
+        bail!("unknown profile '{}' (expected cpu or paper)", cli.profile);
+    }
+    let path = cli.config_dir.join(format!("profile-{}.toml", cli.profile));
+    let text = std::fs::read_to_string(&path)
+        .with_context(|| format!("cannot read {}", path.display()))?;
+    let cfg: actor::LocalConfig = toml::from_str(&text).map_err(|e| {
+        anyhow::anyhow!(
+            "bad config {}: {}",
+            path.display(),
+            e.message().replace('\n', " ")
+        )
+    })?;
+    let t0 = std::time::Instant::now();
+    let clock = || t0.elapsed().as_secs_f64();
+    let records = actor::reproduce::run_missing(
+        &cli.out,
+        &tasks,
+        &methods,
+        cli.seeds,
+        &cli.profile,
+        &cfg,
+        cli.episodes,
+        &clock,
+        |r, cached| {
+            let how = if cached { "kept" } else { "ran " };
+            eprintln!(
+                "{how} {:>10} {:>12} seed {}: MR {:>4}  SR {:.2}  AS {:>6.1}  {:>6.0} s",
+                r.task, r.method, r.seed, r.manual_resets, r.success_rate, r.avg_steps, r.wall_s
+            );
+        },
+    )?;
+    // The table covers every run on disk, not only those requested now.
+    let mut all = Vec::new();
+    let dir = cli.out.join("runs");
+    for entry in
+        std::fs::read_dir(&dir).with_context(|| format!("cannot read {}", dir.display()))?
+    {
+        let p = entry?.path();
+        if p.extension().is_some_and(|e| e == "json")
+            && let Ok(r) =
+                serde_json::from_str::<actor::reproduce::RunRecord>(&std::fs::read_to_string(&p)?)
+        {
+            all.push(r);
+        }
+    }
+    all.sort_by(|a, b| (&a.task, &a.method, a.seed).cmp(&(&b.task, &b.method, b.seed)));
+    let table = actor::reproduce::table(&all, &cli.profile);
+    let tpath = cli.out.join("table.md");
+    std::fs::write(&tpath, &table).with_context(|| format!("cannot write {}", tpath.display()))?;
+    println!(
+        "{} runs requested, {} on disk; wrote {}",
+        records.len(),
+        all.len(),
+        tpath.display()
+    );
+    Ok(())
+}
