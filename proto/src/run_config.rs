@@ -1,0 +1,111 @@
+//! Control-plane messages (serde, through [`crate::codec`]): the run configuration and the
+//! run manifest that `spawn-actors` writes and every process reads.
+
+use serde::{Deserialize, Serialize};
+
+/// A training method: a combination of abort rule, way back and next-initial-state rule.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    /// No abort, teleport, uniform initial states.
+    Random,
+    /// No abort, teleport, uniform initial states (the oracle's environment resets).
+    Oracle,
+    /// Leave-no-trace: learned reset Q and reset policy.
+    Lnt,
+    /// Rule-based way back, uniform initial states.
+    OursNoCurr,
+    /// Novelty abort, rule-based way back, informative initial-state set.
+    #[default]
+    Ours,
+}
+
+/// Configuration of one training run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields, rename_all = "kebab-case")]
+pub struct RunConfig {
+    /// Run id, the prefix of every service name (see [`crate::RunId`]).
+    pub run_id: String,
+    /// Task name as the simulator spells it (`four-way`, ...).
+    pub task: String,
+    /// The method.
+    pub method: Method,
+    /// Number of actor processes.
+    pub actors: u16,
+    /// Base seed; actor `i` uses a seed derived from it.
+    pub seed: u64,
+    /// Environment steps over all actors before the run stops.
+    pub total_steps: u64,
+    /// Transitions per published batch.
+    pub batch_records: u32,
+    /// Batches a transition subscriber can queue before the publisher drops (counted).
+    pub subscriber_buffer_batches: u32,
+    /// Largest weight blob the weights service is sized for, in bytes.
+    pub max_weight_bytes: u64,
+}
+
+impl Default for RunConfig {
+    fn default() -> Self {
+        RunConfig {
+            run_id: "run".to_owned(),
+            task: "four-way".to_owned(),
+            method: Method::Ours,
+            actors: 4,
+            seed: 0,
+            total_steps: 1_000_000,
+            batch_records: 16,
+            subscriber_buffer_batches: 64,
+            max_weight_bytes: 4 << 20,
+        }
+    }
+}
+
+/// One actor's entry in the manifest.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields, rename_all = "kebab-case")]
+pub struct ActorEntry {
+    /// Actor id.
+    pub id: u16,
+    /// Its seed.
+    pub seed: u64,
+}
+
+/// What a run is: its configuration plus the protocol facts every process must share.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields, rename_all = "kebab-case")]
+pub struct RunManifest {
+    /// [`crate::PROTOCOL_VERSION`] of the writer.
+    pub protocol_version: u32,
+    /// [`crate::layout_hash()`] of the writer.
+    pub layout_hash: u64,
+    /// The configuration.
+    pub config: RunConfig,
+    /// The actors.
+    pub actors: Vec<ActorEntry>,
+    /// Wall-clock start, milliseconds since the Unix epoch.
+    pub created_unix_ms: u64,
+}
+
+impl Default for RunManifest {
+    fn default() -> Self {
+        RunManifest {
+            protocol_version: crate::PROTOCOL_VERSION,
+            layout_hash: crate::LAYOUT_HASH,
+            config: RunConfig::default(),
+            actors: Vec::new(),
+            created_unix_ms: 0,
+        }
+    }
+}
+
+impl RunManifest {
+    /// Checks the manifest's protocol facts against this build's.
+    pub fn check(&self) -> Result<(), crate::HandshakeError> {
+        crate::Handshake {
+            protocol_version: self.protocol_version,
+            _reserved: 0,
+            layout_hash: self.layout_hash,
+        }
+        .check()
+    }
+}

@@ -1,0 +1,188 @@
+//! Wire-message round trips (proptest) and control-plane parsing rules.
+
+use proptest::prelude::*;
+use proto::{
+    ActorEntry, ActorStatus, BEV_LEN, EpisodeSummary, Method, POLICY_OBS_LEN, RunConfig,
+    RunManifest, Transition, TransitionFlags, codec,
+};
+
+fn method() -> impl Strategy<Value = Method> {
+    prop_oneof![
+        Just(Method::Random),
+        Just(Method::Oracle),
+        Just(Method::Lnt),
+        Just(Method::OursNoCurr),
+        Just(Method::Ours),
+    ]
+}
+
+prop_compose! {
+    fn run_config()(
+        run_id in "[a-z0-9][a-z0-9_-]{0,20}",
+        task in "[a-z-]{1,12}",
+        method in method(),
+        actors in any::<u16>(),
+        seed in any::<u64>(),
+        total_steps in any::<u64>(),
+        batch_records in any::<u32>(),
+        subscriber_buffer_batches in any::<u32>(),
+        max_weight_bytes in any::<u64>(),
+    ) -> RunConfig {
+        RunConfig { run_id, task, method, actors, seed, total_steps, batch_records,
+                    subscriber_buffer_batches, max_weight_bytes }
+    }
+}
+
+prop_compose! {
+    fn transition()(
+        obs in prop::collection::vec(any::<f32>(), POLICY_OBS_LEN),
+        next_obs in prop::collection::vec(any::<f32>(), POLICY_OBS_LEN),
+        bev_seed in any::<u64>(),
+        reward in any::<f32>(),
+        step in any::<u32>(),
+        episode_id in any::<u64>(),
+        policy_version in any::<u64>(),
+        stamp_ns in any::<u64>(),
+        actor_id in any::<u16>(),
+        initial_state in any::<u16>(),
+        action in 0u8..3,
+        flags in any::<u8>(),
+    ) -> Box<Transition> {
+        let mut t = Transition::boxed_zero();
+        t.obs.copy_from_slice(&obs);
+        t.next_obs.copy_from_slice(&next_obs);
+        let mut x = bev_seed | 1;
+        for b in t.bev.iter_mut() {
+            x ^= x << 13; x ^= x >> 7; x ^= x << 17;
+            *b = x as u8;
+        }
+        t.reward = reward; t.step = step; t.episode_id = episode_id;
+        t.policy_version = policy_version; t.stamp_ns = stamp_ns; t.actor_id = actor_id;
+        t.initial_state = initial_state; t.action = action; t.flags = TransitionFlags(flags);
+        t
+    }
+}
+
+/// Bitwise equality (NaN payloads included), which is what a wire round trip must keep.
+fn same_bits(a: &Transition, b: &Transition) -> bool {
+    a.obs
+        .iter()
+        .zip(&b.obs)
+        .all(|(x, y)| x.to_bits() == y.to_bits())
+        && a.next_obs
+            .iter()
+            .zip(&b.next_obs)
+            .all(|(x, y)| x.to_bits() == y.to_bits())
+        && a.reward.to_bits() == b.reward.to_bits()
+        && (a.step, a.episode_id, a.policy_version, a.stamp_ns)
+            == (b.step, b.episode_id, b.policy_version, b.stamp_ns)
+        && (a.actor_id, a.initial_state, a.action, a.flags)
+            == (b.actor_id, b.initial_state, b.action, b.flags)
+        && a.bev[..] == b.bev[..]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    #[test]
+    fn transition_round_trips(t in transition()) {
+        let bytes = codec::encode(&*t).unwrap();
+        let back: Transition = codec::decode(&bytes).unwrap();
+        prop_assert!(same_bits(&t, &back));
+        prop_assert!(bytes.len() >= BEV_LEN);
+    }
+
+    #[test]
+    fn run_config_round_trips(c in run_config()) {
+        let back: RunConfig = codec::decode(&codec::encode(&c).unwrap()).unwrap();
+        prop_assert_eq!(back, c);
+    }
+
+    #[test]
+    fn run_manifest_round_trips(
+        config in run_config(),
+        protocol_version in any::<u32>(),
+        layout_hash in any::<u64>(),
+        actors in prop::collection::vec((any::<u16>(), any::<u64>()), 0..8),
+        created_unix_ms in any::<u64>(),
+    ) {
+        let m = RunManifest {
+            protocol_version, layout_hash, config, created_unix_ms,
+            actors: actors.into_iter().map(|(id, seed)| ActorEntry { id, seed }).collect(),
+        };
+        let back: RunManifest = codec::decode(&codec::encode(&m).unwrap()).unwrap();
+        prop_assert_eq!(back, m);
+    }
+
+    #[test]
+    fn episode_summary_round_trips(
+        episode_id in any::<u64>(), policy_version in any::<u64>(), total_reward in -1e6f32..1e6,
+        steps in any::<u32>(), reset_steps in any::<u32>(), actor_id in any::<u16>(),
+        initial_state in any::<u16>(), outcome in 0u8..4, manual_reset in 0u8..5,
+    ) {
+        let e = EpisodeSummary { episode_id, policy_version, total_reward, steps, reset_steps,
+            actor_id, initial_state, outcome, manual_reset, _reserved: [0; 6] };
+        let back: EpisodeSummary = codec::decode(&codec::encode(&e).unwrap()).unwrap();
+        prop_assert_eq!(back, e);
+        prop_assert!(back.outcome().is_some() && back.manual_reset().is_some());
+    }
+
+    #[test]
+    fn actor_status_round_trips(v in prop::array::uniform7(any::<u64>()), actor_id in any::<u16>(),
+                                phase in 0u8..3, state in 0u8..3) {
+        let s = ActorStatus { steps: v[0], episodes: v[1], manual_resets: v[2],
+            dropped_transitions: v[3], policy_version: v[4], initial_set_version: v[5],
+            stamp_ns: v[6], actor_id, phase, state, _reserved: [0; 4] };
+        let back: ActorStatus = codec::decode(&codec::encode(&s).unwrap()).unwrap();
+        prop_assert_eq!(back, s);
+    }
+
+    #[test]
+    fn truncated_bytes_never_panic(c in run_config(), cut in 0usize..64) {
+        let bytes = codec::encode(&c).unwrap();
+        let cut = cut.min(bytes.len().saturating_sub(1));
+        prop_assert!(codec::decode::<RunConfig>(&bytes[..cut]).is_err());
+    }
+}
+
+#[test]
+fn config_keys_are_kebab_case_defaulted_and_closed() {
+    let c: RunConfig = serde_json::from_str(r#"{"run-id":"x","batch-records":8}"#).unwrap();
+    assert_eq!((c.run_id.as_str(), c.batch_records), ("x", 8));
+    assert_eq!(c.actors, RunConfig::default().actors);
+    assert!(serde_json::from_str::<RunConfig>(r#"{"batch_records":8}"#).is_err());
+    assert!(serde_json::from_str::<RunConfig>(r#"{"colour":"red"}"#).is_err());
+    let m: RunManifest = serde_json::from_str(r#"{"config":{"method":"ours-no-curr"}}"#).unwrap();
+    assert_eq!(m.config.method, Method::OursNoCurr);
+    assert!(m.check().is_ok());
+    assert!(
+        RunManifest {
+            protocol_version: 0,
+            ..m
+        }
+        .check()
+        .is_err()
+    );
+}
+
+#[test]
+fn wire_sizes_are_fixed() {
+    use std::mem::{align_of, size_of};
+    assert_eq!(size_of::<proto::Handshake>(), 16);
+    assert_eq!(size_of::<proto::BatchHeader>(), 40);
+    assert_eq!(size_of::<proto::WeightBlobHeader>(), 48);
+    assert_eq!(size_of::<proto::InitialStateSet>(), 144);
+    assert_eq!(size_of::<EpisodeSummary>(), 40);
+    assert_eq!(size_of::<ActorStatus>(), 64);
+    assert_eq!(
+        size_of::<proto::TransitionBatch>(),
+        8 + proto::BATCH_K * size_of::<Transition>()
+    );
+    for a in [
+        align_of::<Transition>(),
+        align_of::<proto::BatchHeader>(),
+        align_of::<ActorStatus>(),
+    ] {
+        assert_eq!(a, 8);
+    }
+}
