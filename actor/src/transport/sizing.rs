@@ -1,0 +1,82 @@
+//! Service sizing from the number of actors. iceoryx2's defaults (2 publishers, 8
+//! subscribers, 20 nodes, subscriber buffer 2) would refuse the third actor or drop data at
+//! the first hiccup, so every service is sized here, in one place.
+
+/// Participants and queue depths of one run's services.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TransportSizing {
+    /// Actor processes.
+    pub actors: usize,
+    /// Transition consumers (learner, curriculum daemon, a monitor).
+    pub consumers: usize,
+    /// Most records per transition batch.
+    pub max_batch_records: usize,
+    /// Batches a transition subscriber queues before the publisher drops (and counts) more.
+    pub subscriber_buffer_batches: usize,
+    /// Largest weight blob in bytes.
+    pub max_weight_bytes: usize,
+}
+
+impl TransportSizing {
+    /// Sizing for `actors` actors with the default batch, queue and blob sizes.
+    pub fn for_actors(actors: usize) -> TransportSizing {
+        TransportSizing {
+            actors: actors.max(1),
+            consumers: 3,
+            max_batch_records: proto::BATCH_K,
+            subscriber_buffer_batches: 16,
+            max_weight_bytes: 4 << 20,
+        }
+    }
+
+    /// Sizing from a run configuration.
+    pub fn from_config(c: &proto::RunConfig) -> TransportSizing {
+        TransportSizing {
+            max_batch_records: (c.batch_records as usize).max(1),
+            subscriber_buffer_batches: (c.subscriber_buffer_batches as usize).max(1),
+            max_weight_bytes: c.max_weight_bytes as usize,
+            ..TransportSizing::for_actors(c.actors as usize)
+        }
+    }
+
+    /// Publishers of the transition (and episode, status) services: every actor twice over,
+    /// so a restarted actor can open its port while its dead predecessor's is still counted.
+    pub fn actor_publishers(&self) -> usize {
+        2 * self.actors
+    }
+
+    /// Subscribers of actor-published services.
+    pub fn actor_subscribers(&self) -> usize {
+        self.consumers
+    }
+
+    /// Subscribers of latest-value services (weights, initial states): every actor (twice,
+    /// for restarts) plus the consumers.
+    pub fn broadcast_subscribers(&self) -> usize {
+        2 * self.actors + self.consumers
+    }
+
+    /// Publishers of a latest-value service (one writer plus a restarted one).
+    pub fn broadcast_publishers(&self) -> usize {
+        2
+    }
+
+    /// Nodes that may open any one service: all actors (twice), consumers, the supervisor.
+    pub fn max_nodes(&self) -> usize {
+        2 * self.actors + self.consumers + 1
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grows_with_the_actor_count() {
+        let s = TransportSizing::for_actors(8);
+        assert_eq!(s.actor_publishers(), 16);
+        assert!(s.max_nodes() >= s.actor_publishers() + s.actor_subscribers());
+        assert!(s.broadcast_subscribers() > s.actors);
+        assert_eq!(TransportSizing::for_actors(0).actors, 1);
+    }
+}

@@ -1,0 +1,335 @@
+//! The transition stream: actors publish batches of [`Transition`] records written in place
+//! into loaned shared memory; consumers receive them without a copy.
+//!
+//! Drop policy: safe overflow is off and the publisher discards a batch for a subscriber
+//! whose queue is full, so a slow consumer never stalls an actor and never silently loses the
+//! *oldest* data either. Every batch not delivered is counted on both sides: the publisher
+//! counts `subscribers - delivered` per send, the subscriber counts gaps in each publisher's
+//! batch sequence.
+
+use std::collections::HashMap;
+use std::mem::MaybeUninit;
+
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
+use proto::{BatchHeader, Handshake, ServiceNames, Transition};
+
+use crate::clock::monotonic_ns;
+use crate::error::TransportError;
+use crate::transport::service::{check_existing, open_event, open_failure, service_name, verifier};
+use crate::transport::sizing::TransportSizing;
+
+type Factory<S> = PubSubFactory<S, [Transition], BatchHeader>;
+
+/// Opens (or creates) the transition pub/sub service sized by `sizing`.
+fn open_service<S: iceoryx2::service::Service>(
+    node: &Node<S>,
+    names: &ServiceNames,
+    sizing: &TransportSizing,
+) -> Result<Factory<S>, TransportError> {
+    let name = service_name(&names.transitions())?;
+    let pattern = MessagingPattern::PublishSubscribe;
+    check_existing::<S>(&name, node.config(), pattern)?;
+    node.service_builder(&name)
+        .publish_subscribe::<[Transition]>()
+        .user_header::<BatchHeader>()
+        .enable_safe_overflow(false)
+        .history_size(0)
+        .subscriber_max_buffer_size(sizing.subscriber_buffer_batches)
+        .subscriber_max_borrowed_samples(2)
+        .max_publishers(sizing.actor_publishers())
+        .max_subscribers(sizing.actor_subscribers())
+        .max_nodes(sizing.max_nodes())
+        .open_or_create_with_attributes(&verifier()?)
+        .map_err(|e| open_failure::<S, _>(&name, node.config(), pattern, e))
+}
+
+fn open_wakeup<S: iceoryx2::service::Service>(
+    node: &Node<S>,
+    names: &ServiceNames,
+    sizing: &TransportSizing,
+) -> Result<iceoryx2::service::port_factory::event::PortFactory<S>, TransportError> {
+    open_event(
+        node,
+        &names.events("transitions"),
+        sizing.actor_publishers(),
+        sizing.actor_subscribers(),
+        sizing.max_nodes(),
+    )
+}
+
+/// What one send achieved.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Delivery {
+    /// Subscribers that received the batch.
+    pub delivered_to: usize,
+    /// Subscribers connected when it was sent.
+    pub subscribers: usize,
+    /// Records not delivered: `(subscribers - delivered_to) * records`.
+    pub dropped_records: u64,
+}
+
+/// Running totals of a publisher.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PublishStats {
+    /// Batches sent.
+    pub batches: u64,
+    /// Records sent.
+    pub records: u64,
+    /// Batch deliveries refused by full subscriber queues (one per subscriber and batch).
+    pub dropped_batches: u64,
+    /// Record deliveries refused by full subscriber queues.
+    pub dropped_records: u64,
+}
+
+/// An actor's end of the transition stream.
+#[derive(Debug)]
+pub struct TransitionPublisher<S: iceoryx2::service::Service> {
+    factory: Factory<S>,
+    publisher: Publisher<S, [Transition], BatchHeader>,
+    notifier: Notifier<S>,
+    actor_id: u16,
+    seq: u64,
+    max_batch: usize,
+    stats: PublishStats,
+    service: String,
+}
+
+impl<S: iceoryx2::service::Service> TransitionPublisher<S> {
+    /// Opens the run's transition stream for actor `actor_id`.
+    pub fn open(
+        node: &Node<S>,
+        names: &ServiceNames,
+        sizing: &TransportSizing,
+        actor_id: u16,
+    ) -> Result<Self, TransportError> {
+        let service = names.transitions();
+        let factory = open_service(node, names, sizing)?;
+        let port_err = |port, e: &dyn core::fmt::Debug| TransportError::Port {
+            port,
+            service: service.clone(),
+            cause: format!("{e:?}"),
+        };
+        let publisher = factory
+            .publisher_builder()
+            .initial_max_slice_len(sizing.max_batch_records)
+            .allocation_strategy(AllocationStrategy::Static)
+            .backpressure_strategy(BackpressureStrategy::DiscardData)
+            .max_loaned_samples(2)
+            .create()
+            .map_err(|e| port_err("publisher", &e))?;
+        let notifier = open_wakeup(node, names, sizing)?
+            .notifier_builder()
+            .create()
+            .map_err(|e| port_err("notifier", &e))?;
+        Ok(TransitionPublisher {
+            factory,
+            publisher,
+            notifier,
+            actor_id,
+            seq: 0,
+            max_batch: sizing.max_batch_records,
+            stats: PublishStats::default(),
+            service,
+        })
+    }
+
+    /// Loans a batch of `len` records in shared memory, zeroes each record in place, lets
+    /// `fill(i, record)` write record `i` there (the simulator writes its observations
+    /// straight into it), stamps the header and sends. No serialisation, no copy.
+    pub fn publish_with<F>(&mut self, len: usize, mut fill: F) -> Result<Delivery, TransportError>
+    where
+        F: FnMut(usize, &mut Transition),
+    {
+        if len > self.max_batch {
+            return Err(TransportError::BatchTooLarge {
+                len,
+                max: self.max_batch,
+            });
+        }
+        let mut sample = self
+            .publisher
+            .loan_slice_uninit(len)
+            .map_err(|e| self.send_err("loan", &e))?;
+        for (i, slot) in sample.payload_mut().iter_mut().enumerate() {
+            fill(i, zeroed_in_place(slot));
+        }
+        // SAFETY: every element was initialised by `zeroed_in_place` above.
+        let mut sample = unsafe { sample.assume_init() };
+        *sample.user_header_mut() = BatchHeader {
+            handshake: Handshake::CURRENT,
+            seq: self.seq,
+            stamp_ns: monotonic_ns(),
+            count: len as u32,
+            actor_id: self.actor_id,
+            _reserved: [0; 2],
+        };
+        let subscribers = self.factory.dynamic_config().number_of_subscribers();
+        let delivered_to = sample.send().map_err(|e| self.send_err("send", &e))?;
+        self.seq += 1;
+        let missed = subscribers.saturating_sub(delivered_to) as u64;
+        self.stats.batches += 1;
+        self.stats.records += len as u64;
+        self.stats.dropped_batches += missed;
+        self.stats.dropped_records += missed * len as u64;
+        if delivered_to > 0 {
+            self.notifier
+                .notify()
+                .map_err(|e| self.send_err("notify", &e))?;
+        }
+        Ok(Delivery {
+            delivered_to,
+            subscribers,
+            dropped_records: missed * len as u64,
+        })
+    }
+
+    /// Sends copies of `records` (tests and tools; actors use [`Self::publish_with`]).
+    pub fn publish(&mut self, records: &[Transition]) -> Result<Delivery, TransportError> {
+        self.publish_with(records.len(), |i, r| r.clone_from(&records[i]))
+    }
+
+    /// Totals so far.
+    pub fn stats(&self) -> PublishStats {
+        self.stats
+    }
+
+    fn send_err(&self, op: &'static str, e: &dyn core::fmt::Debug) -> TransportError {
+        TransportError::Send {
+            op,
+            service: self.service.clone(),
+            cause: format!("{e:?}"),
+        }
+    }
+}
+
+/// Zeroes one loaned record in place and hands it out initialised.
+fn zeroed_in_place(slot: &mut MaybeUninit<Transition>) -> &mut Transition {
+    // SAFETY: `slot` is valid for writes of one `Transition`; the all-zero bit pattern is a
+    // valid `Transition` (it holds only integers, floats and arrays of them), so after the
+    // write the slot is initialised and may be borrowed as `&mut Transition`.
+    unsafe {
+        slot.as_mut_ptr().write_bytes(0, 1);
+        slot.assume_init_mut()
+    }
+}
+
+/// Running totals of a subscriber.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ReceiveStats {
+    /// Batches received.
+    pub batches: u64,
+    /// Records received.
+    pub records: u64,
+    /// Batches missing from the publishers' sequences (dropped for this subscriber).
+    pub lost_batches: u64,
+}
+
+/// A consumer's end of the transition stream (learner, curriculum daemon).
+#[derive(Debug)]
+pub struct TransitionSubscriber<S: iceoryx2::service::Service> {
+    subscriber: Subscriber<S, [Transition], BatchHeader>,
+    listener: Listener<S>,
+    next_seq: HashMap<u16, u64>,
+    stats: ReceiveStats,
+    service: String,
+}
+
+impl<S: iceoryx2::service::Service> TransitionSubscriber<S> {
+    /// Opens the run's transition stream as a consumer.
+    pub fn open(
+        node: &Node<S>,
+        names: &ServiceNames,
+        sizing: &TransportSizing,
+    ) -> Result<Self, TransportError> {
+        let service = names.transitions();
+        let port_err = |port, e: &dyn core::fmt::Debug| TransportError::Port {
+            port,
+            service: service.clone(),
+            cause: format!("{e:?}"),
+        };
+        let subscriber = open_service(node, names, sizing)?
+            .subscriber_builder()
+            .buffer_size(sizing.subscriber_buffer_batches)
+            .create()
+            .map_err(|e| port_err("subscriber", &e))?;
+        let listener = open_wakeup(node, names, sizing)?
+            .listener_builder()
+            .create()
+            .map_err(|e| port_err("listener", &e))?;
+        Ok(TransitionSubscriber {
+            subscriber,
+            listener,
+            next_seq: HashMap::new(),
+            stats: ReceiveStats::default(),
+            service,
+        })
+    }
+
+    /// Hands every queued batch to `on_batch(header, records)` (records borrowed from shared
+    /// memory, released after the call). Returns the number of batches handled. A batch
+    /// from another build is refused with [`TransportError::SampleHandshake`].
+    pub fn drain<F>(&mut self, mut on_batch: F) -> Result<usize, TransportError>
+    where
+        F: FnMut(&BatchHeader, &[Transition]),
+    {
+        let mut n = 0;
+        loop {
+            let sample = match self.subscriber.receive() {
+                Ok(Some(s)) => s,
+                Ok(None) => return Ok(n),
+                Err(e) => {
+                    return Err(TransportError::Receive {
+                        op: "receive",
+                        service: self.service.clone(),
+                        cause: format!("{e:?}"),
+                    });
+                }
+            };
+            let header = *sample.user_header();
+            header
+                .handshake
+                .check()
+                .map_err(|source| TransportError::SampleHandshake {
+                    service: self.service.clone(),
+                    source,
+                })?;
+            let expected = self.next_seq.entry(header.actor_id).or_insert(header.seq);
+            self.stats.lost_batches += header.seq.saturating_sub(*expected);
+            *expected = header.seq + 1;
+            let records = sample.payload();
+            self.stats.batches += 1;
+            self.stats.records += records.len() as u64;
+            on_batch(&header, records);
+            n += 1;
+        }
+    }
+
+    /// Blocks until a publisher signals new data or `timeout` passes (no spinning); returns
+    /// whether it was woken. Call [`Self::drain`] afterwards either way.
+    pub fn wait(&self, timeout: std::time::Duration) -> Result<bool, TransportError> {
+        let n = self
+            .listener
+            .timed_wait(|_| {}, timeout)
+            .map_err(|e| TransportError::Receive {
+                op: "wait",
+                service: self.service.clone(),
+                cause: format!("{e:?}"),
+            })?;
+        Ok(n > 0)
+    }
+
+    /// The wake-up listener, to attach to a [`crate::transport::EventLoop`] with other sources.
+    pub fn listener(&self) -> &Listener<S> {
+        &self.listener
+    }
+
+    /// Totals so far.
+    pub fn stats(&self) -> ReceiveStats {
+        self.stats
+    }
+}
