@@ -1,6 +1,8 @@
 //! The transport client: iceoryx2 services of one run, generic over the service type
 //! (`ipc::Service` between processes, `local::Service` in in-process tests).
 
+/// Removing dead nodes' resources.
+pub mod cleanup;
 /// Event-based wake-up over a WaitSet.
 pub mod event_loop;
 /// Latest-value broadcasts: weights, initial-state sets.
@@ -12,6 +14,7 @@ pub mod sizing;
 /// The transition stream.
 pub mod transitions;
 
+pub use cleanup::remove_dead_nodes;
 pub use event_loop::{EventLoop, Wake};
 pub use latest::{
     InitialStatesPublisher, InitialStatesSubscriber, WeightsPublisher, WeightsSubscriber,
