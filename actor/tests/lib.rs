@@ -251,3 +251,49 @@ fn event_loop_wakes_on_publish_and_ticks_otherwise() {
         "notification already consumed"
     );
 }
+
+/// Guards the benchmark's cross-process path end to end over `ipc::Service`: the child is
+/// spawned, every record arrives with the right checksum (the binary fails otherwise), and
+/// `--json` carries the documented keys. Also: bad input exits with status 2.
+#[test]
+fn transport_bench_runs_across_processes() {
+    let exe = env!("CARGO_BIN_EXE_transport-bench");
+    let out = std::process::Command::new(exe)
+        .args([
+            "--json",
+            "--messages",
+            "300",
+            "--latency-samples",
+            "20",
+            "--child-timeout-s",
+            "30",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in [
+        "record_bytes",
+        "memcpy_gbps",
+        "iceoryx2_gbps",
+        "iceoryx2_msgs_per_s",
+        "iceoryx2_p50_us",
+        "iceoryx2_p99_us",
+        "socket_gbps",
+        "socket_p99_us",
+        "crossbeam_gbps",
+    ] {
+        assert!(v[key].is_number(), "missing {key}");
+    }
+    assert_eq!(v["record_bytes"], std::mem::size_of::<Transition>());
+    let bad = std::process::Command::new(exe)
+        .args(["--batch", "0"])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    assert_eq!(String::from_utf8_lossy(&bad.stderr).lines().count(), 1);
+}

@@ -54,7 +54,7 @@ impl Default for RunConfig {
             seed: 0,
             total_steps: 1_000_000,
             batch_records: 16,
-            subscriber_buffer_batches: 64,
+            subscriber_buffer_batches: 16,
             max_weight_bytes: 4 << 20,
         }
     }

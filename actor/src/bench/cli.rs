@@ -15,7 +15,7 @@ pub struct Cli {
     #[arg(long)]
     pub json: bool,
     /// Records per throughput measurement.
-    #[arg(long, default_value_t = 20_000)]
+    #[arg(long, default_value_t = 100_000)]
     pub messages: u64,
     /// Records per iceoryx2 sample (1 to proto::BATCH_K).
     #[arg(long, default_value_t = proto::BATCH_K)]
@@ -23,6 +23,9 @@ pub struct Cli {
     /// Paced one-record messages for the latency percentiles.
     #[arg(long, default_value_t = 2_000)]
     pub latency_samples: u64,
+    /// Repetitions of every path (throughput: best; latency: median).
+    #[arg(long, default_value_t = 3)]
+    pub repeat: u32,
     /// Seconds to wait on the receiving child before killing it.
     #[arg(long, default_value_t = 60)]
     pub child_timeout_s: u64,
@@ -71,6 +74,9 @@ impl Cli {
         }
         if self.latency_samples == 0 {
             return Err("--latency-samples must be at least 1".to_owned());
+        }
+        if self.repeat == 0 {
+            return Err("--repeat must be at least 1".to_owned());
         }
         if self.child_timeout_s == 0 {
             return Err("--child-timeout-s must be at least 1".to_owned());

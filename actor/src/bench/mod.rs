@@ -35,6 +35,7 @@ pub struct Report {
     pub messages: u64,
     pub batch: usize,
     pub latency_samples: u64,
+    pub repeat: u32,
     pub memcpy_gbps: f64,
     pub memcpy_msgs_per_s: f64,
     pub iceoryx2_gbps: f64,
@@ -72,6 +73,27 @@ fn verified(name: &str, r: &PathResult, n: u64) -> Result<()> {
     Ok(())
 }
 
+/// Best throughput, median latency percentiles, summed resends and losses over repetitions.
+fn summarise(runs: &[PathResult]) -> PathResult {
+    let mut p50: Vec<f64> = runs.iter().map(|r| r.child.p50_us).collect();
+    let mut p99: Vec<f64> = runs.iter().map(|r| r.child.p99_us).collect();
+    p50.sort_by(f64::total_cmp);
+    p99.sort_by(f64::total_cmp);
+    let mut out = PathResult {
+        throughput_ns: runs
+            .iter()
+            .map(|r| r.throughput_ns)
+            .min()
+            .unwrap_or(u64::MAX),
+        resends: runs.iter().map(|r| r.resends).sum(),
+        child: runs.first().map(|r| r.child.clone()).unwrap_or_default(),
+    };
+    out.child.lost_batches = runs.iter().map(|r| r.child.lost_batches).sum();
+    out.child.p50_us = p50.get(p50.len() / 2).copied().unwrap_or(0.0);
+    out.child.p99_us = p99.get(p99.len() / 2).copied().unwrap_or(0.0);
+    out
+}
+
 /// Runs every path and returns the report.
 pub fn measure(cli: &Cli) -> Result<Report> {
     let bytes = std::mem::size_of::<proto::Transition>();
@@ -81,15 +103,26 @@ pub fn measure(cli: &Cli) -> Result<Report> {
 
     let ring =
         crate::transport::TransportSizing::for_actors(1).subscriber_buffer_batches * cli.batch;
-    let memcpy_ns = memcpy::run(n, ring);
-    let ice = iceoryx::run(Variant::Slice, n, m, cli.batch, timeout)?;
-    verified("iceoryx2", &ice, n)?;
-    let arr = iceoryx::run(Variant::Array, n, m, cli.batch, timeout)?;
-    verified("iceoryx2 array", &arr, n)?;
-    let sock = socket::run(n, m, timeout)?;
-    verified("socket", &sock, n)?;
-    let chan = channel::run(n, m)?;
-    verified("crossbeam", &chan, n)?;
+    // Each repetition runs every path back to back, so all see the same background load;
+    // throughput is the best repetition, latency percentiles the median repetition's.
+    let mut runs: [Vec<PathResult>; 4] = Default::default();
+    let mut memcpy_ns = u64::MAX;
+    for _ in 0..cli.repeat {
+        memcpy_ns = memcpy_ns.min(memcpy::run(n, ring));
+        let ice = iceoryx::run(Variant::Slice, n, m, cli.batch, timeout)?;
+        verified("iceoryx2", &ice, n)?;
+        runs[0].push(ice);
+        let arr = iceoryx::run(Variant::Array, n, m, cli.batch, timeout)?;
+        verified("iceoryx2 array", &arr, n)?;
+        runs[1].push(arr);
+        let sock = socket::run(n, m, timeout)?;
+        verified("socket", &sock, n)?;
+        runs[2].push(sock);
+        let chan = channel::run(n, m)?;
+        verified("crossbeam", &chan, n)?;
+        runs[3].push(chan);
+    }
+    let [ice, arr, sock, chan] = runs.map(|r| summarise(&r));
 
     let (memcpy_msgs, memcpy_gbps) = rates(n, bytes, memcpy_ns);
     let (ice_msgs, ice_gbps) = rates(n, bytes, ice.throughput_ns);
@@ -109,6 +142,7 @@ pub fn measure(cli: &Cli) -> Result<Report> {
         iceoryx2_p99_us: ice.child.p99_us,
         iceoryx2_resends: ice.resends,
         iceoryx2_lost_batches: ice.child.lost_batches,
+        repeat: cli.repeat,
         iceoryx2_array_gbps: arr_gbps,
         iceoryx2_array_msgs_per_s: arr_msgs,
         iceoryx2_array_p50_us: arr.child.p50_us,
@@ -155,8 +189,8 @@ pub fn run(cli: &Cli) -> Result<()> {
         return Ok(());
     }
     println!(
-        "{} records of {} bytes, batches of {}, {} latency samples",
-        r.messages, r.record_bytes, r.batch, r.latency_samples
+        "{} records of {} bytes, batches of {}, {} latency samples, best of {} repetitions",
+        r.messages, r.record_bytes, r.batch, r.latency_samples, r.repeat
     );
     println!(
         "{:<18} {:>12} {:>9} {:>9} {:>9}",

@@ -57,13 +57,13 @@ pub(crate) fn checksum(t: &Transition) -> u64 {
     for v in t.obs.iter().chain(t.next_obs.iter()) {
         s = s.wrapping_add(v.to_bits() as u64);
     }
+    // One add per 8-byte word: vectorises, and any changed byte changes the sum.
     let mut words = 0u64;
     let mut chunks = t.bev.chunks_exact(8);
     for c in &mut chunks {
         let mut w = [0u8; 8];
         w.copy_from_slice(c);
-        words = words.wrapping_add(u64::from_le_bytes(w) & 0x00ff_00ff_00ff_00ff);
-        words = words.wrapping_add((u64::from_le_bytes(w) >> 8) & 0x00ff_00ff_00ff_00ff);
+        words = words.wrapping_add(u64::from_le_bytes(w));
     }
     for &b in chunks.remainder() {
         words = words.wrapping_add(b as u64);
