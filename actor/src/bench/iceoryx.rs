@@ -254,6 +254,9 @@ fn zeroed_batch(slot: &mut MaybeUninit<TransitionBatch>) -> &mut TransitionBatch
     }
 }
 
+/// Drains what is queued, calling back per record.
+type Drain<'a> = dyn FnMut(&mut dyn FnMut(&Transition)) -> Result<()> + 'a;
+
 /// Receiver side (the hidden child subcommand).
 pub(crate) fn child(run_id: &str, variant: Variant, n: u64, m: u64, batch: usize) -> Result<()> {
     let names = ServiceNames::new(run_id)?;
@@ -268,10 +271,7 @@ pub(crate) fn child(run_id: &str, variant: Variant, n: u64, m: u64, batch: usize
     let mut report = ChildReport::default();
     let mut lat = Vec::with_capacity(m as usize);
 
-    // `consume(phase1)` drains what is queued, calling back per record.
-    let mut run_phases = |wait_fn: &dyn Fn() -> Result<()>,
-                          drain: &mut dyn FnMut(&mut dyn FnMut(&Transition)) -> Result<()>|
-     -> Result<()> {
+    let mut run_phases = |wait_fn: &dyn Fn() -> Result<()>, drain: &mut Drain<'_>| -> Result<()> {
         let mut got = 0u64;
         while got < n {
             wait_fn()?;
