@@ -297,3 +297,18 @@ fn transport_bench_runs_across_processes() {
     assert_eq!(bad.status.code(), Some(2));
     assert_eq!(String::from_utf8_lossy(&bad.stderr).lines().count(), 1);
 }
+
+/// Guards against the longest valid run id producing a service name iceoryx2 refuses.
+#[test]
+fn longest_run_id_opens_every_service() {
+    let node = node();
+    let id = format!("{:a<64}", format!("long-{}-", std::process::id()));
+    let names = ServiceNames::new(&id).unwrap();
+    let sizing = TransportSizing::for_actors(2);
+    TransitionSubscriber::open(&node, &names, &sizing).unwrap();
+    TransitionPublisher::open(&node, &names, &sizing, 0).unwrap();
+    WeightsPublisher::open(&node, &names, &sizing).unwrap();
+    WeightsSubscriber::open(&node, &names, &sizing).unwrap();
+    InitialStatesPublisher::open(&node, &names, &sizing).unwrap();
+    InitialStatesSubscriber::open(&node, &names, &sizing).unwrap();
+}
