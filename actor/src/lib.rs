@@ -1,6 +1,8 @@
 //! The actor side of a training run: Algorithm 1's episode state machine over the simulator,
-//! the methods and baselines as strategy combinations, and a local (single-process) training
-//! run that wires the state machine to the learner and the curriculum.
+//! the methods and baselines as strategy combinations, a local (single-process) training run
+//! that wires the state machine to the learner and the curriculum, the experiment harness,
+//! and the transport client over iceoryx2 (with its benchmark) that the distributed runtime
+//! uses.
 //!
 //! ```no_run
 //! use actor::{LocalConfig, Method, train_local};
@@ -8,7 +10,25 @@
 //! println!("{} manual resets, success rate {}", summary.counters.manual_resets, summary.success_rate);
 //! # Ok::<(), actor::ActorError>(())
 //! ```
+//!
+//! ```
+//! use actor::transport::{TransitionPublisher, TransitionSubscriber, TransportSizing};
+//! use iceoryx2::prelude::*;
+//! let node = NodeBuilder::new().create::<local::Service>().unwrap();
+//! let names = proto::ServiceNames::new("doc-example").unwrap();
+//! let sizing = TransportSizing::for_actors(1);
+//! let mut sub = TransitionSubscriber::open(&node, &names, &sizing).unwrap();
+//! let mut publ = TransitionPublisher::open(&node, &names, &sizing, 0).unwrap();
+//! publ.publish_with(2, |i, r| r.step = i as u32).unwrap();
+//! let mut steps = vec![];
+//! sub.drain(|_, recs| steps.extend(recs.iter().map(|r| r.step))).unwrap();
+//! assert_eq!(steps, [0, 1]);
+//! ```
 
+/// The transport benchmark behind `transport-bench`.
+pub mod bench;
+/// A host-wide monotonic clock.
+pub mod clock;
 /// The episode state machine (forward → abort → to the goal → return) and evaluation.
 pub mod episode;
 /// The actor crate's errors.
@@ -19,8 +39,10 @@ pub mod local;
 pub mod method;
 /// The experiment harness behind `reproduce`.
 pub mod reproduce;
+/// iceoryx2 services of a run: transitions, weights, initial states, wake-up events.
+pub mod transport;
 
 pub use episode::{Brain, EpisodeOutcome, EpisodeRunner, ManualReset, RunCounters, evaluate};
-pub use error::ActorError;
+pub use error::{ActorError, TransportError};
 pub use local::{LocalBrain, LocalConfig, LocalSummary, train_local};
 pub use method::{Method, Strategies};
