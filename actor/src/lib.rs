@@ -27,6 +27,8 @@
 
 /// The transport benchmark behind `transport-bench`.
 pub mod bench;
+/// Plumbing shared by the binaries (one-line errors, exit 2, config files).
+pub mod cli;
 /// A host-wide monotonic clock.
 pub mod clock;
 /// The episode state machine (forward → abort → to the goal → return) and evaluation.

@@ -38,28 +38,8 @@ enum Cmd {
 }
 
 fn main() {
-    let cli = match Cli::try_parse() {
-        Ok(c) => c,
-        Err(e) if !e.use_stderr() => {
-            let _ = e.print();
-            return;
-        }
-        Err(e) => {
-            let msg = e.to_string();
-            eprintln!(
-                "actor: {}",
-                msg.lines()
-                    .next()
-                    .unwrap_or("invalid arguments")
-                    .trim_start_matches("error: ")
-            );
-            std::process::exit(2);
-        }
-    };
-    if let Err(e) = run(cli) {
-        eprintln!("actor: {e:#}");
-        std::process::exit(2);
-    }
+    let cli: Cli = actor::cli::parse_or_exit("actor");
+    actor::cli::exit_on_error("actor", run(cli));
 }
 
 fn run(cli: Cli) -> Result<()> {
@@ -72,18 +52,8 @@ fn run(cli: Cli) -> Result<()> {
         out,
         json,
     } = cli.cmd;
-    let cfg: actor::LocalConfig = match &config {
-        Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .with_context(|| format!("cannot read {}", p.display()))?;
-            toml::from_str(&text).map_err(|e| {
-                anyhow::anyhow!(
-                    "bad config {}: {}",
-                    p.display(),
-                    e.message().replace('\n', " ")
-                )
-            })?
-        }
+    let cfg = match &config {
+        Some(p) => actor::cli::load_config(p)?,
         None => actor::LocalConfig::default(),
     };
     let mut log = match &out {

@@ -46,28 +46,8 @@ where
 }
 
 fn main() {
-    let cli = match Cli::try_parse() {
-        Ok(c) => c,
-        Err(e) if !e.use_stderr() => {
-            let _ = e.print();
-            return;
-        }
-        Err(e) => {
-            let msg = e.to_string();
-            eprintln!(
-                "reproduce: {}",
-                msg.lines()
-                    .next()
-                    .unwrap_or("invalid arguments")
-                    .trim_start_matches("error: ")
-            );
-            std::process::exit(2);
-        }
-    };
-    if let Err(e) = run(cli) {
-        eprintln!("reproduce: {e:#}");
-        std::process::exit(2);
-    }
+    let cli: Cli = actor::cli::parse_or_exit("reproduce");
+    actor::cli::exit_on_error("reproduce", run(cli));
 }
 
 fn run(cli: Cli) -> Result<()> {
@@ -77,15 +57,7 @@ fn run(cli: Cli) -> Result<()> {
         bail!("unknown profile '{}' (expected cpu or paper)", cli.profile);
     }
     let path = cli.config_dir.join(format!("profile-{}.toml", cli.profile));
-    let text = std::fs::read_to_string(&path)
-        .with_context(|| format!("cannot read {}", path.display()))?;
-    let cfg: actor::LocalConfig = toml::from_str(&text).map_err(|e| {
-        anyhow::anyhow!(
-            "bad config {}: {}",
-            path.display(),
-            e.message().replace('\n', " ")
-        )
-    })?;
+    let cfg = actor::cli::load_config(&path)?;
     let t0 = std::time::Instant::now();
     let clock = || t0.elapsed().as_secs_f64();
     let records = actor::reproduce::run_missing(
