@@ -32,8 +32,10 @@ pub struct LocalConfig {
     pub curriculum: CurriculumConfig,
     /// SAC updates between refreshes of the actor's policy and RND copies.
     pub sync_every: u64,
-    /// Evaluation episodes at the end (external resets, greedy policy).
+    /// Evaluation episodes at the end (external resets).
     pub eval_episodes: usize,
+    /// Evaluate with the most probable action (true) or by sampling the policy (false).
+    pub eval_greedy: bool,
 }
 
 impl Default for LocalConfig {
@@ -46,6 +48,7 @@ impl Default for LocalConfig {
             curriculum: CurriculumConfig::default(),
             sync_every: 50,
             eval_episodes: 100,
+            eval_greedy: true,
         }
     }
 }
@@ -258,9 +261,15 @@ pub fn train_local(
             Ok(Action::ALL[rng.below(Action::COUNT)])
         })?
     } else {
+        let greedy = cfg.eval_greedy;
+        let mut rng = SplitMix64::new(mix_seed(&[seed, 7]));
         let policy = brain.policy_mut();
         evaluate(task, cfg.env.clone(), cfg.eval_episodes, seed, |obs| {
-            let a = policy.greedy(obs)?;
+            let a = if greedy {
+                policy.greedy(obs)?
+            } else {
+                policy.sample(obs, rng.next_f32())?
+            };
             Action::from_index(a)
                 .ok_or_else(|| ActorError::Config(format!("policy returned action {a}")))
         })?
