@@ -8,22 +8,57 @@
 
 use crate::error::ActorError;
 use crate::method::{AbortRule, Driver, Method, NextInitialState, Strategies, WayBack};
-use learner::Transition;
 use serde::Serialize;
 use sim::math::{Rng, mix_seed};
-use sim::{Action, BEV_LEN, Env, EnvConfig, Events, POLICY_OBS_LEN, Task};
+use sim::{Action, Env, EnvConfig, Events, POLICY_OBS_LEN, Task};
 
-/// The learning side of an actor.
+/// One forward-phase step as the runner saw it. The BEV of `obs`'s state, when rendered,
+/// is in the brain's [`Brain::forward_bev`] buffer.
+#[derive(Clone, Copy, Debug)]
+pub struct Step<'a> {
+    /// Policy vector of `s`.
+    pub obs: &'a [f32],
+    /// The action taken.
+    pub action: Action,
+    /// Reward of the step.
+    pub reward: f32,
+    /// Policy vector of `s'`.
+    pub next_obs: &'a [f32],
+    /// `s'` is terminal.
+    pub done: bool,
+    /// The step limit ended the episode at `s'` (not terminal).
+    pub truncated: bool,
+    /// The ego collided on this step.
+    pub collision: bool,
+    /// The BEV of `s` was rendered into the brain's buffer.
+    pub bev_rendered: bool,
+    /// Episode number within this runner.
+    pub episode: u64,
+    /// Step index within the forward phase.
+    pub step: u32,
+    /// The episode's initial state.
+    pub initial_state: usize,
+}
+
+/// The learning side of an actor. The runner renders BEV masks into buffers the brain owns
+/// (for a remote brain: the next transition record in shared memory), so nothing is copied.
 pub trait Brain {
     /// The forward policy's action for `obs`.
     fn act(&mut self, obs: &[f32]) -> Result<Action, ActorError>;
-    /// Whether the state with this BEV is novel enough to abort.
-    fn should_abort(&mut self, bev: &[u8]) -> Result<bool, ActorError>;
-    /// A forward-phase transition (SAC, and RND on `bev` when it is non-empty).
-    fn forward_transition(&mut self, t: &Transition<'_>) -> Result<(), ActorError>;
-    /// A state the rule-based agent passed between an abort and the goal, for the reset
-    /// buffer of `initial_state`.
-    fn reset_state(&mut self, initial_state: usize, bev: &[u8]) -> Result<(), ActorError>;
+    /// Render forward BEVs even when the method does not abort on novelty.
+    fn wants_forward_bev(&self) -> bool {
+        false
+    }
+    /// Where the runner renders the BEV of the current forward state (`BEV_LEN` bytes).
+    fn forward_bev(&mut self) -> Result<&mut [u8], ActorError>;
+    /// Whether the state whose BEV is in [`Self::forward_bev`] is novel enough to abort.
+    fn should_abort(&mut self) -> Result<bool, ActorError>;
+    /// A forward-phase transition (SAC, and RND on the rendered BEV).
+    fn forward_transition(&mut self, t: &Step<'_>) -> Result<(), ActorError>;
+    /// Where the runner renders the BEV of a state the rule-based agent passes after an abort.
+    fn reset_bev(&mut self) -> Result<&mut [u8], ActorError>;
+    /// The state in [`Self::reset_bev`] is one for the reset buffer of `initial_state`.
+    fn reset_state(&mut self, initial_state: usize) -> Result<(), ActorError>;
     /// The next initial state (out of `n`) under the method's rule.
     fn next_initial_state(&mut self, n: usize) -> Result<usize, ActorError>;
 }
@@ -115,7 +150,6 @@ pub struct EpisodeRunner {
     strategies: Strategies,
     obs: Vec<f32>,
     next_obs: Vec<f32>,
-    bev: Vec<u8>,
     rng: Rng,
     seed: u64,
     episode: u64,
@@ -140,7 +174,6 @@ impl EpisodeRunner {
             strategies: method.strategies(),
             obs: vec![0.0; POLICY_OBS_LEN],
             next_obs: vec![0.0; POLICY_OBS_LEN],
-            bev: vec![0; BEV_LEN],
             rng: Rng::new(mix_seed(&[seed, 0xac70])),
             seed,
             episode: 0,
@@ -169,6 +202,11 @@ impl EpisodeRunner {
         &self.env
     }
 
+    /// Episodes started so far (the number of the running one).
+    pub fn episode(&self) -> u64 {
+        self.episode
+    }
+
     fn teleport(&mut self, brain: &mut dyn Brain) -> Result<usize, ActorError> {
         let next = brain.next_initial_state(self.env.num_initial_states())?;
         self.episode += 1;
@@ -191,13 +229,14 @@ impl EpisodeRunner {
             next_initial_state: i,
         };
         // RND needs the BEV of every forward state (abort check and predictor training).
-        let needs_bev = s.abort == AbortRule::Novelty;
+        let novelty = s.abort == AbortRule::Novelty;
+        let needs_bev = novelty || brain.wants_forward_bev();
         self.env.write_policy_obs(&mut self.obs)?;
         let mut collided = false;
         loop {
             if needs_bev {
-                self.env.write_bev(&mut self.bev)?;
-                if brain.should_abort(&self.bev)? {
+                self.env.write_bev(brain.forward_bev()?)?;
+                if novelty && brain.should_abort()? {
                     out.aborted = true;
                     break;
                 }
@@ -207,18 +246,21 @@ impl EpisodeRunner {
                 Driver::Sac => brain.act(&self.obs)?,
             };
             let r = self.env.step(action);
-            out.forward_steps += 1;
             self.env.write_policy_obs(&mut self.next_obs)?;
-            let bev: &[u8] = if needs_bev { &self.bev } else { &[] };
-            brain.forward_transition(&Transition {
+            brain.forward_transition(&Step {
                 obs: &self.obs,
-                bev,
-                action: action.index(),
+                action,
                 reward: r.reward,
                 next_obs: &self.next_obs,
                 done: r.done,
                 truncated: r.truncated,
+                collision: r.events.contains(Events::COLLISION),
+                bev_rendered: needs_bev,
+                episode: self.episode,
+                step: out.forward_steps,
+                initial_state: i,
             })?;
+            out.forward_steps += 1;
             std::mem::swap(&mut self.obs, &mut self.next_obs);
             if r.events.contains(Events::COLLISION) {
                 collided = true;
@@ -247,8 +289,8 @@ impl EpisodeRunner {
             let collect = s.next == NextInitialState::Informative;
             loop {
                 if collect {
-                    self.env.write_bev(&mut self.bev)?;
-                    brain.reset_state(i, &self.bev)?;
+                    self.env.write_bev(brain.reset_bev()?)?;
+                    brain.reset_state(i)?;
                 }
                 let a = self.env.rule_based_action();
                 let r = self.env.step(a);

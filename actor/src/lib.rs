@@ -44,7 +44,9 @@ pub mod reproduce;
 /// iceoryx2 services of a run: transitions, weights, initial states, wake-up events.
 pub mod transport;
 
-pub use episode::{Brain, EpisodeOutcome, EpisodeRunner, ManualReset, RunCounters, evaluate};
+pub use episode::{
+    Brain, EpisodeOutcome, EpisodeRunner, ManualReset, RunCounters, Step, evaluate,
+};
 pub use error::{ActorError, TransportError};
 pub use local::{LocalBrain, LocalConfig, LocalSummary, train_local};
 pub use method::{Method, Strategies};

@@ -4,7 +4,7 @@
 //! them from the learner's weight blobs every `sync-every` updates — the same data flow as
 //! the distributed runtime, without the transport.
 
-use crate::episode::{Brain, EpisodeRunner, RunCounters, evaluate};
+use crate::episode::{Brain, EpisodeRunner, RunCounters, Step, evaluate};
 use crate::error::ActorError;
 use crate::method::{Method, NextInitialState};
 use learner::{InferencePolicy, RndPredictor, Trainer, TrainerConfig, Transition};
@@ -64,6 +64,7 @@ pub struct LocalBrain {
     sampler: Option<Box<dyn InitialStateSampler>>,
     set: InitialStateSet,
     rng: SplitMix64,
+    bev: Vec<u8>,
     sync_every: u64,
     synced_at: u64,
     hidden: usize,
@@ -126,6 +127,7 @@ impl LocalBrain {
             sampler,
             set: InitialStateSet::new(),
             rng: SplitMix64::new(mix_seed(&[seed, 5])),
+            bev: vec![0; sim::BEV_LEN],
             sync_every: cfg.sync_every.max(1),
             synced_at: 0,
             hidden,
@@ -175,22 +177,43 @@ impl Brain for LocalBrain {
             .ok_or_else(|| ActorError::Config(format!("policy returned action {a}")))
     }
 
-    fn should_abort(&mut self, bev: &[u8]) -> Result<bool, ActorError> {
+    fn forward_bev(&mut self) -> Result<&mut [u8], ActorError> {
+        Ok(&mut self.bev)
+    }
+
+    fn should_abort(&mut self) -> Result<bool, ActorError> {
         match &self.rnd {
-            Some(r) => Ok(r.should_abort(bev)?),
+            Some(r) => Ok(r.should_abort(&self.bev)?),
             None => Ok(false),
         }
     }
 
-    fn forward_transition(&mut self, t: &Transition<'_>) -> Result<(), ActorError> {
-        self.trainer.insert(t)?;
+    fn forward_transition(&mut self, t: &Step<'_>) -> Result<(), ActorError> {
+        let bev: &[u8] = if t.bev_rendered && self.rnd.is_some() {
+            &self.bev
+        } else {
+            &[]
+        };
+        self.trainer.insert(&Transition {
+            obs: t.obs,
+            bev,
+            action: t.action.index(),
+            reward: t.reward,
+            next_obs: t.next_obs,
+            done: t.done,
+            truncated: t.truncated,
+        })?;
         self.trainer.train_pending()?;
         self.sync()
     }
 
-    fn reset_state(&mut self, initial_state: usize, bev: &[u8]) -> Result<(), ActorError> {
+    fn reset_bev(&mut self) -> Result<&mut [u8], ActorError> {
+        Ok(&mut self.bev)
+    }
+
+    fn reset_state(&mut self, initial_state: usize) -> Result<(), ActorError> {
         if let (Some(buf), Some(rnd)) = (self.resets.as_mut(), self.rnd.as_ref()) {
-            buf.push(rnd, initial_state, bev)?;
+            buf.push(rnd, initial_state, &self.bev)?;
         }
         Ok(())
     }

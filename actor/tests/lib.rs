@@ -9,7 +9,7 @@ use std::time::Duration;
 use actor::TransportError;
 use actor::transport::{
     EventLoop, InitialStatesPublisher, InitialStatesSubscriber, TransitionPublisher,
-    TransitionSubscriber, TransportSizing, Wake, WeightsPublisher, WeightsSubscriber,
+    TransitionSubscriber, TransportSizing, Wake, Weights, WeightsPublisher, WeightsSubscriber,
 };
 use iceoryx2::prelude::*;
 use iceoryx2::service::attribute::{AttributeKey, AttributeValue};
@@ -182,7 +182,7 @@ fn latest_value_reaches_late_joiners() {
         max_weight_bytes: 64,
         ..TransportSizing::for_actors(2)
     };
-    let w = WeightsPublisher::open(&node, &names, &sizing).unwrap();
+    let w = WeightsPublisher::open(&node, &names, &sizing, Weights::Policy).unwrap();
     let s = InitialStatesPublisher::open(&node, &names, &sizing).unwrap();
     w.publish(1, 0xabc, &[1; 10]).unwrap();
     w.publish(2, 0xabc, &[2; 100]).unwrap(); // grows past the initial size
@@ -191,7 +191,7 @@ fn latest_value_reaches_late_joiners() {
     s.publish(&InitialStateSet::new(2, &[4, 5, 6]).unwrap())
         .unwrap();
 
-    let wsub = WeightsSubscriber::open(&node, &names, &sizing).unwrap();
+    let wsub = WeightsSubscriber::open(&node, &names, &sizing, Weights::Policy).unwrap();
     let ssub = InitialStatesSubscriber::open(&node, &names, &sizing).unwrap();
     w.refresh().unwrap();
     s.refresh().unwrap();
@@ -307,8 +307,8 @@ fn longest_run_id_opens_every_service() {
     let sizing = TransportSizing::for_actors(2);
     TransitionSubscriber::open(&node, &names, &sizing).unwrap();
     TransitionPublisher::open(&node, &names, &sizing, 0).unwrap();
-    WeightsPublisher::open(&node, &names, &sizing).unwrap();
-    WeightsSubscriber::open(&node, &names, &sizing).unwrap();
+    WeightsPublisher::open(&node, &names, &sizing, Weights::Policy).unwrap();
+    WeightsSubscriber::open(&node, &names, &sizing, Weights::Policy).unwrap();
     InitialStatesPublisher::open(&node, &names, &sizing).unwrap();
     InitialStatesSubscriber::open(&node, &names, &sizing).unwrap();
 }

@@ -28,8 +28,9 @@ pub struct BatchHeader {
     pub count: u32,
     /// The publishing actor.
     pub actor_id: u16,
-    /// Explicit padding, zero.
-    pub _reserved: [u8; 2],
+    /// Which process of that actor (1 for the first, +1 per restart): a restarted actor's
+    /// sequence starts again at 0.
+    pub incarnation: u16,
 }
 
 /// A fixed-size batch of up to [`BATCH_K`] records (`count` of them valid).

@@ -9,6 +9,7 @@ use crate::actor_to_learner::{BatchHeader, TransitionBatch};
 use crate::curriculum_to_actor::InitialStateSet;
 use crate::episode_summary::EpisodeSummary;
 use crate::handshake::Handshake;
+use crate::learner_status::LearnerStatus;
 use crate::learner_to_actor::WeightBlobHeader;
 use crate::transition::Transition;
 
@@ -58,7 +59,7 @@ const LAYOUTS: &[TypeLayout] = &[
     layout!(
         BatchHeader,
         "BatchHeader",
-        [handshake, seq, stamp_ns, count, actor_id, _reserved]
+        [handshake, seq, stamp_ns, count, actor_id, incarnation]
     ),
     layout!(
         TransitionBatch,
@@ -69,6 +70,23 @@ const LAYOUTS: &[TypeLayout] = &[
         WeightBlobHeader,
         "WeightBlobHeader",
         [handshake, version, blob_layout_hash, byte_len, stamp_ns]
+    ),
+    layout!(
+        LearnerStatus,
+        "LearnerStatus",
+        [
+            handshake,
+            incarnation,
+            updates,
+            predictor_updates,
+            received,
+            lost,
+            replay_len,
+            policy_version,
+            stamp_ns,
+            acked,
+            acked_incarnation
+        ]
     ),
     layout!(
         InitialStateSet,

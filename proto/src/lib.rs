@@ -36,6 +36,8 @@ pub mod handshake;
 pub mod layout;
 /// The layout hash over every payload's size, alignment and field offsets.
 pub mod layout_hash;
+/// Learner status: progress and per-actor flow-control credit (learner → actors, supervisor).
+pub mod learner_status;
 /// Weight blob header (learner → actors).
 pub mod learner_to_actor;
 /// Run configuration and manifest (serde).
@@ -55,7 +57,8 @@ pub use error::{CodecError, HandshakeError, InitialStateSetError, RunIdError};
 pub use handshake::{Handshake, PROTOCOL_VERSION};
 pub use layout::{BEV_CHANNELS, BEV_LEN, BEV_SIZE, MAX_INITIAL_STATES, POLICY_OBS_LEN};
 pub use layout_hash::{LAYOUT_HASH, layout_description, layout_hash};
+pub use learner_status::{LearnerStatus, MAX_ACTORS};
 pub use learner_to_actor::WeightBlobHeader;
-pub use run_config::{ActorEntry, Method, RunConfig, RunManifest};
+pub use run_config::{ActorEntry, LearnerMode, Method, RunConfig, RunManifest};
 pub use service_names::{MAX_RUN_ID_LEN, RunId, ServiceNames};
 pub use transition::{Phase, Transition, TransitionFlags};

@@ -14,10 +14,21 @@ pub enum Method {
     /// Leave-no-trace: learned reset Q and reset policy.
     Lnt,
     /// Rule-based way back, uniform initial states.
-    OursNoCurr,
+    OursWoCurr,
     /// Novelty abort, rule-based way back, informative initial-state set.
     #[default]
     Ours,
+}
+
+/// What the learner does with the transitions it receives.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LearnerMode {
+    /// SAC (and RND predictor) updates at the configured samples-per-insert ratio.
+    #[default]
+    Train,
+    /// Receive and count only (the ingest benchmark).
+    IngestOnly,
 }
 
 /// Configuration of one training run.
@@ -34,14 +45,25 @@ pub struct RunConfig {
     pub actors: u16,
     /// Base seed; actor `i` uses a seed derived from it.
     pub seed: u64,
-    /// Environment steps over all actors before the run stops.
+    /// Episodes over all actors before the run stops (training; 0 = no episode budget).
+    pub episodes: u64,
+    /// Environment steps over all actors before the run stops (0 = no step budget).
     pub total_steps: u64,
+    /// Train, or only ingest.
+    pub mode: LearnerMode,
+    /// Lossless flow control (actors wait for the learner's credit) instead of counted drops.
+    pub lossless: bool,
     /// Transitions per published batch.
     pub batch_records: u32,
-    /// Batches a transition subscriber can queue before the publisher drops (counted).
-    pub subscriber_buffer_batches: u32,
+    /// Batches each actor may have in flight to the learner (its credit window); the
+    /// learner's queue holds `actors × window` batches.
+    pub window_batches: u32,
     /// Largest weight blob the weights service is sized for, in bytes.
     pub max_weight_bytes: u64,
+    /// The run folder (episode logs, checkpoints, metrics).
+    pub out_dir: String,
+    /// The training configuration (a TOML document the actor crate parses).
+    pub training: String,
 }
 
 impl Default for RunConfig {
@@ -52,10 +74,15 @@ impl Default for RunConfig {
             method: Method::Ours,
             actors: 4,
             seed: 0,
-            total_steps: 1_000_000,
+            episodes: 600,
+            total_steps: 0,
+            mode: LearnerMode::Train,
+            lossless: true,
             batch_records: 16,
-            subscriber_buffer_batches: 16,
+            window_batches: 4,
             max_weight_bytes: 4 << 20,
+            out_dir: String::new(),
+            training: String::new(),
         }
     }
 }

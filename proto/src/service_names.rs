@@ -89,6 +89,22 @@ impl ServiceNames {
         self.name("transitions")
     }
 
+    /// `<run-id>/reset-states`: states the rule-based agent passed after an abort, actors →
+    /// curriculum daemon.
+    pub fn reset_states(&self) -> String {
+        self.name("reset-states")
+    }
+
+    /// `<run-id>/predictor-weights`: RND predictor weights, latest value.
+    pub fn predictor_weights(&self) -> String {
+        self.name("predictor-weights")
+    }
+
+    /// `<run-id>/learner-status`: learner progress and flow-control credit, latest value.
+    pub fn learner_status(&self) -> String {
+        self.name("learner-status")
+    }
+
     /// `<run-id>/weights`: policy weights, latest value.
     pub fn weights(&self) -> String {
         self.name("weights")

@@ -48,12 +48,13 @@ pub(crate) struct PathResult {
     pub child: ChildReport,
 }
 
-fn sizing(batch: usize) -> TransportSizing {
-    TransportSizing {
-        max_batch_records: batch,
-        ..TransportSizing::for_actors(1)
-    }
+/// One actor with a 16-batch queue (the depth the benchmark was tuned with).
+pub(crate) fn sizing(batch: usize) -> TransportSizing {
+    TransportSizing::new(1, batch, BENCH_WINDOW, 4 << 20)
 }
+
+/// Batches in flight in the benchmark.
+pub(crate) const BENCH_WINDOW: usize = 16;
 
 fn array_name(names: &ServiceNames) -> Result<ServiceName> {
     ServiceName::new(&format!("{}/bench-array", names.run_id())).map_err(|e| anyhow!("{e:?}"))

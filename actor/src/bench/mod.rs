@@ -101,8 +101,7 @@ pub fn measure(cli: &Cli) -> Result<Report> {
     let timeout = Duration::from_secs(cli.child_timeout_s);
     crate::transport::remove_dead_nodes::<iceoryx2::prelude::ipc::Service>();
 
-    let ring =
-        crate::transport::TransportSizing::for_actors(1).subscriber_buffer_batches * cli.batch;
+    let ring = iceoryx::BENCH_WINDOW * cli.batch;
     // Each repetition runs every path back to back, so all see the same background load;
     // throughput is the best repetition, latency percentiles the median repetition's.
     let mut runs: [Vec<PathResult>; 4] = Default::default();

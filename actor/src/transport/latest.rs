@@ -11,7 +11,7 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
-use proto::{Handshake, InitialStateSet, ServiceNames, WeightBlobHeader};
+use proto::{Handshake, InitialStateSet, LearnerStatus, ServiceNames, WeightBlobHeader};
 
 use crate::clock::monotonic_ns;
 use crate::error::TransportError;
@@ -77,6 +77,31 @@ macro_rules! latest_service {
     }};
 }
 
+/// Which weights.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Weights {
+    /// The SAC policy (learner → actors).
+    Policy,
+    /// The RND predictor (learner → actors, curriculum daemon).
+    Predictor,
+}
+
+impl Weights {
+    fn service(self, names: &ServiceNames) -> String {
+        match self {
+            Weights::Policy => names.weights(),
+            Weights::Predictor => names.predictor_weights(),
+        }
+    }
+
+    fn topic(self) -> &'static str {
+        match self {
+            Weights::Policy => "weights",
+            Weights::Predictor => "predictor-weights",
+        }
+    }
+}
+
 /// The learner's weight broadcaster.
 #[derive(Debug)]
 pub struct WeightsPublisher<S: iceoryx2::service::Service> {
@@ -86,13 +111,14 @@ pub struct WeightsPublisher<S: iceoryx2::service::Service> {
 }
 
 impl<S: iceoryx2::service::Service> WeightsPublisher<S> {
-    /// Opens the run's weights service as its writer.
+    /// Opens the run's `which` weights service as its writer.
     pub fn open(
         node: &Node<S>,
         names: &ServiceNames,
         sizing: &TransportSizing,
+        which: Weights,
     ) -> Result<Self, TransportError> {
-        let service = names.weights();
+        let service = which.service(names);
         let factory = latest_service!(node, &service, sizing, [u8], WeightBlobHeader);
         let publisher = factory
             .publisher_builder()
@@ -101,7 +127,7 @@ impl<S: iceoryx2::service::Service> WeightsPublisher<S> {
             .max_loaned_samples(1)
             .create()
             .map_err(|e| port_err("publisher", &service, &e))?;
-        let notifier = open_events(node, &names.events("weights"), sizing)?
+        let notifier = open_events(node, &names.events(which.topic()), sizing)?
             .notifier_builder()
             .create()
             .map_err(|e| port_err("notifier", &service, &e))?;
@@ -157,20 +183,21 @@ pub struct WeightsSubscriber<S: iceoryx2::service::Service> {
 }
 
 impl<S: iceoryx2::service::Service> WeightsSubscriber<S> {
-    /// Opens the run's weights service as a reader.
+    /// Opens the run's `which` weights service as a reader.
     pub fn open(
         node: &Node<S>,
         names: &ServiceNames,
         sizing: &TransportSizing,
+        which: Weights,
     ) -> Result<Self, TransportError> {
-        let service = names.weights();
+        let service = which.service(names);
         let factory = latest_service!(node, &service, sizing, [u8], WeightBlobHeader);
         let subscriber = factory
             .subscriber_builder()
             .buffer_size(1)
             .create()
             .map_err(|e| port_err("subscriber", &service, &e))?;
-        let listener = open_events(node, &names.events("weights"), sizing)?
+        let listener = open_events(node, &names.events(which.topic()), sizing)?
             .listener_builder()
             .create()
             .map_err(|e| port_err("listener", &service, &e))?;
@@ -216,43 +243,68 @@ impl<S: iceoryx2::service::Service> WeightsSubscriber<S> {
     }
 }
 
-/// The curriculum daemon's initial-state-set broadcaster.
+/// A latest-value broadcaster of a small fixed-size value (initial-state sets, learner
+/// status), with the handshake in the user header.
 #[derive(Debug)]
-pub struct InitialStatesPublisher<S: iceoryx2::service::Service> {
-    publisher: Publisher<S, InitialStateSet, Handshake>,
+pub struct LatestPublisher<S: iceoryx2::service::Service, T: LatestValue> {
+    publisher: Publisher<S, T, Handshake>,
     notifier: Notifier<S>,
     service: String,
 }
 
-impl<S: iceoryx2::service::Service> InitialStatesPublisher<S> {
-    /// Opens the run's initial-state service as its writer.
+/// A value carried by a latest-value service: its service and event topic names.
+pub trait LatestValue: Copy + core::fmt::Debug + ZeroCopySend + 'static {
+    /// The pub/sub service name of this value in run `names`.
+    fn service(names: &ServiceNames) -> String;
+    /// The topic of its wake-up event.
+    const TOPIC: &'static str;
+    /// Samples a subscriber keeps (1: only the newest matters).
+    const DEPTH: usize = 1;
+}
+
+impl LatestValue for InitialStateSet {
+    fn service(names: &ServiceNames) -> String {
+        names.initial_states()
+    }
+    const TOPIC: &'static str = "initial-states";
+}
+
+impl LatestValue for LearnerStatus {
+    fn service(names: &ServiceNames) -> String {
+        names.learner_status()
+    }
+    const TOPIC: &'static str = "learner-status";
+}
+
+impl<S: iceoryx2::service::Service, T: LatestValue> LatestPublisher<S, T> {
+    /// Opens the run's service for `T` as its writer.
     pub fn open(
         node: &Node<S>,
         names: &ServiceNames,
         sizing: &TransportSizing,
     ) -> Result<Self, TransportError> {
-        let service = names.initial_states();
-        let factory = latest_service!(node, &service, sizing, InitialStateSet, Handshake);
+        let service = T::service(names);
+        let factory = latest_service!(node, &service, sizing, T, Handshake);
         let publisher = factory
             .publisher_builder()
             .max_loaned_samples(1)
             .create()
             .map_err(|e| port_err("publisher", &service, &e))?;
-        let notifier = open_events(node, &names.events("initial-states"), sizing)?
+        let notifier = open_events(node, &names.events(T::TOPIC), sizing)?
             .notifier_builder()
             .create()
             .map_err(|e| port_err("notifier", &service, &e))?;
-        Ok(InitialStatesPublisher {
+        Ok(LatestPublisher {
             publisher,
             notifier,
             service,
         })
     }
 
-    /// Publishes `set`.
-    pub fn publish(&self, set: &InitialStateSet) -> Result<(), TransportError> {
+    /// Publishes `value` and wakes the readers.
+    pub fn publish(&self, value: &T) -> Result<(), TransportError> {
         self.publisher
-            .send_copy(*set)
+            .send_copy(*value)
             .map_err(|e| err("send", &self.service, &e))?;
         self.notifier
             .notify()
@@ -260,7 +312,7 @@ impl<S: iceoryx2::service::Service> InitialStatesPublisher<S> {
         Ok(())
     }
 
-    /// Delivers the newest set to subscribers that joined since the last send.
+    /// Delivers the newest value to subscribers that joined since the last send.
     pub fn refresh(&self) -> Result<(), TransportError> {
         self.publisher
             .update_connections()
@@ -268,41 +320,41 @@ impl<S: iceoryx2::service::Service> InitialStatesPublisher<S> {
     }
 }
 
-/// An actor's view of the newest initial-state set.
+/// A reader of the newest value of `T`.
 #[derive(Debug)]
-pub struct InitialStatesSubscriber<S: iceoryx2::service::Service> {
-    subscriber: Subscriber<S, InitialStateSet, Handshake>,
+pub struct LatestSubscriber<S: iceoryx2::service::Service, T: LatestValue> {
+    subscriber: Subscriber<S, T, Handshake>,
     listener: Listener<S>,
     service: String,
 }
 
-impl<S: iceoryx2::service::Service> InitialStatesSubscriber<S> {
-    /// Opens the run's initial-state service as a reader.
+impl<S: iceoryx2::service::Service, T: LatestValue> LatestSubscriber<S, T> {
+    /// Opens the run's service for `T` as a reader.
     pub fn open(
         node: &Node<S>,
         names: &ServiceNames,
         sizing: &TransportSizing,
     ) -> Result<Self, TransportError> {
-        let service = names.initial_states();
-        let factory = latest_service!(node, &service, sizing, InitialStateSet, Handshake);
+        let service = T::service(names);
+        let factory = latest_service!(node, &service, sizing, T, Handshake);
         let subscriber = factory
             .subscriber_builder()
             .buffer_size(1)
             .create()
             .map_err(|e| port_err("subscriber", &service, &e))?;
-        let listener = open_events(node, &names.events("initial-states"), sizing)?
+        let listener = open_events(node, &names.events(T::TOPIC), sizing)?
             .listener_builder()
             .create()
             .map_err(|e| port_err("listener", &service, &e))?;
-        Ok(InitialStatesSubscriber {
+        Ok(LatestSubscriber {
             subscriber,
             listener,
             service,
         })
     }
 
-    /// The newest set that arrived since the last call, if any.
-    pub fn take_latest(&self) -> Result<Option<InitialStateSet>, TransportError> {
+    /// The newest value that arrived since the last call, if any.
+    pub fn take_latest(&self) -> Result<Option<T>, TransportError> {
         let mut newest = None;
         while let Some(s) = self
             .subscriber
@@ -320,8 +372,25 @@ impl<S: iceoryx2::service::Service> InitialStatesSubscriber<S> {
         Ok(newest)
     }
 
+    /// Blocks until the writer notifies or `timeout` passes (no spinning).
+    pub fn wait(&self, timeout: std::time::Duration) -> Result<(), TransportError> {
+        self.listener
+            .timed_wait(|_| {}, timeout)
+            .map(|_| ())
+            .map_err(|e| recv_err("wait", &self.service, &e))
+    }
+
     /// The wake-up listener (attach it to a [`crate::transport::EventLoop`]).
     pub fn listener(&self) -> &Listener<S> {
         &self.listener
     }
 }
+
+/// The curriculum daemon's initial-state-set broadcaster.
+pub type InitialStatesPublisher<S> = LatestPublisher<S, InitialStateSet>;
+/// An actor's view of the newest initial-state set.
+pub type InitialStatesSubscriber<S> = LatestSubscriber<S, InitialStateSet>;
+/// The learner's status broadcaster.
+pub type LearnerStatusPublisher<S> = LatestPublisher<S, LearnerStatus>;
+/// A view of the learner's newest status.
+pub type LearnerStatusSubscriber<S> = LatestSubscriber<S, LearnerStatus>;

@@ -17,9 +17,12 @@ pub mod transitions;
 pub use cleanup::remove_dead_nodes;
 pub use event_loop::{EventLoop, Wake};
 pub use latest::{
-    InitialStatesPublisher, InitialStatesSubscriber, WeightsPublisher, WeightsSubscriber,
+    InitialStatesPublisher, InitialStatesSubscriber, LatestPublisher, LatestSubscriber,
+    LatestValue, LearnerStatusPublisher, LearnerStatusSubscriber, Weights, WeightsPublisher,
+    WeightsSubscriber,
 };
 pub use sizing::TransportSizing;
 pub use transitions::{
-    Delivery, PublishStats, ReceiveStats, TransitionPublisher, TransitionSubscriber,
+    Delivery, OpenBatch, PublishStats, ReceiveStats, SourceStats, Stream, TransitionPublisher,
+    TransitionSubscriber,
 };

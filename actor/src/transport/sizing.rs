@@ -11,7 +11,10 @@ pub struct TransportSizing {
     pub consumers: usize,
     /// Most records per transition batch.
     pub max_batch_records: usize,
-    /// Batches a transition subscriber queues before the publisher drops (and counts) more.
+    /// Batches each actor may have in flight to a transition consumer (its credit window).
+    pub window_batches: usize,
+    /// Batches a transition subscriber queues before the publisher drops (and counts) more:
+    /// every actor's full window, so credit-respecting actors never overflow it.
     pub subscriber_buffer_batches: usize,
     /// Largest weight blob in bytes.
     pub max_weight_bytes: usize,
@@ -20,23 +23,37 @@ pub struct TransportSizing {
 impl TransportSizing {
     /// Sizing for `actors` actors with the default batch, queue and blob sizes.
     pub fn for_actors(actors: usize) -> TransportSizing {
+        TransportSizing::new(actors, proto::BATCH_K, 4, 4 << 20)
+    }
+
+    /// Sizing for `actors` actors, `batch` records per batch, `window` batches in flight per
+    /// actor and weight blobs up to `max_weight_bytes`.
+    pub fn new(
+        actors: usize,
+        batch: usize,
+        window: usize,
+        max_weight_bytes: usize,
+    ) -> TransportSizing {
+        let actors = actors.max(1);
+        let window = window.max(1);
         TransportSizing {
-            actors: actors.max(1),
+            actors,
             consumers: 3,
-            max_batch_records: proto::BATCH_K,
-            subscriber_buffer_batches: 16,
-            max_weight_bytes: 4 << 20,
+            max_batch_records: batch.max(1),
+            window_batches: window,
+            subscriber_buffer_batches: actors * window,
+            max_weight_bytes,
         }
     }
 
     /// Sizing from a run configuration.
     pub fn from_config(c: &proto::RunConfig) -> TransportSizing {
-        TransportSizing {
-            max_batch_records: (c.batch_records as usize).max(1),
-            subscriber_buffer_batches: (c.subscriber_buffer_batches as usize).max(1),
-            max_weight_bytes: c.max_weight_bytes as usize,
-            ..TransportSizing::for_actors(c.actors as usize)
-        }
+        TransportSizing::new(
+            usize::from(c.actors),
+            c.batch_records as usize,
+            c.window_batches as usize,
+            c.max_weight_bytes as usize,
+        )
     }
 
     /// Publishers of the transition (and episode, status) services: every actor twice over,

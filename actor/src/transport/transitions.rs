@@ -15,6 +15,7 @@ use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
+use iceoryx2::sample_mut::SampleMut;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
 use proto::{BatchHeader, Handshake, ServiceNames, Transition};
 
@@ -25,13 +26,39 @@ use crate::transport::sizing::TransportSizing;
 
 type Factory<S> = PubSubFactory<S, [Transition], BatchHeader>;
 
+/// Which transition stream.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stream {
+    /// Forward-phase transitions, actors → learner.
+    Forward,
+    /// States the rule-based agent passed after an abort, actors → curriculum daemon.
+    ResetStates,
+}
+
+impl Stream {
+    fn service(self, names: &ServiceNames) -> String {
+        match self {
+            Stream::Forward => names.transitions(),
+            Stream::ResetStates => names.reset_states(),
+        }
+    }
+
+    fn topic(self) -> &'static str {
+        match self {
+            Stream::Forward => "transitions",
+            Stream::ResetStates => "reset-states",
+        }
+    }
+}
+
 /// Opens (or creates) the transition pub/sub service sized by `sizing`.
 fn open_service<S: iceoryx2::service::Service>(
     node: &Node<S>,
     names: &ServiceNames,
     sizing: &TransportSizing,
+    stream: Stream,
 ) -> Result<Factory<S>, TransportError> {
-    let name = service_name(&names.transitions())?;
+    let name = service_name(&stream.service(names))?;
     let pattern = MessagingPattern::PublishSubscribe;
     check_existing::<S>(&name, node.config(), pattern)?;
     node.service_builder(&name)
@@ -52,10 +79,11 @@ fn open_wakeup<S: iceoryx2::service::Service>(
     node: &Node<S>,
     names: &ServiceNames,
     sizing: &TransportSizing,
+    stream: Stream,
 ) -> Result<iceoryx2::service::port_factory::event::PortFactory<S>, TransportError> {
     open_event(
         node,
-        &names.events("transitions"),
+        &names.events(stream.topic()),
         sizing.actor_publishers(),
         sizing.actor_subscribers(),
         sizing.max_nodes(),
@@ -93,6 +121,7 @@ pub struct TransitionPublisher<S: iceoryx2::service::Service> {
     publisher: Publisher<S, [Transition], BatchHeader>,
     notifier: Notifier<S>,
     actor_id: u16,
+    incarnation: u16,
     seq: u64,
     max_batch: usize,
     stats: PublishStats,
@@ -100,15 +129,27 @@ pub struct TransitionPublisher<S: iceoryx2::service::Service> {
 }
 
 impl<S: iceoryx2::service::Service> TransitionPublisher<S> {
-    /// Opens the run's transition stream for actor `actor_id`.
+    /// Opens the run's forward transition stream for actor `actor_id` (first process).
     pub fn open(
         node: &Node<S>,
         names: &ServiceNames,
         sizing: &TransportSizing,
         actor_id: u16,
     ) -> Result<Self, TransportError> {
-        let service = names.transitions();
-        let factory = open_service(node, names, sizing)?;
+        Self::open_stream(node, names, sizing, Stream::Forward, actor_id, 1)
+    }
+
+    /// Opens `stream` for process `incarnation` (1, 2, … over restarts) of actor `actor_id`.
+    pub fn open_stream(
+        node: &Node<S>,
+        names: &ServiceNames,
+        sizing: &TransportSizing,
+        stream: Stream,
+        actor_id: u16,
+        incarnation: u16,
+    ) -> Result<Self, TransportError> {
+        let service = stream.service(names);
+        let factory = open_service(node, names, sizing, stream)?;
         let port_err = |port, e: &dyn core::fmt::Debug| TransportError::Port {
             port,
             service: service.clone(),
@@ -122,7 +163,7 @@ impl<S: iceoryx2::service::Service> TransitionPublisher<S> {
             .max_loaned_samples(2)
             .create()
             .map_err(|e| port_err("publisher", &e))?;
-        let notifier = open_wakeup(node, names, sizing)?
+        let notifier = open_wakeup(node, names, sizing, stream)?
             .notifier_builder()
             .create()
             .map_err(|e| port_err("notifier", &e))?;
@@ -131,6 +172,7 @@ impl<S: iceoryx2::service::Service> TransitionPublisher<S> {
             publisher,
             notifier,
             actor_id,
+            incarnation,
             seq: 0,
             max_batch: sizing.max_batch_records,
             stats: PublishStats::default(),
@@ -139,12 +181,27 @@ impl<S: iceoryx2::service::Service> TransitionPublisher<S> {
     }
 
     /// Loans a batch of `len` records in shared memory, zeroes each record in place, lets
-    /// `fill(i, record)` write record `i` there (the simulator writes its observations
-    /// straight into it), stamps the header and sends. No serialisation, no copy.
+    /// `fill(i, record)` write record `i` there, stamps the header and sends. No
+    /// serialisation, no copy.
     pub fn publish_with<F>(&mut self, len: usize, mut fill: F) -> Result<Delivery, TransportError>
     where
         F: FnMut(usize, &mut Transition),
     {
+        let mut batch = self.loan(len)?;
+        for i in 0..len {
+            fill(i, batch.next_record());
+        }
+        self.send(batch)
+    }
+
+    /// Loans a zeroed batch of the largest size, to be filled record by record across
+    /// simulator steps ([`OpenBatch::next_record`]: the simulator renders straight into it)
+    /// and sent with [`Self::send`] when full.
+    pub fn loan_batch(&mut self) -> Result<OpenBatch<S>, TransportError> {
+        self.loan(self.max_batch)
+    }
+
+    fn loan(&mut self, len: usize) -> Result<OpenBatch<S>, TransportError> {
         if len > self.max_batch {
             return Err(TransportError::BatchTooLarge {
                 len,
@@ -155,18 +212,31 @@ impl<S: iceoryx2::service::Service> TransitionPublisher<S> {
             .publisher
             .loan_slice_uninit(len)
             .map_err(|e| self.send_err("loan", &e))?;
-        for (i, slot) in sample.payload_mut().iter_mut().enumerate() {
-            fill(i, zeroed_in_place(slot));
+        for slot in sample.payload_mut().iter_mut() {
+            zeroed_in_place(slot);
         }
         // SAFETY: every element was initialised by `zeroed_in_place` above.
-        let mut sample = unsafe { sample.assume_init() };
+        let sample = unsafe { sample.assume_init() };
+        Ok(OpenBatch { sample, filled: 0 })
+    }
+
+    /// Sends the filled records of `batch` (the header's `count`; unfilled records stay
+    /// zero and are ignored by subscribers). An empty batch is released unsent.
+    pub fn send(&mut self, batch: OpenBatch<S>) -> Result<Delivery, TransportError> {
+        let OpenBatch {
+            mut sample,
+            filled: len,
+        } = batch;
+        if len == 0 {
+            return Ok(Delivery::default());
+        }
         *sample.user_header_mut() = BatchHeader {
             handshake: Handshake::CURRENT,
             seq: self.seq,
             stamp_ns: monotonic_ns(),
             count: len as u32,
             actor_id: self.actor_id,
-            _reserved: [0; 2],
+            incarnation: self.incarnation,
         };
         let subscribers = self.factory.dynamic_config().number_of_subscribers();
         let delivered_to = sample.send().map_err(|e| self.send_err("send", &e))?;
@@ -188,6 +258,16 @@ impl<S: iceoryx2::service::Service> TransitionPublisher<S> {
         })
     }
 
+    /// Sequence number the next batch will carry (= batches sent by this process).
+    pub fn next_seq(&self) -> u64 {
+        self.seq
+    }
+
+    /// Subscribers connected now.
+    pub fn subscribers(&self) -> usize {
+        self.factory.dynamic_config().number_of_subscribers()
+    }
+
     /// Sends copies of `records` (tests and tools; actors use [`Self::publish_with`]).
     pub fn publish(&mut self, records: &[Transition]) -> Result<Delivery, TransportError> {
         self.publish_with(records.len(), |i, r| r.clone_from(&records[i]))
@@ -207,6 +287,52 @@ impl<S: iceoryx2::service::Service> TransitionPublisher<S> {
     }
 }
 
+/// A loaned batch being filled: records are zero until written.
+#[derive(Debug)]
+pub struct OpenBatch<S: iceoryx2::service::Service> {
+    sample: SampleMut<S, [Transition], BatchHeader>,
+    filled: usize,
+}
+
+impl<S: iceoryx2::service::Service> OpenBatch<S> {
+    /// Records filled so far.
+    pub fn len(&self) -> usize {
+        self.filled
+    }
+
+    /// Whether no record has been filled.
+    pub fn is_empty(&self) -> bool {
+        self.filled == 0
+    }
+
+    /// Whether every record has been filled.
+    pub fn is_full(&self) -> bool {
+        self.filled == self.sample.payload().len()
+    }
+
+    /// The record being filled (the first unfilled one), without committing it.
+    ///
+    /// # Panics
+    /// Never: callers check [`Self::is_full`] first; a full batch hands out its last record.
+    pub fn current(&mut self) -> &mut Transition {
+        let last = self.sample.payload().len().saturating_sub(1);
+        let i = self.filled.min(last);
+        &mut self.sample.payload_mut()[i]
+    }
+
+    /// Commits the current record and returns the next one to fill.
+    pub fn commit(&mut self) {
+        self.filled = (self.filled + 1).min(self.sample.payload().len());
+    }
+
+    /// The next record, committed (for callers that fill a record in one go).
+    pub fn next_record(&mut self) -> &mut Transition {
+        let i = self.filled.min(self.sample.payload().len().saturating_sub(1));
+        self.commit();
+        &mut self.sample.payload_mut()[i]
+    }
+}
+
 /// Zeroes one loaned record in place and hands it out initialised.
 fn zeroed_in_place(slot: &mut MaybeUninit<Transition>) -> &mut Transition {
     // SAFETY: `slot` is valid for writes of one `Transition`; the all-zero bit pattern is a
@@ -216,6 +342,23 @@ fn zeroed_in_place(slot: &mut MaybeUninit<Transition>) -> &mut Transition {
         slot.as_mut_ptr().write_bytes(0, 1);
         slot.assume_init_mut()
     }
+}
+
+/// What a subscriber received from one actor process.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct SourceStats {
+    /// The actor.
+    pub actor_id: u16,
+    /// Its process (1, 2, … over restarts).
+    pub incarnation: u16,
+    /// Batches received.
+    pub batches: u64,
+    /// Records received.
+    pub records: u64,
+    /// Batches missing from its sequence.
+    pub lost_batches: u64,
+    /// Its next expected batch sequence number.
+    pub next_seq: u64,
 }
 
 /// Running totals of a subscriber.
@@ -234,37 +377,47 @@ pub struct ReceiveStats {
 pub struct TransitionSubscriber<S: iceoryx2::service::Service> {
     subscriber: Subscriber<S, [Transition], BatchHeader>,
     listener: Listener<S>,
-    next_seq: HashMap<u16, u64>,
+    sources: HashMap<(u16, u16), SourceStats>,
     stats: ReceiveStats,
     service: String,
 }
 
 impl<S: iceoryx2::service::Service> TransitionSubscriber<S> {
-    /// Opens the run's transition stream as a consumer.
+    /// Opens the run's forward transition stream as a consumer.
     pub fn open(
         node: &Node<S>,
         names: &ServiceNames,
         sizing: &TransportSizing,
     ) -> Result<Self, TransportError> {
-        let service = names.transitions();
+        Self::open_stream(node, names, sizing, Stream::Forward)
+    }
+
+    /// Opens `stream` as a consumer.
+    pub fn open_stream(
+        node: &Node<S>,
+        names: &ServiceNames,
+        sizing: &TransportSizing,
+        stream: Stream,
+    ) -> Result<Self, TransportError> {
+        let service = stream.service(names);
         let port_err = |port, e: &dyn core::fmt::Debug| TransportError::Port {
             port,
             service: service.clone(),
             cause: format!("{e:?}"),
         };
-        let subscriber = open_service(node, names, sizing)?
+        let subscriber = open_service(node, names, sizing, stream)?
             .subscriber_builder()
             .buffer_size(sizing.subscriber_buffer_batches)
             .create()
             .map_err(|e| port_err("subscriber", &e))?;
-        let listener = open_wakeup(node, names, sizing)?
+        let listener = open_wakeup(node, names, sizing, stream)?
             .listener_builder()
             .create()
             .map_err(|e| port_err("listener", &e))?;
         Ok(TransitionSubscriber {
             subscriber,
             listener,
-            next_seq: HashMap::new(),
+            sources: HashMap::new(),
             stats: ReceiveStats::default(),
             service,
         })
@@ -298,10 +451,23 @@ impl<S: iceoryx2::service::Service> TransitionSubscriber<S> {
                     service: self.service.clone(),
                     source,
                 })?;
-            let expected = self.next_seq.entry(header.actor_id).or_insert(header.seq);
-            self.stats.lost_batches += header.seq.saturating_sub(*expected);
-            *expected = header.seq + 1;
-            let records = sample.payload();
+            let src = self
+                .sources
+                .entry((header.actor_id, header.incarnation))
+                .or_insert(SourceStats {
+                    actor_id: header.actor_id,
+                    incarnation: header.incarnation,
+                    next_seq: header.seq,
+                    ..SourceStats::default()
+                });
+            let lost = header.seq.saturating_sub(src.next_seq);
+            src.lost_batches += lost;
+            src.next_seq = header.seq + 1;
+            let payload = sample.payload();
+            let records = &payload[..(header.count as usize).min(payload.len())];
+            src.batches += 1;
+            src.records += records.len() as u64;
+            self.stats.lost_batches += lost;
             self.stats.batches += 1;
             self.stats.records += records.len() as u64;
             on_batch(&header, records);
@@ -331,5 +497,10 @@ impl<S: iceoryx2::service::Service> TransitionSubscriber<S> {
     /// Totals so far.
     pub fn stats(&self) -> ReceiveStats {
         self.stats
+    }
+
+    /// Per actor process, what was received (unordered).
+    pub fn sources(&self) -> impl Iterator<Item = &SourceStats> {
+        self.sources.values()
     }
 }
