@@ -23,6 +23,15 @@ pub enum ActorError {
     /// A configuration value is out of range.
     #[error("configuration: {0}")]
     Config(String),
+    /// Reading or writing a run file failed.
+    #[error("{0}")]
+    Io(String),
+    /// A termination request (or the end of the run's budget) stopped the loop; not a failure.
+    #[error("stopped")]
+    Stopped,
+    /// A peer did not come up or went away for longer than allowed.
+    #[error("timed out: {0}")]
+    Timeout(String),
 }
 
 /// A transport operation failed.

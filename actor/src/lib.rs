@@ -41,6 +41,8 @@ pub mod local;
 pub mod method;
 /// The experiment harness behind `reproduce`.
 pub mod reproduce;
+/// The distributed runtime: actor, learner and curriculum processes, and `spawn-actors`.
+pub mod runtime;
 /// iceoryx2 services of a run: transitions, weights, initial states, wake-up events.
 pub mod transport;
 
@@ -48,5 +50,5 @@ pub use episode::{
     Brain, EpisodeOutcome, EpisodeRunner, ManualReset, RunCounters, Step, evaluate,
 };
 pub use error::{ActorError, TransportError};
-pub use local::{LocalBrain, LocalConfig, LocalSummary, train_local};
+pub use local::{LocalBrain, LocalConfig, LocalSummary, RuntimeConfig, train_local};
 pub use method::{Method, Strategies};

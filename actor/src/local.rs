@@ -36,6 +36,40 @@ pub struct LocalConfig {
     pub eval_episodes: usize,
     /// Evaluate with the most probable action (true) or by sampling the policy (false).
     pub eval_greedy: bool,
+    /// The distributed runtime (`spawn-actors`); ignored by local runs.
+    pub runtime: RuntimeConfig,
+}
+
+/// Settings of the distributed runtime.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields, rename_all = "kebab-case")]
+pub struct RuntimeConfig {
+    /// Transitions per shared-memory batch.
+    pub batch_records: u32,
+    /// Batches each actor may have in flight to the learner.
+    pub window_batches: u32,
+    /// Actors wait for the learner's credit (no drops) instead of letting the transport
+    /// drop and count transitions the learner has no room for.
+    pub lossless: bool,
+    /// Seconds between learner checkpoints.
+    pub checkpoint_every_s: f64,
+    /// Seconds between lines of `metrics.jsonl` (and terminal progress updates).
+    pub progress_every_s: f64,
+    /// Seconds a process waits for its peers to come up before giving up.
+    pub startup_timeout_s: f64,
+}
+
+impl Default for RuntimeConfig {
+    fn default() -> Self {
+        Self {
+            batch_records: 16,
+            window_batches: 4,
+            lossless: true,
+            checkpoint_every_s: 60.0,
+            progress_every_s: 1.0,
+            startup_timeout_s: 60.0,
+        }
+    }
 }
 
 impl Default for LocalConfig {
@@ -49,7 +83,46 @@ impl Default for LocalConfig {
             sync_every: 50,
             eval_episodes: 100,
             eval_greedy: true,
+            runtime: RuntimeConfig::default(),
         }
+    }
+}
+
+/// The learner of run `seed` for `method`: SAC on the simulator's policy vector, with the
+/// RND predictor attached for methods that abort on novelty. Every process of a run builds
+/// it the same way, so seeds (and the RND target network) agree.
+pub fn build_trainer(method: Method, cfg: &LocalConfig, seed: u64) -> Result<Trainer, ActorError> {
+    let mut tcfg = cfg.learner.clone();
+    tcfg.sac.net.obs_dim = POLICY_OBS_LEN;
+    tcfg.replay.bev_len = 0;
+    tcfg.sample_seed = mix_seed(&[seed, 1]);
+    tcfg.sac.init_seed = mix_seed(&[seed, 2]);
+    let trainer = Trainer::new(tcfg)?;
+    if method.strategies().abort != crate::method::AbortRule::Novelty {
+        return Ok(trainer);
+    }
+    Ok(trainer.with_predictor(Box::new(build_predictor(cfg, seed)?))?)
+}
+
+/// The RND predictor trainer of run `seed`.
+pub fn build_predictor(cfg: &LocalConfig, seed: u64) -> Result<RndPredictor, ActorError> {
+    Ok(RndPredictor::new(
+        rnd_config(cfg, seed),
+        cfg.rnd_train.clone(),
+        BEV_CHANNELS,
+        mix_seed(&[seed, 4]),
+    )?)
+}
+
+/// An inference copy of run `seed`'s RND (same target network as the learner's).
+pub fn build_rnd(cfg: &LocalConfig, seed: u64) -> Result<Rnd, ActorError> {
+    Ok(Rnd::new(rnd_config(cfg, seed), BEV_CHANNELS)?)
+}
+
+fn rnd_config(cfg: &LocalConfig, seed: u64) -> RndConfig {
+    RndConfig {
+        seed: mix_seed(&[seed, 3]),
+        ..cfg.rnd.clone()
     }
 }
 
@@ -80,28 +153,11 @@ impl LocalBrain {
         seed: u64,
     ) -> Result<Self, ActorError> {
         let s = method.strategies();
-        let mut tcfg = cfg.learner.clone();
-        tcfg.sac.net.obs_dim = POLICY_OBS_LEN;
-        tcfg.replay.bev_len = 0;
-        tcfg.sample_seed = mix_seed(&[seed, 1]);
-        tcfg.sac.init_seed = mix_seed(&[seed, 2]);
-        let hidden = tcfg.sac.net.hidden;
-        let mut trainer = Trainer::new(tcfg)?;
-        let uses_rnd = s.abort == crate::method::AbortRule::Novelty;
+        let trainer = build_trainer(method, cfg, seed)?;
+        let hidden = trainer.config().sac.net.hidden;
         let (mut rnd, mut resets) = (None, None);
-        if uses_rnd {
-            let rcfg = RndConfig {
-                seed: mix_seed(&[seed, 3]),
-                ..cfg.rnd.clone()
-            };
-            let p = RndPredictor::new(
-                rcfg.clone(),
-                cfg.rnd_train.clone(),
-                BEV_CHANNELS,
-                mix_seed(&[seed, 4]),
-            )?;
-            trainer = trainer.with_predictor(Box::new(p))?;
-            let local = Rnd::new(rcfg, BEV_CHANNELS)?;
+        if s.abort == crate::method::AbortRule::Novelty {
+            let local = build_rnd(cfg, seed)?;
             resets = Some(ResetBuffers::new(
                 &local,
                 num_initial_states,

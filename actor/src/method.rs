@@ -130,6 +130,30 @@ impl FromStr for Method {
     }
 }
 
+impl From<Method> for proto::Method {
+    fn from(m: Method) -> proto::Method {
+        match m {
+            Method::Random => proto::Method::Random,
+            Method::Oracle => proto::Method::Oracle,
+            Method::OursWoCurr => proto::Method::OursWoCurr,
+            Method::Ours => proto::Method::Ours,
+        }
+    }
+}
+
+impl TryFrom<proto::Method> for Method {
+    type Error = UnknownMethod;
+    fn try_from(m: proto::Method) -> Result<Method, UnknownMethod> {
+        match m {
+            proto::Method::Random => Ok(Method::Random),
+            proto::Method::Oracle => Ok(Method::Oracle),
+            proto::Method::OursWoCurr => Ok(Method::OursWoCurr),
+            proto::Method::Ours => Ok(Method::Ours),
+            proto::Method::Lnt => Err(UnknownMethod("lnt".to_owned())),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

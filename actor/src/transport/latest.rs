@@ -5,7 +5,7 @@
 //! behind sees only the newest value (older ones are worthless), the writer never blocks, and
 //! a late joiner gets the newest value once the writer next sends or calls `refresh`.
 
-use iceoryx2::port::listener::Listener;
+use iceoryx2::port::listener::{Listener, ListenerWaitError};
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
@@ -374,10 +374,10 @@ impl<S: iceoryx2::service::Service, T: LatestValue> LatestSubscriber<S, T> {
 
     /// Blocks until the writer notifies or `timeout` passes (no spinning).
     pub fn wait(&self, timeout: std::time::Duration) -> Result<(), TransportError> {
-        self.listener
-            .timed_wait(|_| {}, timeout)
-            .map(|_| ())
-            .map_err(|e| recv_err("wait", &self.service, &e))
+        match self.listener.timed_wait(|_| {}, timeout) {
+            Ok(_) | Err(ListenerWaitError::InterruptSignal) => Ok(()),
+            Err(e) => Err(recv_err("wait", &self.service, &e)),
+        }
     }
 
     /// The wake-up listener (attach it to a [`crate::transport::EventLoop`]).

@@ -10,7 +10,7 @@
 use std::collections::HashMap;
 use std::mem::MaybeUninit;
 
-use iceoryx2::port::listener::Listener;
+use iceoryx2::port::listener::{Listener, ListenerWaitError};
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
@@ -431,62 +431,72 @@ impl<S: iceoryx2::service::Service> TransitionSubscriber<S> {
         F: FnMut(&BatchHeader, &[Transition]),
     {
         let mut n = 0;
-        loop {
-            let sample = match self.subscriber.receive() {
-                Ok(Some(s)) => s,
-                Ok(None) => return Ok(n),
-                Err(e) => {
-                    return Err(TransportError::Receive {
-                        op: "receive",
-                        service: self.service.clone(),
-                        cause: format!("{e:?}"),
-                    });
-                }
-            };
-            let header = *sample.user_header();
-            header
-                .handshake
-                .check()
-                .map_err(|source| TransportError::SampleHandshake {
-                    service: self.service.clone(),
-                    source,
-                })?;
-            let src = self
-                .sources
-                .entry((header.actor_id, header.incarnation))
-                .or_insert(SourceStats {
-                    actor_id: header.actor_id,
-                    incarnation: header.incarnation,
-                    next_seq: header.seq,
-                    ..SourceStats::default()
-                });
-            let lost = header.seq.saturating_sub(src.next_seq);
-            src.lost_batches += lost;
-            src.next_seq = header.seq + 1;
-            let payload = sample.payload();
-            let records = &payload[..(header.count as usize).min(payload.len())];
-            src.batches += 1;
-            src.records += records.len() as u64;
-            self.stats.lost_batches += lost;
-            self.stats.batches += 1;
-            self.stats.records += records.len() as u64;
-            on_batch(&header, records);
+        while self.receive_one(&mut on_batch)? {
             n += 1;
         }
+        Ok(n)
+    }
+
+    /// Hands the oldest queued batch, if any, to `on_batch`; returns whether there was one.
+    pub fn receive_one<F>(&mut self, on_batch: F) -> Result<bool, TransportError>
+    where
+        F: FnOnce(&BatchHeader, &[Transition]),
+    {
+        let sample = match self.subscriber.receive() {
+            Ok(Some(s)) => s,
+            Ok(None) => return Ok(false),
+            Err(e) => {
+                return Err(TransportError::Receive {
+                    op: "receive",
+                    service: self.service.clone(),
+                    cause: format!("{e:?}"),
+                });
+            }
+        };
+        let header = *sample.user_header();
+        header
+            .handshake
+            .check()
+            .map_err(|source| TransportError::SampleHandshake {
+                service: self.service.clone(),
+                source,
+            })?;
+        let src = self
+            .sources
+            .entry((header.actor_id, header.incarnation))
+            .or_insert(SourceStats {
+                actor_id: header.actor_id,
+                incarnation: header.incarnation,
+                next_seq: header.seq,
+                ..SourceStats::default()
+            });
+        let lost = header.seq.saturating_sub(src.next_seq);
+        src.lost_batches += lost;
+        src.next_seq = header.seq + 1;
+        let payload = sample.payload();
+        let records = &payload[..(header.count as usize).min(payload.len())];
+        src.batches += 1;
+        src.records += records.len() as u64;
+        self.stats.lost_batches += lost;
+        self.stats.batches += 1;
+        self.stats.records += records.len() as u64;
+        on_batch(&header, records);
+        Ok(true)
     }
 
     /// Blocks until a publisher signals new data or `timeout` passes (no spinning); returns
     /// whether it was woken. Call [`Self::drain`] afterwards either way.
     pub fn wait(&self, timeout: std::time::Duration) -> Result<bool, TransportError> {
-        let n = self
-            .listener
-            .timed_wait(|_| {}, timeout)
-            .map_err(|e| TransportError::Receive {
+        match self.listener.timed_wait(|_| {}, timeout) {
+            Ok(n) => Ok(n > 0),
+            // A signal woke the wait: not a failure, the caller checks its stop flag.
+            Err(ListenerWaitError::InterruptSignal) => Ok(false),
+            Err(e) => Err(TransportError::Receive {
                 op: "wait",
                 service: self.service.clone(),
                 cause: format!("{e:?}"),
-            })?;
-        Ok(n > 0)
+            }),
+        }
     }
 
     /// The wake-up listener, to attach to a [`crate::transport::EventLoop`] with other sources.

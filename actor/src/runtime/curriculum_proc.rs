@@ -1,0 +1,134 @@
+//! The curriculum daemon: states the rule-based agent passed after an abort go into the
+//! reset buffer of their episode's initial state (with the RND target features cached);
+//! with the latest predictor weights it re-scores every `e_i` and publishes the informative
+//! set `I = {i : λ1 ≤ e_i ≤ λ2}` as a latest value. Every published set is also a line of
+//! `DIR/curriculum.jsonl` (time, version, members, `e_i`).
+
+use std::io::Write;
+use std::time::{Duration, Instant};
+
+use novelty::{InitialStateSet as Members, ResetBuffers};
+use serde::Serialize;
+
+use crate::error::ActorError;
+use crate::local::build_rnd;
+use crate::runtime::signals;
+use crate::runtime::spec::RunSpec;
+use crate::transport::{InitialStatesPublisher, Stream, TransitionSubscriber, Weights, WeightsSubscriber};
+
+/// What the daemon did, written to `DIR/curriculum.json` when it ends.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct CurriculumReport {
+    /// Reset-phase states received.
+    pub states: u64,
+    /// Batches missing from actors' sequences.
+    pub lost_batches: u64,
+    /// Predictor weight versions imported.
+    pub predictor_versions: u64,
+    /// Sets published.
+    pub sets: u64,
+    /// The last set.
+    pub last_set: Vec<usize>,
+}
+
+#[derive(Serialize)]
+struct SetLine<'a> {
+    t_s: f64,
+    version: u64,
+    predictor_version: u64,
+    states: u64,
+    members: &'a [usize],
+    e: Vec<Option<f32>>,
+}
+
+/// Runs the daemon until SIGTERM/SIGINT.
+pub fn run_curriculum(spec: &RunSpec) -> Result<CurriculumReport, ActorError> {
+    signals::install();
+    let t0 = Instant::now();
+    let node = spec.node("curriculum")?;
+    let (names, sizing) = (&spec.names, &spec.sizing);
+    let mut sub = TransitionSubscriber::open_stream(&node, names, sizing, Stream::ResetStates)?;
+    let weights = WeightsSubscriber::open(&node, names, sizing, Weights::Predictor)?;
+    let publ = InitialStatesPublisher::open(&node, names, sizing)?;
+    let cfg = &spec.training;
+    let mut rnd = build_rnd(cfg, spec.seed())?;
+    let n = sim::tasks::TaskSpec::build(spec.task).initial_states.len();
+    let mut resets = ResetBuffers::new(&rnd, n, cfg.curriculum.reset_buffer_capacity)?;
+    let sampler = novelty::sampler(&cfg.curriculum)?;
+    let mut members = Members::new();
+    let mut report = CurriculumReport::default();
+    let path = spec.dir.join("curriculum.jsonl");
+    let mut lines = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&path)
+        .map_err(|e| ActorError::Io(format!("{}: {e}", path.display())))?;
+    let mut predictor_version = 0;
+    let mut dirty = true;
+    let mut last_publish: Option<Instant> = None;
+    let min_gap = Duration::from_millis(500);
+    let tick = Duration::from_millis(100);
+    while !signals::stop_requested() {
+        let mut failure = None;
+        sub.drain(|_, recs| {
+            for r in recs {
+                if failure.is_none()
+                    && let Err(e) = resets.push(&rnd, usize::from(r.initial_state), &r.bev)
+                {
+                    failure = Some(e);
+                }
+            }
+        })?;
+        if let Some(e) = failure {
+            return Err(e.into());
+        }
+        let received = sub.stats().records;
+        if received != report.states {
+            report.states = received;
+            dirty = true;
+        }
+        let mut import_failure = None;
+        if let Some(v) = weights.take_latest(|_, bytes| {
+            if let Err(e) = rnd.import(bytes) {
+                import_failure = Some(ActorError::Blob(e.to_string()));
+            }
+        })? {
+            if let Some(e) = import_failure {
+                return Err(e);
+            }
+            predictor_version = v;
+            report.predictor_versions += 1;
+            dirty = true;
+        }
+        if dirty && last_publish.is_none_or(|t| t.elapsed() >= min_gap) {
+            let e = resets.refresh(&rnd)?;
+            sampler.select(e, &mut members)?;
+            report.sets += 1;
+            let ids: Vec<u16> = members.members().iter().map(|&i| i as u16).collect();
+            let set = proto::InitialStateSet::new(report.sets, &ids)
+                .map_err(|e| ActorError::Config(e.to_string()))?;
+            publ.publish(&set)?;
+            let line = SetLine {
+                t_s: t0.elapsed().as_secs_f64(),
+                version: report.sets,
+                predictor_version,
+                states: report.states,
+                members: members.members(),
+                e: e.iter().map(|x| x.map(|n| n.calibrated)).collect(),
+            };
+            let text = serde_json::to_string(&line).map_err(|e| ActorError::Io(e.to_string()))?;
+            writeln!(lines, "{text}").map_err(|e| ActorError::Io(format!("{}: {e}", path.display())))?;
+            last_publish = Some(Instant::now());
+            dirty = false;
+        } else {
+            publ.refresh()?;
+        }
+        sub.wait(tick)?;
+    }
+    report.lost_batches = sub.stats().lost_batches;
+    report.last_set = members.members().to_vec();
+    let text = serde_json::to_string_pretty(&report).map_err(|e| ActorError::Io(e.to_string()))?;
+    let out = spec.dir.join("curriculum.json");
+    std::fs::write(&out, text + "\n").map_err(|e| ActorError::Io(format!("{}: {e}", out.display())))?;
+    Ok(report)
+}

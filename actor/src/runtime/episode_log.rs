@@ -1,0 +1,191 @@
+//! Each actor's episodes as JSON lines in `DIR/episodes/actor-<id>.jsonl`, one line written
+//! (and flushed) per finished episode. A line is complete before it counts, so a SIGKILL can
+//! lose at most the episode in flight — which the supervisor then records, once, as lost.
+//! A restarted actor reads its file to know how much of its quota is done.
+
+use std::fs::{File, OpenOptions};
+use std::io::{BufRead, BufReader, Seek, SeekFrom, Write};
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::episode::{EpisodeOutcome, ManualReset};
+use crate::error::ActorError;
+
+/// One finished (or lost) episode.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct EpisodeRecord {
+    /// The actor.
+    pub actor: u16,
+    /// Its process (1, 2, … over restarts).
+    pub incarnation: u16,
+    /// The actor's episode number (over all its processes).
+    pub episode: u64,
+    /// The initial state it started from.
+    pub initial_state: usize,
+    /// Forward-policy steps.
+    pub forward_steps: u32,
+    /// Rule-based steps (to the goal and back).
+    pub reset_steps: u32,
+    /// The forward policy reached the goal.
+    pub reached_goal: bool,
+    /// Aborted by the novelty rule.
+    pub aborted: bool,
+    /// The manual reset it ended in: `teleport`, `collision`, `goal-failure`,
+    /// `return-failure`, `lost` (the actor process died mid-episode), or none.
+    pub manual_reset: Option<String>,
+    /// The next episode's initial state.
+    pub next_initial_state: usize,
+    /// Policy version in use at the episode's end.
+    pub policy_version: u64,
+}
+
+impl EpisodeRecord {
+    /// The record of an outcome.
+    pub fn from_outcome(
+        actor: u16,
+        incarnation: u16,
+        episode: u64,
+        o: &EpisodeOutcome,
+        policy_version: u64,
+    ) -> Self {
+        let manual_reset = o.manual_reset.map(|m| {
+            match m {
+                ManualReset::Teleport => "teleport",
+                ManualReset::Collision => "collision",
+                ManualReset::GoalFailure => "goal-failure",
+                ManualReset::ReturnFailure => "return-failure",
+            }
+            .to_owned()
+        });
+        EpisodeRecord {
+            actor,
+            incarnation,
+            episode,
+            initial_state: o.initial_state,
+            forward_steps: o.forward_steps,
+            reset_steps: o.reset_steps,
+            reached_goal: o.reached_goal,
+            aborted: o.aborted,
+            manual_reset,
+            next_initial_state: o.next_initial_state,
+            policy_version,
+        }
+    }
+
+    /// The record of an episode lost with its actor process.
+    pub fn lost(actor: u16, incarnation: u16, episode: u64) -> Self {
+        EpisodeRecord {
+            actor,
+            incarnation,
+            episode,
+            manual_reset: Some("lost".to_owned()),
+            ..EpisodeRecord::default()
+        }
+    }
+}
+
+/// Path of actor `id`'s log under run folder `dir`.
+pub fn log_path(dir: &Path, id: u16) -> PathBuf {
+    dir.join("episodes").join(format!("actor-{id}.jsonl"))
+}
+
+fn io(path: &Path) -> impl Fn(std::io::Error) -> ActorError + '_ {
+    move |e| ActorError::Io(format!("{}: {e}", path.display()))
+}
+
+/// Cuts an unfinished last line (a write interrupted by a kill) and returns the complete
+/// records.
+pub fn repair_and_read(path: &Path) -> Result<Vec<EpisodeRecord>, ActorError> {
+    let mut f = match OpenOptions::new().read(true).write(true).open(path) {
+        Ok(f) => f,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(e) => return Err(io(path)(e)),
+    };
+    let mut bytes = Vec::new();
+    std::io::Read::read_to_end(&mut f, &mut bytes).map_err(io(path))?;
+    let complete = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    if complete < bytes.len() {
+        f.set_len(complete as u64).map_err(io(path))?;
+        f.seek(SeekFrom::End(0)).map_err(io(path))?;
+    }
+    let mut out = Vec::new();
+    for line in BufReader::new(&bytes[..complete]).lines() {
+        let line = line.map_err(io(path))?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let r: EpisodeRecord = serde_json::from_str(&line)
+            .map_err(|e| ActorError::Io(format!("{}: bad line: {e}", path.display())))?;
+        out.push(r);
+    }
+    Ok(out)
+}
+
+/// An append-only episode log.
+#[derive(Debug)]
+pub struct EpisodeLog {
+    file: File,
+    path: PathBuf,
+}
+
+impl EpisodeLog {
+    /// Opens (creating) the log for appending.
+    pub fn open(path: &Path) -> Result<Self, ActorError> {
+        if let Some(parent) = path.parent() {
+            std::fs::create_dir_all(parent).map_err(io(parent))?;
+        }
+        let file = OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(path)
+            .map_err(io(path))?;
+        Ok(EpisodeLog {
+            file,
+            path: path.to_owned(),
+        })
+    }
+
+    /// Appends one record as one `write` of one complete line.
+    pub fn append(&mut self, r: &EpisodeRecord) -> Result<(), ActorError> {
+        let mut line = serde_json::to_vec(r)
+            .map_err(|e| ActorError::Io(format!("{}: {e}", self.path.display())))?;
+        line.push(b'\n');
+        self.file.write_all(&line).map_err(io(&self.path))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_torn_last_line_is_cut_and_the_rest_kept() {
+        let dir = std::env::temp_dir().join(format!("eplog-{}", std::process::id()));
+        let path = log_path(&dir, 3);
+        let _ = std::fs::remove_file(&path);
+        let mut log = EpisodeLog::open(&path).unwrap();
+        log.append(&EpisodeRecord::lost(3, 1, 0)).unwrap();
+        log.append(&EpisodeRecord {
+            actor: 3,
+            episode: 1,
+            reached_goal: true,
+            ..EpisodeRecord::default()
+        })
+        .unwrap();
+        drop(log);
+        let mut f = OpenOptions::new().append(true).open(&path).unwrap();
+        f.write_all(b"{\"actor\":3,\"epis").unwrap();
+        drop(f);
+        let recs = repair_and_read(&path).unwrap();
+        assert_eq!(recs.len(), 2);
+        assert!(recs[1].reached_goal);
+        let mut log = EpisodeLog::open(&path).unwrap();
+        log.append(&EpisodeRecord::lost(3, 2, 2)).unwrap();
+        let recs = repair_and_read(&path).unwrap();
+        assert_eq!(recs.len(), 3);
+        assert_eq!(recs[2].manual_reset.as_deref(), Some("lost"));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

@@ -1,0 +1,249 @@
+//! The learner process: forward transitions from every actor into replay, SAC and RND
+//! predictor updates at the configured ratio, weights out every `sync-every` updates,
+//! checkpoints, and a status with per-actor credit.
+//!
+//! Rate limiting (Reverb-style samples-per-insert): after each received batch the learner
+//! runs the gradient steps those inserts are owed (`updates-per-insert`) and only then
+//! acknowledges the batch. Actors in lossless mode send at most `window` unacknowledged
+//! batches, so they are throttled to the learner's pace; when actors are slower, the
+//! learner idles on its wake-up event. Neither side drifts silently.
+
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use iceoryx2::prelude::*;
+use learner::{Trainer, Transition as LearnerTransition, latest_checkpoint};
+use proto::{LearnerStatus, MAX_ACTORS};
+use serde::Serialize;
+
+use crate::clock::monotonic_ns;
+use crate::error::ActorError;
+use crate::local::{build_predictor, build_trainer};
+use crate::method::AbortRule;
+use crate::runtime::signals;
+use crate::runtime::spec::RunSpec;
+use crate::transport::{
+    LearnerStatusPublisher, SourceStats, Stream, TransitionSubscriber, Weights, WeightsPublisher,
+};
+
+type Ipc = ipc::Service;
+
+/// What the learner process did, written to `DIR/learner.json` when it ends.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct LearnerReport {
+    /// Identifies the process.
+    pub incarnation: u64,
+    /// Resumed from a checkpoint.
+    pub resumed: bool,
+    /// SAC updates (over the whole run, including before a resume).
+    pub updates: u64,
+    /// RND predictor updates.
+    pub predictor_updates: u64,
+    /// Forward transitions received by this process.
+    pub received: u64,
+    /// Batches missing from actors' sequences.
+    pub lost_batches: u64,
+    /// Per actor process.
+    pub sources: Vec<SourceStats>,
+    /// Checkpoints written.
+    pub checkpoints: u64,
+    /// Seconds this process ran.
+    pub wall_s: f64,
+}
+
+fn atomic_write(path: &Path, bytes: &[u8]) -> Result<(), ActorError> {
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, bytes)
+        .and_then(|()| std::fs::rename(&tmp, path))
+        .map_err(|e| ActorError::Io(format!("{}: {e}", path.display())))
+}
+
+/// Runs the learner until SIGTERM/SIGINT; `resume` continues from the newest checkpoint in
+/// `DIR/checkpoints` when there is one.
+pub fn run_learner(spec: &RunSpec, resume: bool) -> Result<LearnerReport, ActorError> {
+    signals::install();
+    let t0 = Instant::now();
+    let node = spec.node("learner")?;
+    let (names, sizing) = (&spec.names, &spec.sizing);
+    let novelty = spec.method.strategies().abort == AbortRule::Novelty && !spec.ingest_only();
+    let mut sub = TransitionSubscriber::open_stream(&node, names, sizing, Stream::Forward)?;
+    let status_pub = LearnerStatusPublisher::open(&node, names, sizing)?;
+    let weights_pub = WeightsPublisher::open(&node, names, sizing, Weights::Policy)?;
+    let predictor_pub = novelty
+        .then(|| WeightsPublisher::open(&node, names, sizing, Weights::Predictor))
+        .transpose()?;
+    let ckpt_dir = spec.checkpoint_dir();
+    let mut report = LearnerReport {
+        incarnation: monotonic_ns() | 1,
+        ..LearnerReport::default()
+    };
+    let mut trainer = if resume && latest_checkpoint(&ckpt_dir).is_ok() {
+        report.resumed = true;
+        Some(if novelty {
+            Trainer::resume_with_predictor(
+                &ckpt_dir,
+                Box::new(build_predictor(&spec.training, spec.seed())?),
+            )?
+        } else {
+            Trainer::resume(&ckpt_dir)?
+        })
+    } else {
+        Some(build_trainer(
+            if spec.ingest_only() {
+                crate::method::Method::Oracle
+            } else {
+                spec.method
+            },
+            &spec.training,
+            spec.seed(),
+        )?)
+    };
+    if spec.ingest_only() {
+        // Still publishes a policy (actors wait for one) but never trains.
+        let mut blob = Vec::new();
+        if let Some(t) = &trainer {
+            t.export_policy(0, &mut blob);
+        }
+        weights_pub.publish(0, 0, &blob)?;
+        trainer = None;
+    }
+    let mut status = LearnerStatus {
+        incarnation: report.incarnation,
+        ..LearnerStatus::default()
+    };
+    let mut blob = Vec::new();
+    let publish_weights = |t: &Trainer, blob: &mut Vec<u8>| -> Result<u64, ActorError> {
+        let v = t.agent().updates();
+        blob.clear();
+        t.export_policy(v, blob);
+        weights_pub.publish(v, 0, blob)?;
+        if let Some(p) = &predictor_pub {
+            blob.clear();
+            if t.export_predictor(blob) {
+                p.publish(v, 0, blob)?;
+            }
+        }
+        Ok(v)
+    };
+    let mut published_at = 0;
+    if let Some(t) = &trainer {
+        published_at = publish_weights(t, &mut blob)?;
+        status.policy_version = published_at;
+        status.updates = t.agent().updates();
+    }
+    status.stamp_ns = monotonic_ns();
+    status_pub.publish(&status)?;
+    let sync_every = spec.training.sync_every.max(1);
+    let ckpt_every = Duration::from_secs_f64(spec.training.runtime.checkpoint_every_s.max(1.0));
+    let tick = Duration::from_millis(100);
+    let (mut last_ckpt, mut last_tick) = (Instant::now(), Instant::now());
+    let with_bev = novelty;
+    loop {
+        // After a stop request, one last pass drains what is queued (the actors were
+        // stopped first), so every transition sent is received and acknowledged.
+        let stopping = signals::stop_requested();
+        if !stopping {
+            sub.wait(tick)?;
+        }
+        loop {
+            let mut failure = None;
+            let mut acked = None;
+            let got = sub.receive_one(|h, recs| {
+                if let Some(t) = trainer.as_mut() {
+                    for r in recs {
+                        let res = t
+                            .insert(&LearnerTransition {
+                                obs: &r.obs,
+                                bev: if with_bev { &r.bev } else { &[] },
+                                action: usize::from(r.action),
+                                reward: r.reward,
+                                next_obs: &r.next_obs,
+                                done: r.flags.done(),
+                                truncated: r.flags.truncated(),
+                            })
+                            .and_then(|()| t.train_pending().map(|_| ()));
+                        if let Err(e) = res {
+                            failure = Some(e);
+                            return;
+                        }
+                    }
+                }
+                acked = Some((h.actor_id, h.incarnation, h.seq + 1));
+            })?;
+            if let Some(e) = failure {
+                return Err(e.into());
+            }
+            if !got {
+                break;
+            }
+            if let Some((id, inc, next)) = acked
+                && usize::from(id) < MAX_ACTORS
+            {
+                status.acked[usize::from(id)] = next;
+                status.acked_incarnation[usize::from(id)] = inc;
+            }
+            if let Some(t) = &trainer
+                && t.agent().updates() >= published_at + sync_every
+            {
+                published_at = publish_weights(t, &mut blob)?;
+                status.policy_version = published_at;
+            }
+            fill_status(&mut status, &sub, trainer.as_ref());
+            status_pub.publish(&status)?;
+        }
+        if last_tick.elapsed() >= tick {
+            last_tick = Instant::now();
+            // Late joiners (a restarted actor) get the newest values.
+            weights_pub.refresh()?;
+            if let Some(p) = &predictor_pub {
+                p.refresh()?;
+            }
+            fill_status(&mut status, &sub, trainer.as_ref());
+            status_pub.publish(&status)?;
+        }
+        if let Some(t) = &trainer
+            && last_ckpt.elapsed() >= ckpt_every
+        {
+            t.save_checkpoint(&ckpt_dir)?;
+            report.checkpoints += 1;
+            last_ckpt = Instant::now();
+        }
+        if stopping {
+            break;
+        }
+    }
+    if let Some(t) = &trainer {
+        if t.halted().is_none() {
+            t.save_checkpoint(&ckpt_dir)?;
+            report.checkpoints += 1;
+        }
+        blob.clear();
+        t.export_policy(t.agent().updates(), &mut blob);
+        atomic_write(&spec.policy_path(), &blob)?;
+        report.updates = t.agent().updates();
+        report.predictor_updates = t.predictor_updates();
+    }
+    let stats = sub.stats();
+    report.received = stats.records;
+    report.lost_batches = stats.lost_batches;
+    report.sources = sub.sources().copied().collect();
+    report
+        .sources
+        .sort_by_key(|s| (s.actor_id, s.incarnation));
+    report.wall_s = t0.elapsed().as_secs_f64();
+    let text = serde_json::to_string_pretty(&report).map_err(|e| ActorError::Io(e.to_string()))?;
+    atomic_write(&spec.dir.join("learner.json"), (text + "\n").as_bytes())?;
+    Ok(report)
+}
+
+fn fill_status(s: &mut LearnerStatus, sub: &TransitionSubscriber<Ipc>, t: Option<&Trainer>) {
+    let st = sub.stats();
+    s.received = st.records;
+    s.lost = st.lost_batches;
+    if let Some(t) = t {
+        s.updates = t.agent().updates();
+        s.predictor_updates = t.predictor_updates();
+        s.replay_len = t.replay().len() as u64;
+    }
+    s.stamp_ns = monotonic_ns();
+}

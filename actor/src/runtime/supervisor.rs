@@ -1,0 +1,742 @@
+//! `spawn-actors`: starts the learner, the curriculum daemon (for methods with informative
+//! initial states) and N actors as child processes of this executable, restarts any that
+//! die, shows live progress, stops everything on Ctrl-C or when the budget is done, then
+//! evaluates the final policy and writes `DIR/summary.json` and `DIR/metrics.jsonl`.
+//!
+//! Exact counts under crashes come from the per-actor episode logs (one complete line per
+//! finished episode): an actor killed mid-episode has that episode recorded once, as lost
+//! (a manual reset: a person has to put the car back), and its restart runs the rest of
+//! its quota.
+
+use std::fs::OpenOptions;
+use std::io::{IsTerminal, Write};
+use std::os::unix::process::CommandExt;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use iceoryx2::prelude::*;
+use learner::InferencePolicy;
+use novelty::{Rng64, SplitMix64};
+use proto::{LearnerMode, RunConfig, RunManifest};
+use serde::Serialize;
+use sim::math::mix_seed;
+use sim::{Action, POLICY_OBS_LEN, Task};
+
+use crate::episode::evaluate;
+use crate::error::ActorError;
+use crate::local::LocalConfig;
+use crate::method::Method;
+use crate::runtime::episode_log::{EpisodeLog, EpisodeRecord, log_path, repair_and_read};
+use crate::runtime::signals;
+use crate::runtime::spec::{MANIFEST, RunSpec};
+use crate::transport::{LearnerStatusSubscriber, remove_dead_nodes};
+
+/// Restarts allowed per process before the run is given up.
+pub const MAX_RESTARTS: u32 = 10;
+
+/// What `spawn-actors` was asked to do.
+#[derive(Clone, Debug)]
+pub struct SpawnOptions {
+    /// Actor processes.
+    pub actors: u16,
+    /// Task.
+    pub task: Task,
+    /// Method.
+    pub method: Method,
+    /// Episode budget over all actors (training).
+    pub episodes: u64,
+    /// Step budget over all actors (ingest-only).
+    pub steps: u64,
+    /// Base seed.
+    pub seed: u64,
+    /// Run folder.
+    pub out: PathBuf,
+    /// Training configuration.
+    pub config: LocalConfig,
+    /// Learner only ingests (benchmark).
+    pub ingest_only: bool,
+    /// Continue the run already in `out`.
+    pub resume: bool,
+    /// No terminal progress (machine-readable output only).
+    pub quiet: bool,
+    /// The executable whose hidden subcommands run the child processes.
+    pub exe: PathBuf,
+}
+
+/// `DIR/summary.json`.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Summary {
+    /// Task.
+    pub task: String,
+    /// Method.
+    pub method: String,
+    /// Actor processes.
+    pub n: u16,
+    /// Base seed.
+    pub seed: u64,
+    /// Episodes, including those lost with a killed actor.
+    pub episodes: u64,
+    /// Manual resets of every cause.
+    pub manual_resets: u64,
+    /// … collisions.
+    pub mr_collisions: u64,
+    /// … failures to reach the goal.
+    pub mr_goal_failures: u64,
+    /// … failures to return.
+    pub mr_return_failures: u64,
+    /// … episodes lost with a killed actor process.
+    pub mr_lost: u64,
+    /// Episodes whose forward policy reached the goal.
+    pub forward_successes: u64,
+    /// Episodes aborted by novelty.
+    pub aborts: u64,
+    /// Environment steps (forward + rule-based) of finished episodes.
+    pub env_steps: u64,
+    /// SAC updates.
+    pub updates: u64,
+    /// RND predictor updates.
+    pub predictor_updates: u64,
+    /// Forward transitions actors sent (processes that ended cleanly).
+    pub transitions_published: u64,
+    /// Forward transitions the (last) learner process received.
+    pub transitions_received: u64,
+    /// Transitions the transport dropped for a full learner queue (counted by actors).
+    pub dropped_samples: u64,
+    /// Forward batches sent to a learner that died before acknowledging them.
+    pub unacked_at_learner_restart: u64,
+    /// Actor restarts.
+    pub actor_restarts: u32,
+    /// Learner restarts.
+    pub learner_restarts: u32,
+    /// Curriculum daemon restarts.
+    pub curriculum_restarts: u32,
+    /// Final evaluation success rate (external resets; not counted as manual resets).
+    pub success_rate: Option<f64>,
+    /// Final evaluation average steps.
+    pub avg_steps: Option<f64>,
+    /// Seconds from start to summary.
+    pub wall_s: f64,
+    /// Stopped by Ctrl-C before the budget was done.
+    pub interrupted: bool,
+    /// Per actor process that ended cleanly: published = received + dropped?
+    pub accounting: Vec<Accounting>,
+}
+
+/// One actor process's books.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Accounting {
+    /// Actor.
+    pub actor: u16,
+    /// Process.
+    pub incarnation: u16,
+    /// Sent by the actor (`None`: killed, its count died with it).
+    pub published: Option<u64>,
+    /// Received by the learner.
+    pub received: u64,
+    /// Dropped by the transport (counted by the actor).
+    pub dropped: Option<u64>,
+    /// `published == received + dropped` (`None` where `published` is unknown).
+    pub balanced: Option<bool>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Role {
+    Learner,
+    Curriculum,
+    Actor(u16),
+}
+
+impl Role {
+    fn name(self) -> String {
+        match self {
+            Role::Learner => "learner".into(),
+            Role::Curriculum => "curriculum".into(),
+            Role::Actor(i) => format!("actor-{i}"),
+        }
+    }
+}
+
+#[derive(Debug)]
+struct Proc {
+    role: Role,
+    child: Option<Child>,
+    incarnation: u16,
+    restarts: u32,
+    finished: bool,
+}
+
+/// Spawns a child of `exe` in its own process group (Ctrl-C reaches only the supervisor,
+/// which then stops the children in order); it gets SIGTERM if the supervisor dies.
+fn spawn(exe: &Path, dir: &Path, role: Role, incarnation: u16, resume: bool) -> Result<Child, ActorError> {
+    let manifest = dir.join(MANIFEST);
+    let mut cmd = Command::new(exe);
+    match role {
+        Role::Learner => {
+            cmd.arg("learner");
+            if resume {
+                cmd.arg("--resume");
+            }
+        }
+        Role::Curriculum => {
+            cmd.arg("curriculum");
+        }
+        Role::Actor(id) => {
+            cmd.args(["actor", "--id", &id.to_string(), "--incarnation"])
+                .arg(incarnation.to_string());
+        }
+    }
+    cmd.arg("--manifest").arg(&manifest);
+    let logs = dir.join("logs");
+    std::fs::create_dir_all(&logs).map_err(|e| ActorError::Io(format!("{}: {e}", logs.display())))?;
+    let log = logs.join(format!("{}.log", role.name()));
+    let f = OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&log)
+        .map_err(|e| ActorError::Io(format!("{}: {e}", log.display())))?;
+    let f2 = f
+        .try_clone()
+        .map_err(|e| ActorError::Io(format!("{}: {e}", log.display())))?;
+    cmd.stdin(Stdio::null()).stdout(f).stderr(f2).process_group(0);
+    // SAFETY: the closure runs in the forked child before exec and only calls `prctl`,
+    // which is async-signal-safe; it touches no memory of the parent.
+    unsafe {
+        cmd.pre_exec(|| {
+            libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM);
+            Ok(())
+        });
+    }
+    cmd.spawn()
+        .map_err(|e| ActorError::Io(format!("starting {} ({}): {e}", role.name(), exe.display())))
+}
+
+fn signal(child: &Child, sig: libc::c_int) {
+    if let Ok(pid) = libc::pid_t::try_from(child.id()) {
+        // SAFETY: plain syscall on a pid we spawned and have not reaped.
+        unsafe {
+            libc::kill(pid, sig);
+        }
+    }
+}
+
+/// Sends SIGTERM, waits up to `grace`, then SIGKILL. Returns whether it exited by itself
+/// with success.
+fn stop(p: &mut Proc, grace: Duration) -> bool {
+    let Some(child) = p.child.as_mut() else {
+        return true;
+    };
+    signal(child, libc::SIGTERM);
+    let t0 = Instant::now();
+    loop {
+        match child.try_wait() {
+            Ok(Some(status)) => {
+                p.child = None;
+                return status.success();
+            }
+            Ok(None) if t0.elapsed() < grace => std::thread::sleep(Duration::from_millis(20)),
+            _ => {
+                let _ = child.kill();
+                let _ = child.wait();
+                p.child = None;
+                return false;
+            }
+        }
+    }
+}
+
+/// Live counters from the episode logs.
+#[derive(Debug, Default)]
+struct Tally {
+    s: Summary,
+    recent: std::collections::VecDeque<bool>,
+}
+
+impl Tally {
+    fn add(&mut self, r: &EpisodeRecord) {
+        let s = &mut self.s;
+        s.episodes += 1;
+        s.forward_successes += u64::from(r.reached_goal);
+        s.aborts += u64::from(r.aborted);
+        s.env_steps += u64::from(r.forward_steps) + u64::from(r.reset_steps);
+        if let Some(m) = &r.manual_reset {
+            s.manual_resets += 1;
+            match m.as_str() {
+                "collision" => s.mr_collisions += 1,
+                "goal-failure" => s.mr_goal_failures += 1,
+                "return-failure" => s.mr_return_failures += 1,
+                "lost" => s.mr_lost += 1,
+                _ => {}
+            }
+        }
+        if r.manual_reset.as_deref() != Some("lost") {
+            self.recent.push_back(r.reached_goal);
+            if self.recent.len() > 100 {
+                self.recent.pop_front();
+            }
+        }
+    }
+
+    fn recent_success_rate(&self) -> f64 {
+        if self.recent.is_empty() {
+            return 0.0;
+        }
+        self.recent.iter().filter(|&&b| b).count() as f64 / self.recent.len() as f64
+    }
+}
+
+fn read_all_logs(dir: &Path, n: u16) -> Result<Tally, ActorError> {
+    let mut t = Tally::default();
+    for id in 0..n {
+        for r in repair_and_read(&log_path(dir, id))? {
+            t.add(&r);
+        }
+    }
+    Ok(t)
+}
+
+fn write_json(path: &Path, v: &impl Serialize) -> Result<(), ActorError> {
+    let text = serde_json::to_string_pretty(v).map_err(|e| ActorError::Io(e.to_string()))?;
+    let tmp = path.with_extension("json.tmp");
+    std::fs::write(&tmp, text + "\n")
+        .and_then(|()| std::fs::rename(&tmp, path))
+        .map_err(|e| ActorError::Io(format!("{}: {e}", path.display())))
+}
+
+fn read_json(path: &Path) -> Option<serde_json::Value> {
+    let text = std::fs::read_to_string(path).ok()?;
+    serde_json::from_str(&text).ok()
+}
+
+/// Checks the options and prepares the run folder; nothing is started and nothing already
+/// there is touched when this fails.
+pub fn prepare(opts: &SpawnOptions) -> Result<RunSpec, ActorError> {
+    if opts.actors == 0 || usize::from(opts.actors) > proto::MAX_ACTORS {
+        return Err(ActorError::Config(format!(
+            "-n must be between 1 and {}, got {}",
+            proto::MAX_ACTORS,
+            opts.actors
+        )));
+    }
+    if opts.ingest_only && opts.steps == 0 {
+        return Err(ActorError::Config("--ingest-only needs --steps ≥ 1".into()));
+    }
+    if !opts.ingest_only && opts.episodes == 0 {
+        return Err(ActorError::Config("--episodes must be ≥ 1".into()));
+    }
+    let manifest_path = opts.out.join(MANIFEST);
+    if opts.resume {
+        let mut spec = RunSpec::load(&manifest_path)?;
+        spec.manifest.config.run_id = fresh_run_id();
+        spec.manifest.config.out_dir = absolute(&opts.out)?.display().to_string();
+        return RunSpec::from_manifest(spec.manifest);
+    }
+    if manifest_path.exists() {
+        return Err(ActorError::Config(format!(
+            "{} already holds a run (pass --resume to continue it, or choose another --out)",
+            opts.out.display()
+        )));
+    }
+    std::fs::create_dir_all(&opts.out)
+        .map_err(|e| ActorError::Io(format!("cannot create {}: {e}", opts.out.display())))?;
+    let probe = opts.out.join(".write-test");
+    std::fs::write(&probe, b"")
+        .and_then(|()| std::fs::remove_file(&probe))
+        .map_err(|e| ActorError::Io(format!("cannot write into {}: {e}", opts.out.display())))?;
+    let training = toml::to_string(&opts.config)
+        .map_err(|e| ActorError::Config(format!("training configuration: {e}")))?;
+    let rt = &opts.config.runtime;
+    let config = RunConfig {
+        run_id: fresh_run_id(),
+        task: opts.task.name().to_owned(),
+        method: opts.method.into(),
+        actors: opts.actors,
+        seed: opts.seed,
+        episodes: if opts.ingest_only { 0 } else { opts.episodes },
+        total_steps: if opts.ingest_only { opts.steps } else { 0 },
+        mode: if opts.ingest_only {
+            LearnerMode::IngestOnly
+        } else {
+            LearnerMode::Train
+        },
+        lossless: rt.lossless,
+        batch_records: rt.batch_records.max(1),
+        window_batches: rt.window_batches.max(1),
+        max_weight_bytes: 4 << 20,
+        out_dir: absolute(&opts.out)?.display().to_string(),
+        training,
+    };
+    let manifest = RunManifest {
+        config,
+        actors: (0..opts.actors)
+            .map(|id| proto::ActorEntry {
+                id,
+                seed: mix_seed(&[opts.seed, 0xac7, u64::from(id)]),
+            })
+            .collect(),
+        created_unix_ms: std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_millis() as u64),
+        ..RunManifest::default()
+    };
+    let spec = RunSpec::from_manifest(manifest)?;
+    spec.save()?;
+    Ok(spec)
+}
+
+fn absolute(p: &Path) -> Result<PathBuf, ActorError> {
+    std::path::absolute(p).map_err(|e| ActorError::Io(format!("{}: {e}", p.display())))
+}
+
+fn fresh_run_id() -> String {
+    let t = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos());
+    format!("av-{}-{:x}", std::process::id(), t % 0xffff_ffff)
+}
+
+/// Runs the whole thing; see the module docs.
+pub fn spawn_actors(opts: &SpawnOptions, spec: &RunSpec) -> Result<Summary, ActorError> {
+    signals::install();
+    let t0 = Instant::now();
+    let dir = spec.dir.clone();
+    let n = spec.actors();
+    remove_dead_nodes::<ipc::Service>();
+    let node = spec.node("supervisor")?;
+    let status = LearnerStatusSubscriber::open(&node, &spec.names, &spec.sizing)?;
+    let informative = !spec.ingest_only()
+        && spec.method.strategies().next == crate::method::NextInitialState::Informative;
+    // Incarnations continue over a resumed run.
+    let mut first_inc = vec![1u16; usize::from(n)];
+    for id in 0..n {
+        if let Some(m) = repair_and_read(&log_path(&dir, id))?.iter().map(|r| r.incarnation).max() {
+            first_inc[usize::from(id)] = m.saturating_add(1);
+        }
+    }
+    let mut procs: Vec<Proc> = Vec::new();
+    procs.push(Proc {
+        role: Role::Learner,
+        child: Some(spawn(&opts.exe, &dir, Role::Learner, 1, opts.resume)?),
+        incarnation: 1,
+        restarts: 0,
+        finished: false,
+    });
+    if informative {
+        procs.push(Proc {
+            role: Role::Curriculum,
+            child: Some(spawn(&opts.exe, &dir, Role::Curriculum, 1, false)?),
+            incarnation: 1,
+            restarts: 0,
+            finished: false,
+        });
+    }
+    for id in 0..n {
+        let inc = first_inc[usize::from(id)];
+        procs.push(Proc {
+            role: Role::Actor(id),
+            child: Some(spawn(&opts.exe, &dir, Role::Actor(id), inc, false)?),
+            incarnation: inc,
+            restarts: 0,
+            finished: false,
+        });
+    }
+    let result = supervise(opts, spec, &mut procs, &status, t0);
+    // Whatever happened: actors first, then the daemon and the learner (final checkpoint).
+    for p in procs.iter_mut().filter(|p| matches!(p.role, Role::Actor(_))) {
+        stop(p, Duration::from_secs(5));
+    }
+    let mut learner_clean = true;
+    for p in procs.iter_mut().filter(|p| !matches!(p.role, Role::Actor(_))) {
+        let clean = stop(p, Duration::from_secs(120));
+        if p.role == Role::Learner {
+            learner_clean = clean;
+        }
+    }
+    remove_dead_nodes::<ipc::Service>();
+    let (interrupted, mut metrics) = result?;
+    if !learner_clean {
+        return Err(ActorError::Io(format!(
+            "the learner did not stop cleanly (see {})",
+            dir.join("logs").join("learner.log").display()
+        )));
+    }
+    let tally = read_all_logs(&dir, n)?;
+    let mut s = tally.s;
+    s.task = spec.task.name().to_owned();
+    s.method = spec.method.name().to_owned();
+    s.n = n;
+    s.seed = spec.seed();
+    s.interrupted = interrupted;
+    for p in &procs {
+        match p.role {
+            Role::Actor(_) => s.actor_restarts += p.restarts,
+            Role::Learner => s.learner_restarts = p.restarts,
+            Role::Curriculum => s.curriculum_restarts = p.restarts,
+        }
+    }
+    account(&dir, &procs, &mut s)?;
+    if !interrupted && !spec.ingest_only() {
+        let (sr, avg) = final_evaluation(spec)?;
+        s.success_rate = Some(sr);
+        s.avg_steps = Some(avg);
+    }
+    s.wall_s = t0.elapsed().as_secs_f64();
+    metrics.flush().map_err(|e| ActorError::Io(e.to_string()))?;
+    write_json(&dir.join("summary.json"), &s)?;
+    Ok(s)
+}
+
+fn account(dir: &Path, procs: &[Proc], s: &mut Summary) -> Result<(), ActorError> {
+    let learner = read_json(&dir.join("learner.json")).unwrap_or_default();
+    s.updates = learner["updates"].as_u64().unwrap_or(0);
+    s.predictor_updates = learner["predictor_updates"].as_u64().unwrap_or(0);
+    s.transitions_received = learner["received"].as_u64().unwrap_or(0);
+    let received = |actor: u16, inc: u16| -> u64 {
+        learner["sources"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .find(|v| {
+                v["actor_id"].as_u64() == Some(u64::from(actor))
+                    && v["incarnation"].as_u64() == Some(u64::from(inc))
+            })
+            .and_then(|v| v["records"].as_u64())
+            .unwrap_or(0)
+    };
+    for p in procs {
+        let Role::Actor(id) = p.role else { continue };
+        let first = p.incarnation.saturating_sub(p.restarts as u16);
+        for inc in first..=p.incarnation {
+            let rep = read_json(&dir.join("actors").join(format!("actor-{id}-{inc}.json")));
+            let published = rep.as_ref().and_then(|r| r["published"].as_u64());
+            let dropped = rep.as_ref().and_then(|r| r["dropped"].as_u64());
+            if let Some(r) = &rep {
+                s.unacked_at_learner_restart += r["unacked_at_learner_restart"].as_u64().unwrap_or(0);
+            }
+            s.transitions_published += published.unwrap_or(0);
+            s.dropped_samples += dropped.unwrap_or(0);
+            let recv = received(id, inc);
+            s.accounting.push(Accounting {
+                actor: id,
+                incarnation: inc,
+                published,
+                received: recv,
+                dropped,
+                balanced: published.zip(dropped).map(|(p, d)| p == recv + d),
+            });
+        }
+    }
+    Ok(())
+}
+
+fn final_evaluation(spec: &RunSpec) -> Result<(f64, f64), ActorError> {
+    let cfg = &spec.training;
+    let seed = mix_seed(&[spec.seed(), 0xe7a1]);
+    if spec.method == Method::Random {
+        let mut rng = SplitMix64::new(seed);
+        return evaluate(spec.task, cfg.env.clone(), cfg.eval_episodes, seed, |_| {
+            Ok(Action::ALL[rng.below(Action::COUNT)])
+        });
+    }
+    let path = spec.policy_path();
+    let blob = std::fs::read(&path).map_err(|e| ActorError::Io(format!("{}: {e}", path.display())))?;
+    let mut policy = InferencePolicy::from_blob(POLICY_OBS_LEN, cfg.learner.sac.net.hidden, &blob)
+        .map_err(|e| ActorError::Blob(e.to_string()))?;
+    let greedy = cfg.eval_greedy;
+    let mut rng = SplitMix64::new(seed ^ 1);
+    evaluate(spec.task, cfg.env.clone(), cfg.eval_episodes, seed, |obs| {
+        let a = if greedy {
+            policy.greedy(obs)?
+        } else {
+            policy.sample(obs, rng.next_f32())?
+        };
+        Action::from_index(a).ok_or_else(|| ActorError::Config(format!("policy returned action {a}")))
+    })
+}
+
+/// The supervision loop; returns whether it was interrupted and the metrics file.
+fn supervise(
+    opts: &SpawnOptions,
+    spec: &RunSpec,
+    procs: &mut [Proc],
+    status: &LearnerStatusSubscriber<ipc::Service>,
+    t0: Instant,
+) -> Result<(bool, std::io::BufWriter<std::fs::File>), ActorError> {
+    let dir = &spec.dir;
+    let mpath = dir.join("metrics.jsonl");
+    let mut metrics = std::io::BufWriter::new(
+        OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&mpath)
+            .map_err(|e| ActorError::Io(format!("{}: {e}", mpath.display())))?,
+    );
+    let every = Duration::from_secs_f64(spec.training.runtime.progress_every_s.max(0.1));
+    let tty = std::io::stderr().is_terminal();
+    let mut last_line = Instant::now();
+    let mut last_print = Instant::now();
+    let mut prev: Option<(Instant, u64, u64)> = None;
+    let mut learner = proto::LearnerStatus::default();
+    loop {
+        if signals::stop_requested() {
+            if !opts.quiet {
+                eprintln!("\ninterrupted: stopping actors, then the learner (final checkpoint)");
+            }
+            return Ok((true, metrics));
+        }
+        for p in procs.iter_mut() {
+            let Some(child) = p.child.as_mut() else { continue };
+            let Some(exit) = child
+                .try_wait()
+                .map_err(|e| ActorError::Io(format!("waiting for {}: {e}", p.role.name())))?
+            else {
+                continue;
+            };
+            p.child = None;
+            if let Role::Actor(_) = p.role
+                && exit.success()
+            {
+                p.finished = true;
+                continue;
+            }
+            // A crash (or an unexpected exit of the learner/daemon): clean up and restart.
+            if p.restarts >= MAX_RESTARTS {
+                return Err(ActorError::Config(format!(
+                    "{} failed {} times ({exit}); see {}",
+                    p.role.name(),
+                    p.restarts + 1,
+                    dir.join("logs").join(format!("{}.log", p.role.name())).display()
+                )));
+            }
+            remove_dead_nodes::<ipc::Service>();
+            if let Role::Actor(id) = p.role {
+                let path = log_path(dir, id);
+                let done = repair_and_read(&path)?.len() as u64;
+                if spec.episode_quota(id) > 0 && done < spec.episode_quota(id) {
+                    EpisodeLog::open(&path)?.append(&EpisodeRecord::lost(id, p.incarnation, done))?;
+                }
+            }
+            p.restarts += 1;
+            p.incarnation += 1;
+            p.child = Some(spawn(&opts.exe, dir, p.role, p.incarnation, true)?);
+            if !opts.quiet {
+                eprintln!("\n{} exited ({exit}); restarted", p.role.name());
+            }
+        }
+        if procs
+            .iter()
+            .filter(|p| matches!(p.role, Role::Actor(_)))
+            .all(|p| p.finished)
+        {
+            return Ok((false, metrics));
+        }
+        if let Some(st) = status.take_latest()? {
+            learner = st;
+        }
+        if last_line.elapsed() >= every {
+            last_line = Instant::now();
+            let tally = read_all_logs(dir, spec.actors())?;
+            let now = Instant::now();
+            let (steps_s, updates_s) = match prev {
+                Some((t, steps, upd)) => {
+                    let dt = now.duration_since(t).as_secs_f64().max(1e-9);
+                    (
+                        tally.s.env_steps.saturating_sub(steps) as f64 / dt,
+                        learner.updates.saturating_sub(upd) as f64 / dt,
+                    )
+                }
+                None => (0.0, 0.0),
+            };
+            prev = Some((now, tally.s.env_steps, learner.updates));
+            let restarts: u32 = procs.iter().map(|p| p.restarts).sum();
+            let line = serde_json::json!({
+                "t_s": t0.elapsed().as_secs_f64(),
+                "episodes": tally.s.episodes,
+                "manual_resets": tally.s.manual_resets,
+                "aborts": tally.s.aborts,
+                "recent_success_rate": tally.recent_success_rate(),
+                "env_steps": tally.s.env_steps,
+                "env_steps_per_s": steps_s,
+                "updates": learner.updates,
+                "updates_per_s": updates_s,
+                "predictor_updates": learner.predictor_updates,
+                "received": learner.received,
+                "lost_batches": learner.lost,
+                "replay_len": learner.replay_len,
+                "restarts": restarts,
+            });
+            writeln!(metrics, "{line}")
+                .and_then(|()| metrics.flush())
+                .map_err(|e| ActorError::Io(format!("{}: {e}", mpath.display())))?;
+            if !opts.quiet && (tty || last_print.elapsed() >= Duration::from_secs(10)) {
+                last_print = Instant::now();
+                let budget = if spec.ingest_only() {
+                    format!("{} steps", spec.manifest.config.total_steps)
+                } else {
+                    format!("{}", spec.manifest.config.episodes)
+                };
+                let msg = format!(
+                    "episodes {}/{budget}  manual resets {}  recent SR {:.2}  env {:.0} steps/s  updates {} ({:.1}/s)  lost {}  restarts {restarts}  {:.0} s",
+                    tally.s.episodes,
+                    tally.s.manual_resets,
+                    tally.recent_success_rate(),
+                    steps_s,
+                    learner.updates,
+                    updates_s,
+                    learner.lost,
+                    t0.elapsed().as_secs_f64()
+                );
+                if tty {
+                    eprint!("\r{msg}  ");
+                } else {
+                    eprintln!("{msg}");
+                }
+            }
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+/// `spawn-actors --ingest-only --json` output.
+#[derive(Clone, Debug, Serialize)]
+pub struct IngestResult {
+    /// Actors.
+    pub n: u16,
+    /// Forward transitions published (each a full 29 KB record with its BEV).
+    pub env_steps: u64,
+    /// `env_steps` over the span from the first actor's first step to the last actor's end.
+    pub env_steps_per_s: f64,
+    /// Transitions dropped (counted by actors) plus batches the learner saw missing.
+    pub dropped_samples: u64,
+    /// Lossless flow control was on.
+    pub lossless: bool,
+    /// Forward transitions the learner received.
+    pub received: u64,
+}
+
+/// Reads the actors' reports of an ingest-only run.
+pub fn ingest_result(spec: &RunSpec, s: &Summary) -> Result<IngestResult, ActorError> {
+    let (mut start, mut end) = (u64::MAX, 0u64);
+    let dir = spec.dir.join("actors");
+    let entries = std::fs::read_dir(&dir).map_err(|e| ActorError::Io(format!("{}: {e}", dir.display())))?;
+    for e in entries.flatten() {
+        if let Some(v) = read_json(&e.path()) {
+            let (a, b) = (v["start_ns"].as_u64().unwrap_or(0), v["end_ns"].as_u64().unwrap_or(0));
+            if a > 0 {
+                start = start.min(a);
+                end = end.max(b);
+            }
+        }
+    }
+    let span = end.saturating_sub(start) as f64 / 1e9;
+    let learner = read_json(&spec.dir.join("learner.json")).unwrap_or_default();
+    let lost = learner["lost_batches"].as_u64().unwrap_or(0) * u64::from(spec.manifest.config.batch_records);
+    Ok(IngestResult {
+        n: spec.actors(),
+        env_steps: s.transitions_published,
+        env_steps_per_s: if span > 0.0 { s.transitions_published as f64 / span } else { 0.0 },
+        dropped_samples: s.dropped_samples + lost,
+        lossless: spec.lossless(),
+        received: s.transitions_received,
+    })
+}
