@@ -46,9 +46,7 @@ pub mod runtime;
 /// iceoryx2 services of a run: transitions, weights, initial states, wake-up events.
 pub mod transport;
 
-pub use episode::{
-    Brain, EpisodeOutcome, EpisodeRunner, ManualReset, RunCounters, Step, evaluate,
-};
+pub use episode::{Brain, EpisodeOutcome, EpisodeRunner, ManualReset, RunCounters, Step, evaluate};
 pub use error::{ActorError, TransportError};
 pub use local::{LocalBrain, LocalConfig, LocalSummary, RuntimeConfig, train_local};
 pub use method::{Method, Strategies};

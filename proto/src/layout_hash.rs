@@ -233,7 +233,7 @@ mod tests {
     /// Bump `PROTOCOL_VERSION`, then update both pinned values here.
     #[test]
     fn layout_hash_is_pinned() {
-        assert_eq!(crate::PROTOCOL_VERSION, 1);
+        assert_eq!(crate::PROTOCOL_VERSION, 2);
         let expected = "Transition size=29288 align=8 obs@0 next_obs@512 reward@1024 step@1028 \
 episode_id@1032 policy_version@1040 stamp_ns@1048 actor_id@1056 initial_state@1058 action@1060 \
 flags@1061 _reserved@1062 bev@1064\n";
@@ -250,5 +250,5 @@ flags@1061 _reserved@1062 bev@1064\n";
         );
     }
 
-    const PINNED: u64 = 0x68d9_250f_f8c5_ee06;
+    const PINNED: u64 = 0x19e2_f6f4_4b5e_6e80;
 }

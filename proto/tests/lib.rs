@@ -2,8 +2,8 @@
 
 use proptest::prelude::*;
 use proto::{
-    ActorEntry, ActorStatus, BEV_LEN, EpisodeSummary, Method, POLICY_OBS_LEN, RunConfig,
-    RunManifest, Transition, TransitionFlags, codec,
+    ActorEntry, ActorStatus, BEV_LEN, EpisodeSummary, LearnerMode, Method, POLICY_OBS_LEN,
+    RunConfig, RunManifest, Transition, TransitionFlags, codec,
 };
 
 fn method() -> impl Strategy<Value = Method> {
@@ -11,7 +11,7 @@ fn method() -> impl Strategy<Value = Method> {
         Just(Method::Random),
         Just(Method::Oracle),
         Just(Method::Lnt),
-        Just(Method::OursNoCurr),
+        Just(Method::OursWoCurr),
         Just(Method::Ours),
     ]
 }
@@ -24,12 +24,18 @@ prop_compose! {
         actors in any::<u16>(),
         seed in any::<u64>(),
         total_steps in any::<u64>(),
+        episodes in any::<u64>(),
+        ingest in any::<bool>(),
+        lossless in any::<bool>(),
         batch_records in any::<u32>(),
-        subscriber_buffer_batches in any::<u32>(),
+        window_batches in any::<u32>(),
         max_weight_bytes in any::<u64>(),
+        training in "[ -~]{0,40}",
     ) -> RunConfig {
-        RunConfig { run_id, task, method, actors, seed, total_steps, batch_records,
-                    subscriber_buffer_batches, max_weight_bytes }
+        let mode = if ingest { LearnerMode::IngestOnly } else { LearnerMode::Train };
+        RunConfig { run_id, task, method, actors, seed, episodes, total_steps, mode, lossless,
+                    batch_records, window_batches, max_weight_bytes,
+                    out_dir: "/tmp/x".into(), training }
     }
 }
 
@@ -152,8 +158,8 @@ fn config_keys_are_kebab_case_defaulted_and_closed() {
     assert_eq!(c.actors, RunConfig::default().actors);
     assert!(serde_json::from_str::<RunConfig>(r#"{"batch_records":8}"#).is_err());
     assert!(serde_json::from_str::<RunConfig>(r#"{"colour":"red"}"#).is_err());
-    let m: RunManifest = serde_json::from_str(r#"{"config":{"method":"ours-no-curr"}}"#).unwrap();
-    assert_eq!(m.config.method, Method::OursNoCurr);
+    let m: RunManifest = serde_json::from_str(r#"{"config":{"method":"ours-wo-curr"}}"#).unwrap();
+    assert_eq!(m.config.method, Method::OursWoCurr);
     assert!(m.check().is_ok());
     assert!(
         RunManifest {

@@ -1,1 +1,3 @@
-//! Cross-process integration and fault tests live in this crate's tests/ folder.
+//! Cross-process integration and fault tests of the runtime live in this crate's `tests/`
+//! folder; they start `spawn-actors-under-test` (the `spawn-actors` entry point) as a child
+//! process with a timeout, each in its own run folder (so its own service prefix).

@@ -380,7 +380,10 @@ impl Brain for RemoteBrain {
     }
 
     fn should_abort(&mut self) -> Result<bool, ActorError> {
-        let rnd = self.rnd.as_ref().ok_or_else(|| invariant("abort without RND"))?;
+        let rnd = self
+            .rnd
+            .as_ref()
+            .ok_or_else(|| invariant("abort without RND"))?;
         let bev = &self
             .forward_batch
             .as_mut()
@@ -391,7 +394,8 @@ impl Brain for RemoteBrain {
     }
 
     fn forward_transition(&mut self, t: &Step<'_>) -> Result<(), ActorError> {
-        if signals::stop_requested() || (self.step_quota > 0 && self.forward_steps >= self.step_quota)
+        if signals::stop_requested()
+            || (self.step_quota > 0 && self.forward_steps >= self.step_quota)
         {
             return Err(ActorError::Stopped);
         }
@@ -501,7 +505,16 @@ pub fn run_actor(spec: &RunSpec, id: u16, incarnation: u16) -> Result<ActorRepor
     let mut report = match brain.wait_ready(timeout) {
         Ok(()) => {
             let mut log = EpisodeLog::open(&path)?;
-            run_episodes(spec, method, id, incarnation, quota, &mut done, &mut brain, &mut log)?
+            run_episodes(
+                spec,
+                method,
+                id,
+                incarnation,
+                quota,
+                &mut done,
+                &mut brain,
+                &mut log,
+            )?
         }
         Err(ActorError::Stopped) => ActorReport::default(),
         Err(e) => return Err(e),
@@ -539,12 +552,12 @@ fn run_episodes(
         return Ok(report);
     }
     let seed = spec.actor_seed(id, incarnation);
-    let mut runner = match EpisodeRunner::new(spec.task, spec.training.env.clone(), method, seed, brain)
-    {
-        Ok(r) => r,
-        Err(ActorError::Stopped) => return Ok(report),
-        Err(e) => return Err(e),
-    };
+    let mut runner =
+        match EpisodeRunner::new(spec.task, spec.training.env.clone(), method, seed, brain) {
+            Ok(r) => r,
+            Err(ActorError::Stopped) => return Ok(report),
+            Err(e) => return Err(e),
+        };
     while quota == 0 || *done < quota {
         match runner.run_episode(brain) {
             Ok(o) => {

@@ -14,7 +14,9 @@ use crate::error::ActorError;
 use crate::local::build_rnd;
 use crate::runtime::signals;
 use crate::runtime::spec::RunSpec;
-use crate::transport::{InitialStatesPublisher, Stream, TransitionSubscriber, Weights, WeightsSubscriber};
+use crate::transport::{
+    InitialStatesPublisher, Stream, TransitionSubscriber, Weights, WeightsSubscriber,
+};
 
 /// What the daemon did, written to `DIR/curriculum.json` when it ends.
 #[derive(Clone, Debug, Default, Serialize)]
@@ -117,7 +119,8 @@ pub fn run_curriculum(spec: &RunSpec) -> Result<CurriculumReport, ActorError> {
                 e: e.iter().map(|x| x.map(|n| n.calibrated)).collect(),
             };
             let text = serde_json::to_string(&line).map_err(|e| ActorError::Io(e.to_string()))?;
-            writeln!(lines, "{text}").map_err(|e| ActorError::Io(format!("{}: {e}", path.display())))?;
+            writeln!(lines, "{text}")
+                .map_err(|e| ActorError::Io(format!("{}: {e}", path.display())))?;
             last_publish = Some(Instant::now());
             dirty = false;
         } else {
@@ -129,6 +132,7 @@ pub fn run_curriculum(spec: &RunSpec) -> Result<CurriculumReport, ActorError> {
     report.last_set = members.members().to_vec();
     let text = serde_json::to_string_pretty(&report).map_err(|e| ActorError::Io(e.to_string()))?;
     let out = spec.dir.join("curriculum.json");
-    std::fs::write(&out, text + "\n").map_err(|e| ActorError::Io(format!("{}: {e}", out.display())))?;
+    std::fs::write(&out, text + "\n")
+        .map_err(|e| ActorError::Io(format!("{}: {e}", out.display())))?;
     Ok(report)
 }

@@ -227,9 +227,7 @@ pub fn run_learner(spec: &RunSpec, resume: bool) -> Result<LearnerReport, ActorE
     report.received = stats.records;
     report.lost_batches = stats.lost_batches;
     report.sources = sub.sources().copied().collect();
-    report
-        .sources
-        .sort_by_key(|s| (s.actor_id, s.incarnation));
+    report.sources.sort_by_key(|s| (s.actor_id, s.incarnation));
     report.wall_s = t0.elapsed().as_secs_f64();
     let text = serde_json::to_string_pretty(&report).map_err(|e| ActorError::Io(e.to_string()))?;
     atomic_write(&spec.dir.join("learner.json"), (text + "\n").as_bytes())?;

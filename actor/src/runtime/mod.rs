@@ -14,6 +14,8 @@
 
 /// The actor process and its remote brain.
 pub mod actor_proc;
+/// The `spawn-actors` command line.
+pub mod cli;
 /// The curriculum daemon.
 pub mod curriculum_proc;
 /// Per-actor episode logs (exact counts under crashes).

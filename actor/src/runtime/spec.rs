@@ -47,8 +47,7 @@ impl RunSpec {
             .task
             .parse()
             .map_err(|e| ActorError::Config(format!("{e}")))?;
-        let method =
-            Method::try_from(c.method).map_err(|e| ActorError::Config(format!("{e}")))?;
+        let method = Method::try_from(c.method).map_err(|e| ActorError::Config(format!("{e}")))?;
         let training: LocalConfig = toml::from_str(&c.training).map_err(|e| {
             ActorError::Config(format!(
                 "training configuration: {}",

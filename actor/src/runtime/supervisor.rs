@@ -168,7 +168,13 @@ struct Proc {
 
 /// Spawns a child of `exe` in its own process group (Ctrl-C reaches only the supervisor,
 /// which then stops the children in order); it gets SIGTERM if the supervisor dies.
-fn spawn(exe: &Path, dir: &Path, role: Role, incarnation: u16, resume: bool) -> Result<Child, ActorError> {
+fn spawn(
+    exe: &Path,
+    dir: &Path,
+    role: Role,
+    incarnation: u16,
+    resume: bool,
+) -> Result<Child, ActorError> {
     let manifest = dir.join(MANIFEST);
     let mut cmd = Command::new(exe);
     match role {
@@ -188,7 +194,8 @@ fn spawn(exe: &Path, dir: &Path, role: Role, incarnation: u16, resume: bool) -> 
     }
     cmd.arg("--manifest").arg(&manifest);
     let logs = dir.join("logs");
-    std::fs::create_dir_all(&logs).map_err(|e| ActorError::Io(format!("{}: {e}", logs.display())))?;
+    std::fs::create_dir_all(&logs)
+        .map_err(|e| ActorError::Io(format!("{}: {e}", logs.display())))?;
     let log = logs.join(format!("{}.log", role.name()));
     let f = OpenOptions::new()
         .create(true)
@@ -198,7 +205,10 @@ fn spawn(exe: &Path, dir: &Path, role: Role, incarnation: u16, resume: bool) -> 
     let f2 = f
         .try_clone()
         .map_err(|e| ActorError::Io(format!("{}: {e}", log.display())))?;
-    cmd.stdin(Stdio::null()).stdout(f).stderr(f2).process_group(0);
+    cmd.stdin(Stdio::null())
+        .stdout(f)
+        .stderr(f2)
+        .process_group(0);
     // SAFETY: the closure runs in the forked child before exec and only calls `prctl`,
     // which is async-signal-safe; it touches no memory of the parent.
     unsafe {
@@ -301,6 +311,20 @@ fn write_json(path: &Path, v: &impl Serialize) -> Result<(), ActorError> {
     std::fs::write(&tmp, text + "\n")
         .and_then(|()| std::fs::rename(&tmp, path))
         .map_err(|e| ActorError::Io(format!("{}: {e}", path.display())))
+}
+
+/// `DIR/pids.json`: the live children (role, process id, incarnation), rewritten on every
+/// start and restart.
+fn write_pids(dir: &Path, procs: &[Proc]) -> Result<(), ActorError> {
+    let v: Vec<_> = procs
+        .iter()
+        .filter_map(|p| {
+            p.child.as_ref().map(|c| {
+                serde_json::json!({"role": p.role.name(), "pid": c.id(), "incarnation": p.incarnation})
+            })
+        })
+        .collect();
+    write_json(&dir.join("pids.json"), &v)
 }
 
 fn read_json(path: &Path) -> Option<serde_json::Value> {
@@ -409,7 +433,11 @@ pub fn spawn_actors(opts: &SpawnOptions, spec: &RunSpec) -> Result<Summary, Acto
     // Incarnations continue over a resumed run.
     let mut first_inc = vec![1u16; usize::from(n)];
     for id in 0..n {
-        if let Some(m) = repair_and_read(&log_path(&dir, id))?.iter().map(|r| r.incarnation).max() {
+        if let Some(m) = repair_and_read(&log_path(&dir, id))?
+            .iter()
+            .map(|r| r.incarnation)
+            .max()
+        {
             first_inc[usize::from(id)] = m.saturating_add(1);
         }
     }
@@ -440,13 +468,20 @@ pub fn spawn_actors(opts: &SpawnOptions, spec: &RunSpec) -> Result<Summary, Acto
             finished: false,
         });
     }
+    write_pids(&dir, &procs)?;
     let result = supervise(opts, spec, &mut procs, &status, t0);
     // Whatever happened: actors first, then the daemon and the learner (final checkpoint).
-    for p in procs.iter_mut().filter(|p| matches!(p.role, Role::Actor(_))) {
+    for p in procs
+        .iter_mut()
+        .filter(|p| matches!(p.role, Role::Actor(_)))
+    {
         stop(p, Duration::from_secs(5));
     }
     let mut learner_clean = true;
-    for p in procs.iter_mut().filter(|p| !matches!(p.role, Role::Actor(_))) {
+    for p in procs
+        .iter_mut()
+        .filter(|p| !matches!(p.role, Role::Actor(_)))
+    {
         let clean = stop(p, Duration::from_secs(120));
         if p.role == Role::Learner {
             learner_clean = clean;
@@ -511,7 +546,8 @@ fn account(dir: &Path, procs: &[Proc], s: &mut Summary) -> Result<(), ActorError
             let published = rep.as_ref().and_then(|r| r["published"].as_u64());
             let dropped = rep.as_ref().and_then(|r| r["dropped"].as_u64());
             if let Some(r) = &rep {
-                s.unacked_at_learner_restart += r["unacked_at_learner_restart"].as_u64().unwrap_or(0);
+                s.unacked_at_learner_restart +=
+                    r["unacked_at_learner_restart"].as_u64().unwrap_or(0);
             }
             s.transitions_published += published.unwrap_or(0);
             s.dropped_samples += dropped.unwrap_or(0);
@@ -539,7 +575,8 @@ fn final_evaluation(spec: &RunSpec) -> Result<(f64, f64), ActorError> {
         });
     }
     let path = spec.policy_path();
-    let blob = std::fs::read(&path).map_err(|e| ActorError::Io(format!("{}: {e}", path.display())))?;
+    let blob =
+        std::fs::read(&path).map_err(|e| ActorError::Io(format!("{}: {e}", path.display())))?;
     let mut policy = InferencePolicy::from_blob(POLICY_OBS_LEN, cfg.learner.sac.net.hidden, &blob)
         .map_err(|e| ActorError::Blob(e.to_string()))?;
     let greedy = cfg.eval_greedy;
@@ -550,7 +587,8 @@ fn final_evaluation(spec: &RunSpec) -> Result<(f64, f64), ActorError> {
         } else {
             policy.sample(obs, rng.next_f32())?
         };
-        Action::from_index(a).ok_or_else(|| ActorError::Config(format!("policy returned action {a}")))
+        Action::from_index(a)
+            .ok_or_else(|| ActorError::Config(format!("policy returned action {a}")))
     })
 }
 
@@ -584,8 +622,11 @@ fn supervise(
             }
             return Ok((true, metrics));
         }
+        let mut restarted = false;
         for p in procs.iter_mut() {
-            let Some(child) = p.child.as_mut() else { continue };
+            let Some(child) = p.child.as_mut() else {
+                continue;
+            };
             let Some(exit) = child
                 .try_wait()
                 .map_err(|e| ActorError::Io(format!("waiting for {}: {e}", p.role.name())))?
@@ -605,7 +646,9 @@ fn supervise(
                     "{} failed {} times ({exit}); see {}",
                     p.role.name(),
                     p.restarts + 1,
-                    dir.join("logs").join(format!("{}.log", p.role.name())).display()
+                    dir.join("logs")
+                        .join(format!("{}.log", p.role.name()))
+                        .display()
                 )));
             }
             remove_dead_nodes::<ipc::Service>();
@@ -613,15 +656,23 @@ fn supervise(
                 let path = log_path(dir, id);
                 let done = repair_and_read(&path)?.len() as u64;
                 if spec.episode_quota(id) > 0 && done < spec.episode_quota(id) {
-                    EpisodeLog::open(&path)?.append(&EpisodeRecord::lost(id, p.incarnation, done))?;
+                    EpisodeLog::open(&path)?.append(&EpisodeRecord::lost(
+                        id,
+                        p.incarnation,
+                        done,
+                    ))?;
                 }
             }
             p.restarts += 1;
             p.incarnation += 1;
             p.child = Some(spawn(&opts.exe, dir, p.role, p.incarnation, true)?);
+            restarted = true;
             if !opts.quiet {
                 eprintln!("\n{} exited ({exit}); restarted", p.role.name());
             }
+        }
+        if restarted {
+            write_pids(dir, procs)?;
         }
         if procs
             .iter()
@@ -718,10 +769,14 @@ pub struct IngestResult {
 pub fn ingest_result(spec: &RunSpec, s: &Summary) -> Result<IngestResult, ActorError> {
     let (mut start, mut end) = (u64::MAX, 0u64);
     let dir = spec.dir.join("actors");
-    let entries = std::fs::read_dir(&dir).map_err(|e| ActorError::Io(format!("{}: {e}", dir.display())))?;
+    let entries =
+        std::fs::read_dir(&dir).map_err(|e| ActorError::Io(format!("{}: {e}", dir.display())))?;
     for e in entries.flatten() {
         if let Some(v) = read_json(&e.path()) {
-            let (a, b) = (v["start_ns"].as_u64().unwrap_or(0), v["end_ns"].as_u64().unwrap_or(0));
+            let (a, b) = (
+                v["start_ns"].as_u64().unwrap_or(0),
+                v["end_ns"].as_u64().unwrap_or(0),
+            );
             if a > 0 {
                 start = start.min(a);
                 end = end.max(b);
@@ -730,11 +785,16 @@ pub fn ingest_result(spec: &RunSpec, s: &Summary) -> Result<IngestResult, ActorE
     }
     let span = end.saturating_sub(start) as f64 / 1e9;
     let learner = read_json(&spec.dir.join("learner.json")).unwrap_or_default();
-    let lost = learner["lost_batches"].as_u64().unwrap_or(0) * u64::from(spec.manifest.config.batch_records);
+    let lost = learner["lost_batches"].as_u64().unwrap_or(0)
+        * u64::from(spec.manifest.config.batch_records);
     Ok(IngestResult {
         n: spec.actors(),
         env_steps: s.transitions_published,
-        env_steps_per_s: if span > 0.0 { s.transitions_published as f64 / span } else { 0.0 },
+        env_steps_per_s: if span > 0.0 {
+            s.transitions_published as f64 / span
+        } else {
+            0.0
+        },
         dropped_samples: s.dropped_samples + lost,
         lossless: spec.lossless(),
         received: s.transitions_received,

@@ -327,7 +327,9 @@ impl<S: iceoryx2::service::Service> OpenBatch<S> {
 
     /// The next record, committed (for callers that fill a record in one go).
     pub fn next_record(&mut self) -> &mut Transition {
-        let i = self.filled.min(self.sample.payload().len().saturating_sub(1));
+        let i = self
+            .filled
+            .min(self.sample.payload().len().saturating_sub(1));
         self.commit();
         &mut self.sample.payload_mut()[i]
     }

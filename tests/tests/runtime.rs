@@ -1,0 +1,381 @@
+//! The runtime as its users see it: `spawn-actors` with real child processes over shared
+//! memory. Every test has its own run folder (hence its own service prefix), a timeout on
+//! every process it starts, and kills what it started if it fails.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests fail loudly by design
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitStatus, Output, Stdio};
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+
+const EXE: &str = env!("CARGO_BIN_EXE_spawn-actors-under-test");
+
+/// A small, fast training configuration.
+const CONFIG: &str = r#"
+sync-every = 20
+eval-episodes = 4
+[env]
+max-steps = 300
+[learner]
+updates-per-insert = 0.05
+warmup = 64
+[learner.sac]
+batch-size = 32
+threads = 1
+[learner.sac.net]
+hidden = 32
+[runtime]
+checkpoint-every-s = 1.0
+progress-every-s = 0.2
+"#;
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("av-runtime-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A running `spawn-actors`: killed (and its children with it) if the test fails.
+struct Run {
+    child: Option<Child>,
+    dir: PathBuf,
+    root: PathBuf,
+}
+
+impl Run {
+    fn start(name: &str, args: &[&str]) -> Run {
+        let root = scratch(name);
+        let cfg = root.join("config.toml");
+        std::fs::write(&cfg, CONFIG).unwrap();
+        let dir = root.join("run");
+        let child = Command::new(EXE)
+            .args(args)
+            .arg("--config")
+            .arg(&cfg)
+            .arg("--out")
+            .arg(&dir)
+            .arg("--json")
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        Run {
+            child: Some(child),
+            dir,
+            root,
+        }
+    }
+
+    /// Waits for the run to end (at most `limit`), returning its status.
+    fn wait(&mut self, limit: Duration) -> ExitStatus {
+        let t0 = Instant::now();
+        let child = self.child.as_mut().unwrap();
+        loop {
+            if let Some(s) = child.try_wait().unwrap() {
+                self.child = None;
+                return s;
+            }
+            if t0.elapsed() > limit {
+                panic!(
+                    "spawn-actors did not finish within {limit:?}; logs in {}",
+                    self.dir.display()
+                );
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+
+    fn summary(&self) -> Value {
+        read_json(&self.dir.join("summary.json"))
+    }
+}
+
+impl Drop for Run {
+    fn drop(&mut self) {
+        if let Some(c) = self.child.as_mut() {
+            // The children get SIGTERM when their supervisor dies (PR_SET_PDEATHSIG).
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+        if !std::thread::panicking() {
+            let _ = std::fs::remove_dir_all(&self.root);
+        }
+    }
+}
+
+fn read_json(p: &Path) -> Value {
+    let text = std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    serde_json::from_str(&text).unwrap()
+}
+
+fn lines(p: &Path) -> Vec<Value> {
+    std::fs::read_to_string(p)
+        .unwrap_or_default()
+        .lines()
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
+/// Polls `f` every 10 ms until it returns `Some`, at most `limit`.
+fn poll<T>(limit: Duration, what: &str, mut f: impl FnMut() -> Option<T>) -> T {
+    let t0 = Instant::now();
+    loop {
+        if let Some(v) = f() {
+            return v;
+        }
+        assert!(
+            t0.elapsed() < limit,
+            "timed out after {limit:?} waiting for {what}"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+fn pid_of(dir: &Path, role: &str) -> Option<(i32, u64)> {
+    let v: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("pids.json")).ok()?).ok()?;
+    v.as_array()?.iter().find(|e| e["role"] == role).map(|e| {
+        (
+            e["pid"].as_i64().unwrap() as i32,
+            e["incarnation"].as_u64().unwrap(),
+        )
+    })
+}
+
+fn kill9(pid: i32) {
+    // SAFETY: a plain syscall on a pid our run started.
+    assert_eq!(unsafe { libc::kill(pid, libc::SIGKILL) }, 0);
+}
+
+#[test]
+fn a_killed_actor_is_restarted_and_every_count_adds_up() {
+    let mut run = Run::start(
+        "sigkill",
+        &[
+            "-n",
+            "3",
+            "--task",
+            "three-way",
+            "--method",
+            "oracle",
+            "--episodes",
+            "90",
+            "--seed",
+            "3",
+        ],
+    );
+    let log = run.dir.join("episodes").join("actor-1.jsonl");
+    poll(Duration::from_secs(120), "actor 1's third episode", || {
+        (lines(&log).len() >= 3).then_some(())
+    });
+    let (pid, inc) = pid_of(&run.dir, "actor-1").unwrap();
+    assert_eq!(inc, 1);
+    kill9(pid);
+    let t_kill = Instant::now();
+    let (new_pid, new_inc) = poll(Duration::from_secs(10), "the restarted actor", || {
+        pid_of(&run.dir, "actor-1").filter(|&(_, i)| i == 2)
+    });
+    let restart = t_kill.elapsed();
+    assert_ne!(new_pid, pid);
+    assert_eq!(new_inc, 2);
+    assert!(restart < Duration::from_secs(2), "restart took {restart:?}");
+
+    let status = run.wait(Duration::from_secs(300));
+    assert!(status.success(), "spawn-actors failed: {status}");
+    let s = run.summary();
+    assert_eq!(s["episodes"], 90, "{s}");
+    assert_eq!(s["mr_lost"], 1, "the killed episode counts once, as lost");
+    assert_eq!(
+        s["manual_resets"], 90,
+        "oracle: every episode ends in a reset"
+    );
+    assert_eq!(s["actor_restarts"], 1);
+    assert_eq!(s["learner_restarts"], 0);
+    let log = lines(&log);
+    let lost: Vec<_> = log.iter().filter(|l| l["manual_reset"] == "lost").collect();
+    assert_eq!(lost.len(), 1);
+    assert_eq!(lost[0]["incarnation"], 1);
+    assert!(
+        log.iter().any(|l| l["incarnation"] == 2),
+        "the restart ran episodes"
+    );
+    assert_eq!(log.len(), 30, "actor 1's quota, lost episode included");
+
+    // Books: every cleanly ended actor process balances; the killed one's count died with
+    // it, but the learner saw some of its transitions.
+    let acc = s["accounting"].as_array().unwrap();
+    assert_eq!(acc.len(), 4, "{acc:?}");
+    for a in acc {
+        if a["actor"] == 1 && a["incarnation"] == 1 {
+            assert!(a["published"].is_null());
+            assert!(a["received"].as_u64().unwrap() > 0);
+        } else {
+            assert_eq!(a["balanced"], true, "{a}");
+            assert_eq!(a["dropped"], 0, "lossless mode drops nothing");
+            assert!(a["published"].as_u64().unwrap() > 0);
+        }
+    }
+    let received: u64 = acc.iter().map(|a| a["received"].as_u64().unwrap()).sum();
+    assert_eq!(s["transitions_received"].as_u64().unwrap(), received);
+    assert!(s["updates"].as_u64().unwrap() > 0);
+    assert!(s["success_rate"].is_number());
+}
+
+#[test]
+fn a_killed_learner_resumes_from_its_checkpoint() {
+    let mut run = Run::start(
+        "learner",
+        &[
+            "-n",
+            "2",
+            "--task",
+            "three-way",
+            "--method",
+            "oracle",
+            "--episodes",
+            "60",
+            "--seed",
+            "4",
+        ],
+    );
+    let ckpt = run.dir.join("checkpoints");
+    poll(Duration::from_secs(120), "a learner checkpoint", || {
+        let n = std::fs::read_dir(&ckpt)
+            .ok()?
+            .flatten()
+            .filter(|e| e.file_name().to_string_lossy().starts_with("ckpt-"))
+            .count();
+        (n > 0).then_some(())
+    });
+    let (pid, _) = pid_of(&run.dir, "learner").unwrap();
+    kill9(pid);
+    let status = run.wait(Duration::from_secs(300));
+    assert!(status.success(), "spawn-actors failed: {status}");
+    let s = run.summary();
+    assert_eq!(s["episodes"], 60, "{s}");
+    assert_eq!(s["learner_restarts"], 1);
+    let learner = read_json(&run.dir.join("learner.json"));
+    assert_eq!(learner["resumed"], true);
+    assert!(learner["updates"].as_u64().unwrap() > 0);
+    assert!(run.dir.join("policy.blob").is_file());
+    assert!(s["success_rate"].is_number());
+}
+
+#[test]
+fn ingest_only_reports_throughput_without_drops() {
+    let out = Command::new(EXE)
+        .args([
+            "--ingest-only",
+            "-n",
+            "2",
+            "--task",
+            "four-way",
+            "--steps",
+            "3000",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["n"], 2);
+    assert_eq!(v["env_steps"], 3000);
+    assert_eq!(v["received"], 3000);
+    assert_eq!(v["dropped_samples"], 0);
+    assert!(v["env_steps_per_s"].as_f64().unwrap() > 0.0);
+}
+
+fn bad(args: &[&str]) -> Output {
+    let mut cmd = Command::new(EXE);
+    cmd.args(args);
+    let mut child = cmd
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if t0.elapsed() > Duration::from_secs(30) {
+            let _ = child.kill();
+            panic!("{args:?} did not exit");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    child.wait_with_output().unwrap()
+}
+
+fn assert_refused(out: &Output, needle: &str) {
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "stderr: {err}");
+    assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
+    assert!(err.contains(needle), "{needle:?} not in {err:?}");
+}
+
+#[test]
+fn bad_input_is_one_line_and_exit_2_with_nothing_started() {
+    let root = scratch("bad");
+    let dir = root.join("never");
+    let d = dir.to_str().unwrap();
+    let base = ["--task", "four-way", "--episodes", "5", "--out", d];
+    let with = |extra: &[&str]| -> Vec<String> {
+        base.iter().chain(extra).map(|s| s.to_string()).collect()
+    };
+    let run = |args: Vec<String>| bad(&args.iter().map(String::as_str).collect::<Vec<_>>());
+
+    assert_refused(&run(with(&["--method", "bogus"])), "bogus");
+    assert_refused(&run(with(&["--method", "lnt"])), "lnt");
+    assert_refused(&run(with(&["--method", "oracle", "-n", "0"])), "-n");
+    assert_refused(&run(with(&["--method", "oracle", "-n", "65"])), "-n");
+    let unknown = root.join("unknown.toml");
+    std::fs::write(&unknown, "no-such-key = 1\n").unwrap();
+    assert_refused(
+        &run(with(&[
+            "--method",
+            "oracle",
+            "--config",
+            unknown.to_str().unwrap(),
+        ])),
+        "no-such-key",
+    );
+    let wrong = root.join("wrong.toml");
+    std::fs::write(&wrong, "sync-every = \"often\"\n").unwrap();
+    assert_refused(
+        &run(with(&[
+            "--method",
+            "oracle",
+            "--config",
+            wrong.to_str().unwrap(),
+        ])),
+        "wrong.toml",
+    );
+    assert!(!dir.exists(), "nothing may be created for refused input");
+    assert_refused(
+        &bad(&[
+            "--task",
+            "four-way",
+            "--method",
+            "oracle",
+            "--out",
+            "/dev/null/run",
+        ]),
+        "/dev/null/run",
+    );
+
+    // An existing run is never overwritten.
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("manifest.json"), "{\"precious\": true}").unwrap();
+    assert_refused(&run(with(&["--method", "oracle"])), "--resume");
+    assert_eq!(
+        std::fs::read_to_string(dir.join("manifest.json")).unwrap(),
+        "{\"precious\": true}"
+    );
+    std::fs::remove_dir_all(&root).unwrap();
+}
