@@ -250,5 +250,5 @@ flags@1061 _reserved@1062 bev@1064\n";
         );
     }
 
-    const PINNED: u64 = 0x19e2_f6f4_4b5e_6e80;
+    const PINNED: u64 = 0x19e3_0e69_a973_d380;
 }
