@@ -56,7 +56,7 @@ pub struct RunConfig {
     /// Transitions per published batch.
     pub batch_records: u32,
     /// Batches each actor may have in flight to the learner (its credit window); the
-    /// learner's queue holds `actors × window` batches.
+    /// learner queues up to `window` batches per actor.
     pub window_batches: u32,
     /// Largest weight blob the weights service is sized for, in bytes.
     pub max_weight_bytes: u64,

@@ -13,8 +13,9 @@ pub struct TransportSizing {
     pub max_batch_records: usize,
     /// Batches each actor may have in flight to a transition consumer (its credit window).
     pub window_batches: usize,
-    /// Batches a transition subscriber queues before the publisher drops (and counts) more:
-    /// every actor's full window, so credit-respecting actors never overflow it.
+    /// Batches a transition subscriber queues per publisher before that publisher drops
+    /// (and counts) more: the actor's window, so a credit-respecting actor never overflows
+    /// it (iceoryx2 queues per publisher–subscriber connection).
     pub subscriber_buffer_batches: usize,
     /// Largest weight blob in bytes.
     pub max_weight_bytes: usize,
@@ -41,7 +42,7 @@ impl TransportSizing {
             consumers: 3,
             max_batch_records: batch.max(1),
             window_batches: window,
-            subscriber_buffer_batches: actors * window,
+            subscriber_buffer_batches: window,
             max_weight_bytes,
         }
     }

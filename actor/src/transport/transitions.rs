@@ -10,11 +10,13 @@
 use std::collections::HashMap;
 use std::mem::MaybeUninit;
 
+use iceoryx2::port::ReceiveError;
 use iceoryx2::port::listener::{Listener, ListenerWaitError};
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
+use iceoryx2::sample::Sample;
 use iceoryx2::sample_mut::SampleMut;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
 use proto::{BatchHeader, Handshake, ServiceNames, Transition};
@@ -25,6 +27,9 @@ use crate::transport::service::{check_existing, open_event, open_failure, servic
 use crate::transport::sizing::TransportSizing;
 
 type Factory<S> = PubSubFactory<S, [Transition], BatchHeader>;
+
+/// Samples a subscriber may hold per publisher connection.
+const BORROWS: usize = 2;
 
 /// Which transition stream.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -67,7 +72,7 @@ fn open_service<S: iceoryx2::service::Service>(
         .enable_safe_overflow(false)
         .history_size(0)
         .subscriber_max_buffer_size(sizing.subscriber_buffer_batches)
-        .subscriber_max_borrowed_samples(2)
+        .subscriber_max_borrowed_samples(BORROWS)
         .max_publishers(sizing.actor_publishers())
         .max_subscribers(sizing.actor_subscribers())
         .max_nodes(sizing.max_nodes())
@@ -378,6 +383,11 @@ pub struct ReceiveStats {
 #[derive(Debug)]
 pub struct TransitionSubscriber<S: iceoryx2::service::Service> {
     subscriber: Subscriber<S, [Transition], BatchHeader>,
+    /// Samples taken from the queues but not yet handed out (at most `BORROWS` per
+    /// publisher), so the oldest batch of *any* actor goes first: iceoryx2's `receive`
+    /// scans publisher connections in a fixed order and would serve the first busy actor
+    /// forever.
+    pending: Vec<Sample<S, [Transition], BatchHeader>>,
     listener: Listener<S>,
     sources: HashMap<(u16, u16), SourceStats>,
     stats: ReceiveStats,
@@ -419,6 +429,7 @@ impl<S: iceoryx2::service::Service> TransitionSubscriber<S> {
         Ok(TransitionSubscriber {
             subscriber,
             listener,
+            pending: Vec::with_capacity(BORROWS * sizing.actor_publishers()),
             sources: HashMap::new(),
             stats: ReceiveStats::default(),
             service,
@@ -439,22 +450,36 @@ impl<S: iceoryx2::service::Service> TransitionSubscriber<S> {
         Ok(n)
     }
 
-    /// Hands the oldest queued batch, if any, to `on_batch`; returns whether there was one.
+    /// Hands the oldest queued batch of any publisher (by send stamp), if there is one, to
+    /// `on_batch`; returns whether there was one.
     pub fn receive_one<F>(&mut self, on_batch: F) -> Result<bool, TransportError>
     where
         F: FnOnce(&BatchHeader, &[Transition]),
     {
-        let sample = match self.subscriber.receive() {
-            Ok(Some(s)) => s,
-            Ok(None) => return Ok(false),
-            Err(e) => {
-                return Err(TransportError::Receive {
-                    op: "receive",
-                    service: self.service.clone(),
-                    cause: format!("{e:?}"),
-                });
+        // Take what is queued, up to the borrow limit of every connection.
+        while self.pending.len() < self.pending.capacity() {
+            match self.subscriber.receive() {
+                Ok(Some(s)) => self.pending.push(s),
+                Ok(None) | Err(ReceiveError::ExceedsMaxBorrows) => break,
+                Err(e) => {
+                    return Err(TransportError::Receive {
+                        op: "receive",
+                        service: self.service.clone(),
+                        cause: format!("{e:?}"),
+                    });
+                }
             }
+        }
+        let Some(oldest) = self
+            .pending
+            .iter()
+            .enumerate()
+            .min_by_key(|(_, s)| s.user_header().stamp_ns)
+            .map(|(i, _)| i)
+        else {
+            return Ok(false);
         };
+        let sample = self.pending.swap_remove(oldest);
         let header = *sample.user_header();
         header
             .handshake
