@@ -312,3 +312,29 @@ fn longest_run_id_opens_every_service() {
     InitialStatesPublisher::open(&node, &names, &sizing).unwrap();
     InitialStatesSubscriber::open(&node, &names, &sizing).unwrap();
 }
+
+/// Guards against one busy actor starving the others: iceoryx2 scans publisher connections
+/// in a fixed order, the subscriber must still hand out the oldest batch of any actor.
+#[test]
+fn consumers_take_the_oldest_batch_of_any_actor() {
+    let (node, names, sizing) = (node(), names("fair"), TransportSizing::for_actors(2));
+    let mut sub = TransitionSubscriber::open(&node, &names, &sizing).unwrap();
+    let mut a = TransitionPublisher::open(&node, &names, &sizing, 0).unwrap();
+    let mut b = TransitionPublisher::open(&node, &names, &sizing, 1).unwrap();
+    for _ in 0..3 {
+        a.publish_with(1, |_, _| {}).unwrap();
+        b.publish_with(1, |_, _| {}).unwrap();
+    }
+    let mut order = Vec::new();
+    while sub
+        .receive_one(|h, _| order.push((h.actor_id, h.seq)))
+        .unwrap()
+    {}
+    assert_eq!(order, [(0, 0), (1, 0), (0, 1), (1, 1), (0, 2), (1, 2)]);
+    let per: Vec<_> = {
+        let mut v: Vec<_> = sub.sources().map(|s| (s.actor_id, s.records)).collect();
+        v.sort();
+        v
+    };
+    assert_eq!(per, [(0, 3), (1, 3)]);
+}
