@@ -31,10 +31,14 @@ pub mod bench;
 pub mod cli;
 /// A host-wide monotonic clock.
 pub mod clock;
+/// What a run records over time (learning curves, novelty maps).
+pub mod curves;
 /// The episode state machine (forward → abort → to the goal → return) and evaluation.
 pub mod episode;
 /// The actor crate's errors.
 pub mod error;
+/// The results figures (PNG) from the runs on disk.
+pub mod figures;
 /// A training run in one process.
 pub mod local;
 /// Methods as strategy combinations.

@@ -4,6 +4,7 @@
 //! them from the learner's weight blobs every `sync-every` updates — the same data flow as
 //! the distributed runtime, without the transport.
 
+use crate::curves::{CurveConfig, Curves, EvalPoint, NoveltyMap, novelty_map};
 use crate::episode::{Brain, EpisodeRunner, RunCounters, Step, evaluate};
 use crate::error::ActorError;
 use crate::method::{Method, NextInitialState};
@@ -38,6 +39,8 @@ pub struct LocalConfig {
     pub eval_greedy: bool,
     /// The distributed runtime (`spawn-actors`); ignored by local runs.
     pub runtime: RuntimeConfig,
+    /// Periodic evaluation and novelty maps of local runs (learning-curve figures).
+    pub curves: CurveConfig,
 }
 
 /// Settings of the distributed runtime.
@@ -84,6 +87,7 @@ impl Default for LocalConfig {
             eval_episodes: 100,
             eval_greedy: true,
             runtime: RuntimeConfig::default(),
+            curves: CurveConfig::default(),
         }
     }
 }
@@ -223,6 +227,11 @@ impl LocalBrain {
     pub fn hidden(&self) -> usize {
         self.hidden
     }
+
+    /// The actor's RND copy (methods with novelty aborts).
+    pub fn rnd(&self) -> Option<&Rnd> {
+        self.rnd.as_ref()
+    }
 }
 
 impl Brain for LocalBrain {
@@ -314,6 +323,8 @@ pub struct LocalSummary {
     pub success_rate: f64,
     /// Average steps of the final evaluation.
     pub avg_steps: f64,
+    /// Per-episode points, periodic evaluations, novelty maps.
+    pub curves: Curves,
 }
 
 /// Trains `method` on `task` for `episodes` episodes in this process, then evaluates.
@@ -329,30 +340,42 @@ pub fn train_local(
     let n = sim::tasks::TaskSpec::build(task).initial_states.len();
     let mut brain = LocalBrain::new(method, cfg, n, seed)?;
     let mut runner = EpisodeRunner::new(task, cfg.env.clone(), method, seed, &mut brain)?;
+    let mut curves = Curves::default();
+    let cc = &cfg.curves;
     for _ in 0..episodes {
-        runner.run_episode(&mut brain)?;
+        let o = runner.run_episode(&mut brain)?;
+        curves.episode(&o);
         progress(runner.counters());
+        let done = runner.counters().episodes;
+        if cc.eval_every > 0 && done % cc.eval_every == 0 && done < episodes {
+            let (success_rate, avg_steps) =
+                evaluate_brain(task, method, cfg, cc.eval_episodes, seed, &mut brain)?;
+            curves.evals.push(EvalPoint {
+                episode: done,
+                success_rate,
+                avg_steps,
+            });
+        }
+        if cc.novelty_maps_at.contains(&done)
+            && let Some(rnd) = brain.rnd()
+        {
+            let points = novelty_map(task, &cfg.env, seed, cc.novelty_map_stride, &mut |b| {
+                Ok(rnd.novelty(b)?.calibrated)
+            })?;
+            curves.novelty_maps.push(NoveltyMap {
+                episode: done,
+                points,
+            });
+        }
     }
     let counters = runner.counters().clone();
-    let (success_rate, avg_steps) = if method == Method::Random {
-        let mut rng = SplitMix64::new(mix_seed(&[seed, 6]));
-        evaluate(task, cfg.env.clone(), cfg.eval_episodes, seed, |_| {
-            Ok(Action::ALL[rng.below(Action::COUNT)])
-        })?
-    } else {
-        let greedy = cfg.eval_greedy;
-        let mut rng = SplitMix64::new(mix_seed(&[seed, 7]));
-        let policy = brain.policy_mut();
-        evaluate(task, cfg.env.clone(), cfg.eval_episodes, seed, |obs| {
-            let a = if greedy {
-                policy.greedy(obs)?
-            } else {
-                policy.sample(obs, rng.next_f32())?
-            };
-            Action::from_index(a)
-                .ok_or_else(|| ActorError::Config(format!("policy returned action {a}")))
-        })?
-    };
+    let (success_rate, avg_steps) =
+        evaluate_brain(task, method, cfg, cfg.eval_episodes, seed, &mut brain)?;
+    curves.evals.push(EvalPoint {
+        episode: counters.episodes,
+        success_rate,
+        avg_steps,
+    });
     Ok(LocalSummary {
         task: task.name().into(),
         method: method.name().into(),
@@ -363,5 +386,36 @@ pub fn train_local(
         counters,
         success_rate,
         avg_steps,
+        curves,
+    })
+}
+
+/// Success rate and average steps of `episodes` evaluation episodes of the brain's current
+/// policy (random actions for `random`), greedy or sampled as configured.
+fn evaluate_brain(
+    task: Task,
+    method: Method,
+    cfg: &LocalConfig,
+    episodes: usize,
+    seed: u64,
+    brain: &mut LocalBrain,
+) -> Result<(f64, f64), ActorError> {
+    if method == Method::Random {
+        let mut rng = SplitMix64::new(mix_seed(&[seed, 6]));
+        return evaluate(task, cfg.env.clone(), episodes, seed, |_| {
+            Ok(Action::ALL[rng.below(Action::COUNT)])
+        });
+    }
+    let greedy = cfg.eval_greedy;
+    let mut rng = SplitMix64::new(mix_seed(&[seed, 7]));
+    let policy = brain.policy_mut();
+    evaluate(task, cfg.env.clone(), episodes, seed, |obs| {
+        let a = if greedy {
+            policy.greedy(obs)?
+        } else {
+            policy.sample(obs, rng.next_f32())?
+        };
+        Action::from_index(a)
+            .ok_or_else(|| ActorError::Config(format!("policy returned action {a}")))
     })
 }

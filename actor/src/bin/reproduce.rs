@@ -27,7 +27,7 @@ struct Cli {
     /// Episodes per run (default: the paper's 600, 500 for the roundabout).
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
     episodes: Option<u64>,
-    /// Output folder (`runs/` and `table.md`).
+    /// Output folder (`runs/`, `table.md`, `figures/`).
     #[arg(long, default_value = "results")]
     out: PathBuf,
 }
@@ -95,11 +95,14 @@ fn run(cli: Cli) -> Result<()> {
     let table = actor::reproduce::table(&all, &cli.profile);
     let tpath = cli.out.join("table.md");
     std::fs::write(&tpath, &table).with_context(|| format!("cannot write {}", tpath.display()))?;
+    let figs = actor::figures::write_all(&all, &cli.out.join("figures"))?;
     println!(
-        "{} runs requested, {} on disk; wrote {}",
+        "{} runs requested, {} on disk; wrote {} and {} figures in {}",
         records.len(),
         all.len(),
-        tpath.display()
+        tpath.display(),
+        figs.len(),
+        cli.out.join("figures").display()
     );
     Ok(())
 }

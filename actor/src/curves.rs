@@ -1,0 +1,129 @@
+//! What a training run records over time, for the learning-curve figures: one point per
+//! episode (initial state, forward and rule-based steps, abort, manual reset), a periodic
+//! evaluation (success rate and average steps with external resets), and — for methods
+//! with RND — novelty maps: the calibrated novelty of the states the rule-based agent passes
+//! from every initial state to the goal, with their positions, at chosen episodes.
+
+use serde::{Deserialize, Serialize};
+use sim::math::mix_seed;
+use sim::{BEV_LEN, Env, EnvConfig, Events, Task};
+
+use crate::episode::EpisodeOutcome;
+use crate::error::ActorError;
+
+/// When to evaluate and probe (part of [`crate::LocalConfig`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields, rename_all = "kebab-case")]
+pub struct CurveConfig {
+    /// Evaluate every this many training episodes (0: only at the end).
+    pub eval_every: u64,
+    /// Evaluation episodes per periodic evaluation.
+    pub eval_episodes: usize,
+    /// Training episodes after which to record a novelty map (RND methods only).
+    pub novelty_maps_at: Vec<u64>,
+    /// Record every this many steps of each probe drive.
+    pub novelty_map_stride: usize,
+}
+
+impl Default for CurveConfig {
+    fn default() -> Self {
+        Self {
+            eval_every: 50,
+            eval_episodes: 10,
+            novelty_maps_at: vec![1, 100, 300, 600],
+            novelty_map_stride: 4,
+        }
+    }
+}
+
+/// One training episode.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct EpisodePoint {
+    /// Initial state.
+    pub i: u16,
+    /// Forward-policy steps.
+    pub fwd: u32,
+    /// Rule-based steps.
+    pub rst: u32,
+    /// Aborted by novelty.
+    pub abort: bool,
+    /// Ended in a manual reset (a plain teleport of the baselines included).
+    pub mr: bool,
+    /// The forward policy reached the goal.
+    pub goal: bool,
+}
+
+/// One periodic evaluation.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct EvalPoint {
+    /// Training episodes done.
+    pub episode: u64,
+    /// Success rate.
+    pub success_rate: f64,
+    /// Average steps.
+    pub avg_steps: f64,
+}
+
+/// Novelty of probe states at one point in training.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct NoveltyMap {
+    /// Training episodes done.
+    pub episode: u64,
+    /// `(x, y, calibrated novelty)` of the probe states.
+    pub points: Vec<(f32, f32, f32)>,
+}
+
+/// Everything recorded over a run.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Curves {
+    /// Per training episode.
+    pub episodes: Vec<EpisodePoint>,
+    /// Periodic evaluations.
+    pub evals: Vec<EvalPoint>,
+    /// Novelty maps.
+    pub novelty_maps: Vec<NoveltyMap>,
+}
+
+impl Curves {
+    /// Records a finished episode.
+    pub fn episode(&mut self, o: &EpisodeOutcome) {
+        self.episodes.push(EpisodePoint {
+            i: o.initial_state as u16,
+            fwd: o.forward_steps,
+            rst: o.reset_steps,
+            abort: o.aborted,
+            mr: o.manual_reset.is_some(),
+            goal: o.reached_goal,
+        });
+    }
+}
+
+/// Drives the rule-based agent from every initial state to the goal (no traffic randomness
+/// beyond `seed`) and returns `(x, y, novelty(s))` every `stride` steps.
+pub fn novelty_map(
+    task: Task,
+    cfg: &EnvConfig,
+    seed: u64,
+    stride: usize,
+    novelty: &mut dyn FnMut(&[u8]) -> Result<f32, ActorError>,
+) -> Result<Vec<(f32, f32, f32)>, ActorError> {
+    let mut env = Env::new(task, cfg.clone());
+    let mut bev = vec![0u8; BEV_LEN];
+    let mut out = Vec::new();
+    for i in 0..env.num_initial_states() {
+        env.reset(i, mix_seed(&[seed, 0x9a9, i as u64]))?;
+        for step in 0.. {
+            if step % stride.max(1) == 0 {
+                env.write_bev(&mut bev)?;
+                let (p, _) = env.ego_pose();
+                out.push((p.x, p.y, novelty(&bev)?));
+            }
+            let a = env.rule_based_action();
+            let r = env.step(a);
+            if r.done || r.truncated || r.events.contains(Events::COLLISION) {
+                break;
+            }
+        }
+    }
+    Ok(out)
+}
