@@ -192,13 +192,13 @@ pub fn ticks(lo: f64, hi: f64, n: usize) -> Vec<f64> {
         .map(|m| m * mag)
         .find(|s| *s >= raw)
         .unwrap_or(10.0 * mag);
-    let mut v = Vec::new();
-    let mut t = (lo / step).ceil() * step;
-    while t <= hi + step * 1e-9 {
-        v.push(if t.abs() < step * 1e-9 { 0.0 } else { t });
-        t += step;
-    }
-    v
+    // Multiples of `step`, rounded to its decimals (3 × 0.2 is 0.6, not 0.6000000000000001).
+    let scale = 10f64.powi((-step.log10().floor()).max(0.0) as i32 + 1);
+    let first = (lo / step).ceil() as i64;
+    let last = (hi / step + 1e-9).floor() as i64;
+    (first..=last)
+        .map(|k| (k as f64 * step * scale).round() / scale)
+        .collect()
 }
 
 fn fmt_tick(v: f64) -> String {
