@@ -29,6 +29,10 @@ pub struct AgentParams {
     pub horizon: Real,
     /// Length of the entry of a merge that must be clear (m).
     pub merge_len: Real,
+    /// How far before an oncoming-lane zone the agent treats it as begun (m): the zone
+    /// starts where the footprints would overlap, but a car waiting there, already angled
+    /// into its swerve, is passed closer than the safe distance.
+    pub opposite_lead: Real,
 }
 
 impl Default for AgentParams {
@@ -42,6 +46,7 @@ impl Default for AgentParams {
             time_gap: 1.2,
             horizon: 60.0,
             merge_len: 8.0,
+            opposite_lead: 4.0,
         }
     }
 }
@@ -240,7 +245,8 @@ pub(crate) fn static_clusters(
 fn zone_on_ego(c: &Conflict, p: &AgentParams) -> (Real, Real) {
     match c.kind {
         ConflictKind::Follow => (c.a0, c.a0 + p.merge_len.min(c.a1 - c.a0)),
-        _ => (c.a0, c.a1),
+        ConflictKind::Opposite => (c.a0 - p.opposite_lead, c.a1),
+        ConflictKind::Cross => (c.a0, c.a1),
     }
 }
 
