@@ -10,6 +10,12 @@ use serde::{Deserialize, Serialize};
 /// Eq. (3): `r = λg·1g − λp·1p − λc·1c − λs·1s`; eq. (4): `r = λv·v/vmax − λc·1c − λs·1s`,
 /// where `1g` = reached the goal, `1p` = crossed the centre line, `1c` = collided or failed
 /// to keep a safe distance, `1s` = survived the step (a time penalty).
+///
+/// Deviation (on by default, `detour-speed`): DETOUR also gets eq. (4)'s speed term
+/// `λv·v/vmax`. With eq. (3) alone the rule-based agent's discounted return (γ 0.99) is
+/// −4.6, standing still until the time limit −5.0: passing is barely worth more than
+/// waiting, and SAC learns to stop. With the speed term: +1.8 against −5.0 (random −8.0),
+/// the same margin eq. (4) gives the intersections.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields, rename_all = "kebab-case")]
 pub struct RewardConfig {
@@ -21,8 +27,10 @@ pub struct RewardConfig {
     pub collision: Real,
     /// λs: per surviving step.
     pub survive: Real,
-    /// λv: speed term (intersections, roundabout).
+    /// λv: speed term (intersections, roundabout; DETOUR too when `detour_speed`).
     pub speed: Real,
+    /// Add the speed term to DETOUR's eq. (3) (false: eq. (3) verbatim).
+    pub detour_speed: bool,
 }
 
 impl Default for RewardConfig {
@@ -33,6 +41,7 @@ impl Default for RewardConfig {
             collision: 10.0,
             survive: 0.05,
             speed: 0.2,
+            detour_speed: true,
         }
     }
 }

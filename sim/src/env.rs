@@ -628,7 +628,12 @@ impl Env {
             } else {
                 0.0
             };
-            r.goal * g - r.centre_line * p - r.collision * c - r.survive * survive
+            let v = if r.detour_speed {
+                r.speed * self.ego.v / self.spec.v_limit
+            } else {
+                0.0
+            };
+            r.goal * g - r.centre_line * p - r.collision * c - r.survive * survive + v
         } else {
             r.speed * self.ego.v / self.spec.v_limit - r.collision * c - r.survive * survive
         };

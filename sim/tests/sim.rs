@@ -226,3 +226,53 @@ fn non_informative_initial_states_spawn_no_traffic() {
     env.reset(2, 3).unwrap();
     assert!(env.traffic().count() > 0);
 }
+
+/// The rule-based agent waits for oncoming traffic before it swerves into the oncoming
+/// lane, not angled into it where the oncoming car passes closer than the safe distance.
+#[test]
+fn detour_agent_keeps_a_safe_distance_while_waiting_for_oncoming_traffic() {
+    let mut env = Env::new(Task::Detour, EnvConfig::default());
+    let (mut unsafe_steps, mut goals) = (0, 0);
+    for ep in 0..16u64 {
+        env.reset(ep as usize % env.num_initial_states(), ep)
+            .unwrap();
+        loop {
+            let a = env.rule_based_action();
+            let r = env.step(a);
+            unsafe_steps += usize::from(r.events.contains(Events::UNSAFE_DISTANCE));
+            if r.done || r.truncated {
+                goals += usize::from(r.events.contains(Events::GOAL));
+                break;
+            }
+        }
+    }
+    assert_eq!(goals, 16);
+    assert_eq!(unsafe_steps, 0);
+}
+
+/// DETOUR's reward carries the speed term by default (a documented deviation from eq. (3));
+/// without it, driving and standing earn the same per step.
+#[test]
+fn detour_reward_rewards_speed_unless_eq3_verbatim() {
+    let drive = |detour_speed: bool| {
+        let mut cfg = EnvConfig::default();
+        cfg.reward.detour_speed = detour_speed;
+        let mut env = Env::new(Task::Detour, cfg);
+        env.reset(7, 0).unwrap();
+        env.clear_traffic();
+        let mut r = env.step(Action::Go);
+        for _ in 0..20 {
+            r = env.step(Action::Go);
+        }
+        (r.reward, env.ego_speed())
+    };
+    let (with, v) = drive(true);
+    let (without, _) = drive(false);
+    let c = EnvConfig::default().reward;
+    assert!(v > 3.0);
+    assert!((without + c.survive).abs() < 1e-6, "{without}");
+    assert!(
+        (with - without - c.speed * v / 10.0).abs() < 1e-4,
+        "{with} {without}"
+    );
+}
