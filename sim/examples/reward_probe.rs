@@ -1,0 +1,124 @@
+//! Reward probe: per task and fixed agent (rule-based, random, always go / stop / crawl),
+//! outcome rates, unsafe-distance and centre-line steps per episode, and the mean return
+//! and discounted return (γ 0.99) under reward weights given as
+//! `W=goal,centre-line,collision,survive,speed` (default: `RewardConfig`'s, speed term in
+//! DETOUR too). A reward under which the rule-based agent does not clearly beat standing
+//! still cannot teach SAC to drive.
+//!
+//! `W=10,0.1,10,0.05,0.2 TASK=detour cargo run --release -p sim --example reward_probe -- 600`
+use sim::math::{Rng, mix_seed};
+use sim::{Action, Env, EnvConfig, Events, Task};
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().collect();
+    let max_steps: u32 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(600);
+    let eps = 200;
+    let w: Vec<f64> = std::env::var("W")
+        .unwrap_or("10,0.1,10,0.05,0.2".into())
+        .split(',')
+        .map(|x| x.parse::<f64>())
+        .collect::<Result<_, _>>()?;
+    let [wg, wp, wc, ws, wv] = w[..] else {
+        return Err("W needs five comma-separated weights".into());
+    };
+    let only: Option<String> = std::env::var("TASK").ok();
+    for task in Task::ALL {
+        if let Some(o) = &only
+            && o != task.name()
+        {
+            continue;
+        }
+        let wg = if task.is_detour() { wg } else { 0.0 };
+        let wp = if task.is_detour() { wp } else { 0.0 };
+        let cfg = EnvConfig {
+            max_steps,
+            ..EnvConfig::default()
+        };
+        for agent in ["rule", "random", "go", "stop", "crawl"] {
+            let mut env = Env::new(task, cfg.clone());
+            let mut rng = Rng::new(mix_seed(&[1, 0xa9e7]));
+            let (mut succ, mut coll, mut to, mut steps, mut unsafe_, mut cl) =
+                (0, 0, 0, 0u64, 0u64, 0u64);
+            let (mut ret, mut dret) = (0.0f64, 0.0f64);
+            let mut okst: Vec<u32> = Vec::new();
+            for ep in 0..eps {
+                let i = ep % env.num_initial_states();
+                env.reset(i, mix_seed(&[1, ep as u64]))?;
+                let mut g = 1.0f64;
+                loop {
+                    let a = match agent {
+                        "rule" => env.rule_based_action(),
+                        "random" => Action::ALL[rng.below(Action::COUNT)],
+                        "go" => Action::Go,
+                        "crawl" => Action::Crawl,
+                        _ => Action::Stop,
+                    };
+                    let r = env.step(a);
+                    steps += 1;
+                    let ev = r.events;
+                    let c =
+                        if ev.contains(Events::COLLISION) || ev.contains(Events::UNSAFE_DISTANCE) {
+                            1.0
+                        } else {
+                            0.0
+                        };
+                    let surv = if r.done { 0.0 } else { 1.0 };
+                    let gl = if ev.contains(Events::GOAL) { 1.0 } else { 0.0 };
+                    let p = if ev.contains(Events::CENTRE_LINE) {
+                        1.0
+                    } else {
+                        0.0
+                    };
+                    let vv = env.ego_speed() as f64 / env.spec().v_limit as f64;
+                    let rew = wg * gl - wp * p - wc * c - ws * surv + wv * vv;
+                    ret += rew;
+                    dret += g * rew;
+                    g *= 0.99;
+                    if r.events.contains(Events::UNSAFE_DISTANCE) {
+                        unsafe_ += 1;
+                    }
+                    if r.events.contains(Events::CENTRE_LINE) {
+                        cl += 1;
+                    }
+                    if r.done || r.truncated {
+                        if r.events.contains(Events::GOAL) {
+                            okst.push(env.steps_in_phase());
+                        }
+                        if r.events.contains(Events::COLLISION) {
+                            coll += 1
+                        } else if r.events.contains(Events::GOAL) {
+                            succ += 1
+                        } else {
+                            to += 1
+                        }
+                        break;
+                    }
+                }
+            }
+            let n = eps as f64;
+            okst.sort();
+            let pc = |q: f64| {
+                okst.get(((okst.len() as f64 - 1.0) * q) as usize)
+                    .copied()
+                    .unwrap_or(0)
+            };
+            println!(
+                "{:10} {:6} SR {:.2} coll {:.2} to {:.2} steps {:6.1} ret {:7.2} dret {:7.2} unsafe/ep {:5.1} cl/ep {:5.1} succ-steps p50 {} p90 {} max {}",
+                task.name(),
+                agent,
+                succ as f64 / n,
+                coll as f64 / n,
+                to as f64 / n,
+                steps as f64 / n,
+                ret / n,
+                dret / n,
+                unsafe_ as f64 / n,
+                cl as f64 / n,
+                pc(0.5),
+                pc(0.9),
+                pc(1.0)
+            );
+        }
+    }
+    Ok(())
+}
