@@ -93,6 +93,31 @@ impl SacAgent {
     }
 }
 
+impl SacAgent {
+    /// Writes the two online critics as one blob into `out` (the policy blob's header with
+    /// the critic pair's layout hash, then `q1` and `q2`, each in the policy's tensor order);
+    /// read it with [`crate::InferenceCritic`]. Reuses `out`'s allocation.
+    pub fn export_critics(&self, version: u64, out: &mut Vec<u8>) {
+        let l = self.layout();
+        let n = 2 * policy_len(l.obs, l.hidden);
+        out.clear();
+        out.reserve(BLOB_HEADER_LEN + 4 * n);
+        out.extend_from_slice(&BLOB_MAGIC);
+        out.extend_from_slice(&version.to_le_bytes());
+        out.extend_from_slice(&l.critic.hash.to_le_bytes());
+        out.extend_from_slice(&(n as u64).to_le_bytes());
+        let s = self.state();
+        for q in [&l.q1, &l.q2] {
+            for x in s.params[q.w1..q.w1 + l.w1_len]
+                .iter()
+                .chain(&s.params[q.b1..q.b1 + l.rest])
+            {
+                out.extend_from_slice(&x.to_le_bytes());
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

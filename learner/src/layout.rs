@@ -69,6 +69,8 @@ pub(crate) struct AgentLayout {
     pub tq2: NetOffsets,
     /// Layout identity of the exported policy (cached: computing it allocates).
     pub policy: LayoutId,
+    /// Layout identity of the exported critic pair (cached likewise).
+    pub critic: LayoutId,
 }
 
 impl AgentLayout {
@@ -105,6 +107,7 @@ impl AgentLayout {
             tq1,
             tq2,
             policy: policy_id(d, h),
+            critic: critic_id(d, h),
         }
     }
 
@@ -184,6 +187,18 @@ pub(crate) fn policy_id(obs: usize, hidden: usize) -> LayoutId {
     }
 }
 
+/// Layout identity of an exported critic pair (`q1` then `q2`, each in the policy's order).
+pub(crate) fn critic_id(obs: usize, hidden: usize) -> LayoutId {
+    let desc = format!(
+        "critic-mlp-pair v1: obs={obs} hidden={hidden}x2 actions={NUM_ACTIONS} relu linear \
+         nets=q1,q2 order=l1.weight[h,obs],l1.bias,l2.weight[h,h],l2.bias,l3.weight[a,h],l3.bias f32-le"
+    );
+    LayoutId {
+        hash: fnv1a64(desc.as_bytes()),
+        desc,
+    }
+}
+
 /// Parameter count of one policy network.
 pub(crate) fn policy_len(obs: usize, hidden: usize) -> usize {
     hidden * obs + hidden + hidden * hidden + hidden + NUM_ACTIONS * hidden + NUM_ACTIONS
@@ -228,6 +243,7 @@ mod tests {
     #[test]
     fn hashes_differ_by_shape() {
         assert_ne!(policy_id(128, 512).hash, policy_id(64, 512).hash);
+        assert_ne!(policy_id(128, 512).hash, critic_id(128, 512).hash);
         assert_eq!(fnv1a64(b""), 0xcbf2_9ce4_8422_2325);
         assert_eq!(fnv1a64(b"a"), 0xaf63_dc4c_8601_ec8c);
     }

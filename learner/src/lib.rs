@@ -40,6 +40,8 @@ mod checkpoint;
 mod compute;
 /// Configuration structs (Table I defaults).
 mod config;
+/// Forward-only critic pair (LNT's reset Q).
+mod critic;
 /// Error types.
 mod error;
 /// Parameter layout of the five networks and layout hashes.
@@ -65,6 +67,7 @@ pub use checkpoint::{CHECKPOINT_FORMAT, latest_checkpoint};
 pub use config::{
     NUM_ACTIONS, NetConfig, PredictorSchedule, ReplayConfig, SacConfig, TrainerConfig,
 };
+pub use critic::InferenceCritic;
 pub use error::{BlobError, CheckpointError, Error, LayoutId, ReplayError, Result, TrainError};
 pub use policy::InferencePolicy;
 pub use predictor::{ForwardStateTrainer, PredictorError};

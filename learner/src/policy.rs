@@ -124,6 +124,13 @@ impl InferencePolicy {
     /// layout hash or length does not match). Returns the blob's version.
     pub fn load_blob(&mut self, blob: &[u8]) -> Result<u64, BlobError> {
         let (header, payload) = check_blob(blob, &self.id, policy_len(self.obs, self.hidden))?;
+        self.load_payload(payload);
+        self.version = header.version;
+        Ok(header.version)
+    }
+
+    /// Reads one network's parameters (`policy_len` little-endian `f32`, blob order).
+    pub(crate) fn load_payload(&mut self, payload: &[u8]) {
         let (d, h) = (self.obs, self.hidden);
         let mut at = 0;
         let mut take = |n: usize| {
@@ -137,8 +144,6 @@ impl InferencePolicy {
         read_f32s(take(h), &mut self.b2);
         read_f32s(take(A * h), &mut self.w3);
         read_f32s(take(A), &mut self.b3);
-        self.version = header.version;
-        Ok(header.version)
     }
 
     /// Version of the loaded blob (0 before any).
@@ -151,8 +156,8 @@ impl InferencePolicy {
         &self.id
     }
 
-    /// Action probabilities for one observation.
-    pub fn probs(&mut self, obs: &[f32]) -> Result<[f32; A], Error> {
+    /// The network's three raw outputs (logits for a policy, Q-values for a critic).
+    pub(crate) fn outputs(&mut self, obs: &[f32]) -> Result<[f32; A], Error> {
         if obs.len() != self.obs {
             return Err(Error::Config(format!(
                 "observation of length {}, policy takes {}",
@@ -168,6 +173,12 @@ impl InferencePolicy {
         for (zj, row) in z.iter_mut().zip(self.w3.chunks_exact(self.hidden)) {
             *zj += row.iter().zip(&self.h2).map(|(w, x)| w * x).sum::<f32>();
         }
+        Ok(z)
+    }
+
+    /// Action probabilities for one observation.
+    pub fn probs(&mut self, obs: &[f32]) -> Result<[f32; A], Error> {
+        let z = self.outputs(obs)?;
         let mx = z[0].max(z[1]).max(z[2]);
         let e = [(z[0] - mx).exp(), (z[1] - mx).exp(), (z[2] - mx).exp()];
         let s = e[0] + e[1] + e[2];

@@ -167,6 +167,11 @@ impl Trainer {
         self.agent.export_policy(version, out);
     }
 
+    /// Writes the current critic pair blob (see [`SacAgent::export_critics`]).
+    pub fn export_critics(&self, version: u64, out: &mut Vec<u8>) {
+        self.agent.export_critics(version, out);
+    }
+
     /// Appends the predictor's weight blob to `out`; false without a predictor.
     pub fn export_predictor(&self, out: &mut Vec<u8>) -> bool {
         match &self.predictor {
