@@ -3,7 +3,9 @@
 //! rule-based agent drives on to the goal (its states feed the reset buffer of the episode's
 //! initial state) and back to the next initial state. Every collision, failure to reach the
 //! goal and failure to return is a manual reset (a teleport); for teleport methods every
-//! episode ends in one. What the learning side does with transitions is the [`Brain`]'s
+//! episode ends in one. Under LNT the abort rule is the reset agent's Q of the forward action
+//! and the way back is driven by the learned reset policy instead (see [`crate::lnt`]).
+//! What the learning side does with transitions is the [`Brain`]'s
 //! business, so the same machine runs in-process or over a transport.
 
 use crate::error::ActorError;
@@ -40,6 +42,33 @@ pub struct Step<'a> {
     pub initial_state: usize,
 }
 
+/// One reset-phase step driven by the reset policy (LNT).
+#[derive(Clone, Copy, Debug)]
+pub struct ResetStep<'a> {
+    /// Policy vector of `s`.
+    pub obs: &'a [f32],
+    /// The reset policy's action.
+    pub action: Action,
+    /// Policy vector of `s'` (after a switch onto the return route: its first state).
+    pub next_obs: &'a [f32],
+    /// Metres driven along the current route in this step.
+    pub progress: f32,
+    /// Events of the step.
+    pub events: Events,
+    /// The car stopped at the next initial state, close enough to start from there.
+    pub arrived: bool,
+    /// `s'` is terminal for the reset agent (a collision, or the car stopped on arrival).
+    pub done: bool,
+    /// The phase's step limit ended the drive at `s'` (not terminal).
+    pub truncated: bool,
+    /// The step was on the way to the goal (false: on the return route).
+    pub to_goal: bool,
+}
+
+fn no_reset_agent() -> ActorError {
+    ActorError::Config("this brain has no reset agent (LNT runs locally only)".into())
+}
+
 /// The learning side of an actor. The runner renders BEV masks into buffers the brain owns
 /// (for a remote brain: the next transition record in shared memory), so nothing is copied.
 pub trait Brain {
@@ -61,6 +90,18 @@ pub trait Brain {
     fn reset_state(&mut self, initial_state: usize) -> Result<(), ActorError>;
     /// The next initial state (out of `n`) under the method's rule.
     fn next_initial_state(&mut self, n: usize) -> Result<usize, ActorError>;
+    /// LNT: whether the reset agent's Q of taking `action` in `obs` is below `q-min`.
+    fn reset_q_abort(&mut self, _obs: &[f32], _action: Action) -> Result<bool, ActorError> {
+        Err(no_reset_agent())
+    }
+    /// LNT: the reset policy's action for `obs`.
+    fn reset_act(&mut self, _obs: &[f32]) -> Result<Action, ActorError> {
+        Err(no_reset_agent())
+    }
+    /// LNT: a reset-phase transition for the reset agent.
+    fn reset_transition(&mut self, _t: &ResetStep<'_>) -> Result<(), ActorError> {
+        Err(no_reset_agent())
+    }
 }
 
 /// Why a person had to reset the car.
@@ -69,11 +110,12 @@ pub trait Brain {
 pub enum ManualReset {
     /// The method teleports after every episode.
     Teleport,
-    /// A collision (forward or rule-based).
+    /// A collision (forward, rule-based or reset policy).
     Collision,
-    /// The rule-based agent did not reach the goal in time.
+    /// The rule-based agent (or LNT's reset policy) did not reach the goal in time.
     GoalFailure,
-    /// The rule-based agent did not get back to the next initial state in time.
+    /// The rule-based agent (or LNT's reset policy) did not get back to the next initial
+    /// state in time; for LNT also: it stopped too far from it.
     ReturnFailure,
 }
 
@@ -84,11 +126,11 @@ pub struct EpisodeOutcome {
     pub initial_state: usize,
     /// Steps under the forward policy.
     pub forward_steps: u32,
-    /// Steps under the rule-based agent (to the goal and back).
+    /// Steps under the rule-based agent or the reset policy (to the goal and back).
     pub reset_steps: u32,
     /// The forward policy itself reached the goal.
     pub reached_goal: bool,
-    /// The episode was aborted by the novelty rule.
+    /// The episode was aborted by the novelty rule (LNT: the reset-Q rule).
     pub aborted: bool,
     /// The manual reset it ended in, if any.
     pub manual_reset: Option<ManualReset>,
@@ -103,7 +145,7 @@ pub struct RunCounters {
     pub episodes: u64,
     /// Episodes whose forward policy reached the goal.
     pub forward_successes: u64,
-    /// Episodes aborted by novelty.
+    /// Episodes aborted (by novelty, or under LNT by the reset-Q rule).
     pub aborts: u64,
     /// Manual resets of every cause.
     pub manual_resets: u64,
@@ -115,7 +157,7 @@ pub struct RunCounters {
     pub mr_return_failures: u64,
     /// Forward-policy steps.
     pub forward_steps: u64,
-    /// Rule-based steps.
+    /// Rule-based (LNT: reset-policy) steps.
     pub reset_steps: u64,
     /// Episodes started from each initial state.
     pub visits: Vec<u64>,
@@ -230,6 +272,7 @@ impl EpisodeRunner {
         };
         // RND needs the BEV of every forward state (abort check and predictor training).
         let novelty = s.abort == AbortRule::Novelty;
+        let reset_q = s.abort == AbortRule::ResetQ;
         let needs_bev = novelty || brain.wants_forward_bev();
         self.env.write_policy_obs(&mut self.obs)?;
         let mut collided = false;
@@ -245,6 +288,10 @@ impl EpisodeRunner {
                 Driver::Random => Action::ALL[self.rng.below(Action::COUNT)],
                 Driver::Sac => brain.act(&self.obs)?,
             };
+            if reset_q && brain.reset_q_abort(&self.obs, action)? {
+                out.aborted = true;
+                break;
+            }
             let r = self.env.step(action);
             self.env.write_policy_obs(&mut self.next_obs)?;
             brain.forward_transition(&Step {
@@ -282,6 +329,9 @@ impl EpisodeRunner {
             });
             out.next_initial_state = self.teleport(brain)?;
             return Ok(self.finish(out));
+        }
+        if s.way_back == WayBack::ResetPolicy {
+            return self.reset_policy_way_back(brain, out);
         }
         // Rule-based: on to the goal (after an abort or a time-out), collecting reset states.
         if !out.reached_goal {
@@ -334,6 +384,92 @@ impl EpisodeRunner {
         self.episode += 1;
         self.env.begin_episode(next, self.episode_seed())?;
         Ok(self.finish(out))
+    }
+
+    /// LNT's way back: the reset policy drives on to the goal (unless the forward policy got
+    /// there) and then back to the next initial state; every step is a transition for the
+    /// reset agent. A collision, a time-out, or a stop too far from the initial state is a
+    /// manual reset (a teleport to the next initial state).
+    fn reset_policy_way_back(
+        &mut self,
+        brain: &mut dyn Brain,
+        mut out: EpisodeOutcome,
+    ) -> Result<EpisodeOutcome, ActorError> {
+        let n = self.env.num_initial_states();
+        let mut next = None;
+        if out.reached_goal {
+            let k = brain.next_initial_state(n)?;
+            self.env.begin_return(k)?;
+            next = Some(k);
+        } else {
+            self.env.continue_to_goal();
+        }
+        self.env.write_policy_obs(&mut self.obs)?;
+        loop {
+            let action = brain.reset_act(&self.obs)?;
+            let s0 = self.env.ego_progress().0;
+            let r = self.env.step(action);
+            let progress = self.env.ego_progress().0 - s0;
+            out.reset_steps += 1;
+            self.env.write_policy_obs(&mut self.next_obs)?;
+            let collision = r.events.contains(Events::COLLISION);
+            let to_goal = next.is_none();
+            let (mut arrived, mut failure, mut done, mut placed) = (false, None, collision, false);
+            match next {
+                None if collision => failure = Some(ManualReset::Collision),
+                None if r.events.contains(Events::GOAL) => {
+                    let k = brain.next_initial_state(n)?;
+                    self.env.begin_return(k)?;
+                    self.env.write_policy_obs(&mut self.next_obs)?;
+                    next = Some(k);
+                }
+                None if r.truncated => failure = Some(ManualReset::GoalFailure),
+                None => {}
+                Some(_) if collision => failure = Some(ManualReset::Collision),
+                Some(k) if r.done => {
+                    // Stopped at (or past) the initial state: start there if close enough.
+                    done = true;
+                    placed = true;
+                    self.episode += 1;
+                    match self.env.begin_episode(k, self.episode_seed()) {
+                        Ok(()) => arrived = true,
+                        Err(sim::SimError::NotAtInitialState { .. }) => {
+                            self.env.reset(k, self.episode_seed())?;
+                            failure = Some(ManualReset::ReturnFailure);
+                        }
+                        Err(e) => return Err(e.into()),
+                    }
+                }
+                Some(_) if r.truncated => failure = Some(ManualReset::ReturnFailure),
+                Some(_) => {}
+            }
+            brain.reset_transition(&ResetStep {
+                obs: &self.obs,
+                action,
+                next_obs: &self.next_obs,
+                progress,
+                events: r.events,
+                arrived,
+                done,
+                truncated: r.truncated,
+                to_goal,
+            })?;
+            std::mem::swap(&mut self.obs, &mut self.next_obs);
+            if arrived || failure.is_some() {
+                out.manual_reset = failure;
+                out.next_initial_state = match next {
+                    // Already placed (arrived, or teleported after stopping too far off).
+                    Some(k) if placed => k,
+                    Some(k) => {
+                        self.episode += 1;
+                        self.env.reset(k, self.episode_seed())?;
+                        k
+                    }
+                    None => self.teleport(brain)?,
+                };
+                return Ok(self.finish(out));
+            }
+        }
     }
 
     fn finish(&mut self, out: EpisodeOutcome) -> EpisodeOutcome {

@@ -35,6 +35,8 @@ pub mod clock;
 pub mod episode;
 /// The actor crate's errors.
 pub mod error;
+/// Leave No Trace's reset agent (the `lnt` baseline).
+pub mod lnt;
 /// A training run in one process.
 pub mod local;
 /// Methods as strategy combinations.
@@ -46,7 +48,10 @@ pub mod runtime;
 /// iceoryx2 services of a run: transitions, weights, initial states, wake-up events.
 pub mod transport;
 
-pub use episode::{Brain, EpisodeOutcome, EpisodeRunner, ManualReset, RunCounters, Step, evaluate};
+pub use episode::{
+    Brain, EpisodeOutcome, EpisodeRunner, ManualReset, ResetStep, RunCounters, Step, evaluate,
+};
 pub use error::{ActorError, TransportError};
+pub use lnt::{LntConfig, LntStats, ResetAgent, ResetRewardConfig};
 pub use local::{LocalBrain, LocalConfig, LocalSummary, RuntimeConfig, train_local};
 pub use method::{Method, Strategies};

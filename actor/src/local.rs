@@ -4,9 +4,10 @@
 //! them from the learner's weight blobs every `sync-every` updates — the same data flow as
 //! the distributed runtime, without the transport.
 
-use crate::episode::{Brain, EpisodeRunner, RunCounters, Step, evaluate};
+use crate::episode::{Brain, EpisodeRunner, ResetStep, RunCounters, Step, evaluate};
 use crate::error::ActorError;
-use crate::method::{Method, NextInitialState};
+use crate::lnt::{LntConfig, LntStats, ResetAgent};
+use crate::method::{AbortRule, Method, NextInitialState};
 use learner::{InferencePolicy, RndPredictor, Trainer, TrainerConfig, Transition};
 use novelty::{
     CurriculumConfig, InitialStateSampler, InitialStateSet, ResetBuffers, Rnd, RndConfig, Rng64,
@@ -38,6 +39,8 @@ pub struct LocalConfig {
     pub eval_greedy: bool,
     /// The distributed runtime (`spawn-actors`); ignored by local runs.
     pub runtime: RuntimeConfig,
+    /// LNT's reset agent, abort threshold and reset reward (used by `lnt` only).
+    pub lnt: LntConfig,
 }
 
 /// Settings of the distributed runtime.
@@ -84,6 +87,7 @@ impl Default for LocalConfig {
             eval_episodes: 100,
             eval_greedy: true,
             runtime: RuntimeConfig::default(),
+            lnt: LntConfig::default(),
         }
     }
 }
@@ -98,7 +102,7 @@ pub fn build_trainer(method: Method, cfg: &LocalConfig, seed: u64) -> Result<Tra
     tcfg.sample_seed = mix_seed(&[seed, 1]);
     tcfg.sac.init_seed = mix_seed(&[seed, 2]);
     let trainer = Trainer::new(tcfg)?;
-    if method.strategies().abort != crate::method::AbortRule::Novelty {
+    if method.strategies().abort != AbortRule::Novelty {
         return Ok(trainer);
     }
     Ok(trainer.with_predictor(Box::new(build_predictor(cfg, seed)?))?)
@@ -141,6 +145,7 @@ pub struct LocalBrain {
     sync_every: u64,
     synced_at: u64,
     hidden: usize,
+    lnt: Option<ResetAgent>,
 }
 
 impl LocalBrain {
@@ -156,7 +161,7 @@ impl LocalBrain {
         let trainer = build_trainer(method, cfg, seed)?;
         let hidden = trainer.config().sac.net.hidden;
         let (mut rnd, mut resets) = (None, None);
-        if s.abort == crate::method::AbortRule::Novelty {
+        if s.abort == AbortRule::Novelty {
             let local = build_rnd(cfg, seed)?;
             resets = Some(ResetBuffers::new(
                 &local,
@@ -165,6 +170,11 @@ impl LocalBrain {
             )?);
             rnd = Some(local);
         }
+        let lnt = if s.abort == AbortRule::ResetQ {
+            Some(ResetAgent::new(&cfg.lnt, cfg.sync_every, seed)?)
+        } else {
+            None
+        };
         let sampler = if s.next == NextInitialState::Informative {
             Some(novelty::sampler(&cfg.curriculum)?)
         } else {
@@ -187,6 +197,7 @@ impl LocalBrain {
             sync_every: cfg.sync_every.max(1),
             synced_at: 0,
             hidden,
+            lnt,
         })
     }
 
@@ -222,6 +233,17 @@ impl LocalBrain {
     /// Hidden width of the policy.
     pub fn hidden(&self) -> usize {
         self.hidden
+    }
+
+    /// LNT's reset agent (`lnt` only).
+    pub fn reset_agent(&self) -> Option<&ResetAgent> {
+        self.lnt.as_ref()
+    }
+
+    fn reset_agent_mut(&mut self) -> Result<&mut ResetAgent, ActorError> {
+        self.lnt
+            .as_mut()
+            .ok_or_else(|| ActorError::Config("reset agent used by a method other than lnt".into()))
     }
 }
 
@@ -290,6 +312,18 @@ impl Brain for LocalBrain {
         }
         Ok(self.rng.below(n))
     }
+
+    fn reset_q_abort(&mut self, obs: &[f32], action: Action) -> Result<bool, ActorError> {
+        self.reset_agent_mut()?.should_abort(obs, action)
+    }
+
+    fn reset_act(&mut self, obs: &[f32]) -> Result<Action, ActorError> {
+        self.reset_agent_mut()?.act(obs)
+    }
+
+    fn reset_transition(&mut self, t: &ResetStep<'_>) -> Result<(), ActorError> {
+        self.reset_agent_mut()?.transition(t)
+    }
 }
 
 /// What a local run reports.
@@ -314,6 +348,9 @@ pub struct LocalSummary {
     pub success_rate: f64,
     /// Average steps of the final evaluation.
     pub avg_steps: f64,
+    /// LNT's reset agent (`lnt` only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lnt: Option<LntStats>,
 }
 
 /// Trains `method` on `task` for `episodes` episodes in this process, then evaluates.
@@ -360,6 +397,7 @@ pub fn train_local(
         env_steps: counters.forward_steps + counters.reset_steps,
         updates: brain.trainer().agent().updates(),
         rnd_updates: brain.trainer().predictor_updates(),
+        lnt: brain.reset_agent().map(ResetAgent::stats),
         counters,
         success_rate,
         avg_steps,

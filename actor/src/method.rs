@@ -13,6 +13,9 @@ pub enum Method {
     Random,
     /// SAC with a teleport after every episode.
     Oracle,
+    /// Leave No Trace (Eysenbach et al. 2018): aborts when a learned reset agent's Q of the
+    /// forward action falls below `q-min`; the reset policy drives back; uniform initial states.
+    Lnt,
     /// No aborts, rule-based way back, uniform initial states.
     OursWoCurr,
     /// Novelty aborts, rule-based way back, informative initial states.
@@ -26,6 +29,9 @@ pub enum AbortRule {
     Never,
     /// When the RND novelty of the current state reaches λ0.
     Novelty,
+    /// When the reset agent's `Q(s, a)` of the forward action `a` is below `q-min` (LNT;
+    /// `a` is then not executed).
+    ResetQ,
 }
 
 /// How the car gets to the next initial state.
@@ -35,6 +41,8 @@ pub enum WayBack {
     Teleport,
     /// The rule-based agent drives on to the goal and back.
     RuleBased,
+    /// The learned reset policy (LNT) drives on to the goal and back.
+    ResetPolicy,
 }
 
 /// Where the next episode starts.
@@ -70,9 +78,10 @@ pub struct Strategies {
 
 impl Method {
     /// Every method implemented, in Table II's order.
-    pub const ALL: [Method; 4] = [
+    pub const ALL: [Method; 5] = [
         Method::Random,
         Method::Oracle,
+        Method::Lnt,
         Method::OursWoCurr,
         Method::Ours,
     ];
@@ -85,6 +94,7 @@ impl Method {
         let (abort, way_back, next, driver) = match self {
             Method::Random => (A::Never, W::Teleport, N::Uniform, Driver::Random),
             Method::Oracle => (A::Never, W::Teleport, N::Uniform, Driver::Sac),
+            Method::Lnt => (A::ResetQ, W::ResetPolicy, N::Uniform, Driver::Sac),
             Method::OursWoCurr => (A::Never, W::RuleBased, N::Uniform, Driver::Sac),
             Method::Ours => (A::Novelty, W::RuleBased, N::Informative, Driver::Sac),
         };
@@ -101,6 +111,7 @@ impl Method {
         match self {
             Method::Random => "random",
             Method::Oracle => "oracle",
+            Method::Lnt => "lnt",
             Method::OursWoCurr => "ours-wo-curr",
             Method::Ours => "ours",
         }
@@ -115,9 +126,7 @@ impl fmt::Display for Method {
 
 /// Error for an unknown method name.
 #[derive(Debug, thiserror::Error)]
-#[error(
-    "unknown method '{0}' (expected one of: random, oracle, ours-wo-curr, ours; lnt is not implemented yet)"
-)]
+#[error("unknown method '{0}' (expected one of: random, oracle, lnt, ours-wo-curr, ours)")]
 pub struct UnknownMethod(pub String);
 
 impl FromStr for Method {
@@ -135,6 +144,7 @@ impl From<Method> for proto::Method {
         match m {
             Method::Random => proto::Method::Random,
             Method::Oracle => proto::Method::Oracle,
+            Method::Lnt => proto::Method::Lnt,
             Method::OursWoCurr => proto::Method::OursWoCurr,
             Method::Ours => proto::Method::Ours,
         }
@@ -149,7 +159,7 @@ impl TryFrom<proto::Method> for Method {
             proto::Method::Oracle => Ok(Method::Oracle),
             proto::Method::OursWoCurr => Ok(Method::OursWoCurr),
             proto::Method::Ours => Ok(Method::Ours),
-            proto::Method::Lnt => Err(UnknownMethod("lnt".to_owned())),
+            proto::Method::Lnt => Ok(Method::Lnt),
         }
     }
 }
@@ -174,6 +184,15 @@ mod tests {
         for m in Method::ALL {
             assert_eq!(m.name().parse::<Method>().ok(), Some(m));
         }
-        assert!("lnt".parse::<Method>().is_err());
+        let lnt = Method::Lnt.strategies();
+        assert_eq!(lnt.abort, AbortRule::ResetQ);
+        assert_eq!(lnt.way_back, WayBack::ResetPolicy);
+        assert_eq!(lnt.next, NextInitialState::Uniform);
+        assert_eq!(lnt.driver, Driver::Sac);
+        assert_eq!("lnt".parse::<Method>().ok(), Some(Method::Lnt));
+        for m in Method::ALL {
+            assert_eq!(Method::try_from(proto::Method::from(m)).ok(), Some(m));
+        }
+        assert!("leave-no-trace".parse::<Method>().is_err());
     }
 }

@@ -117,7 +117,7 @@ type Cell = (f64, f64, f64);
 /// The paper's Table II: (AS, SR, MR) per method and task.
 fn paper(method: Method, task: Task) -> Option<Cell> {
     let col = Task::ALL.iter().position(|&t| t == task)?;
-    let rows: [(Method, [Cell; 5]); 4] = [
+    let rows: [(Method, [Cell; 5]); 5] = [
         (
             Method::Random,
             [
@@ -136,6 +136,16 @@ fn paper(method: Method, task: Task) -> Option<Cell> {
                 (348.8, 0.87, 600.0),
                 (288.5, 0.94, 600.0),
                 (453.2, 0.96, 500.0),
+            ],
+        ),
+        (
+            Method::Lnt,
+            [
+                (150.0, 1.00, 176.0),
+                (465.4, 0.72, 398.0),
+                (493.3, 0.72, 570.0),
+                (471.4, 0.74, 538.0),
+                (516.4, 0.86, 312.0),
             ],
         ),
         (
@@ -261,6 +271,8 @@ mod tests {
         assert!(t.contains("110.0 ± 14.1 (n=2) [104.0]"), "{t}");
         assert!(t.contains("0.85 ± 0.07 (n=2) [0.87]"), "{t}");
         assert!(t.contains("| oracle | – [146.5]"), "{t}");
+        assert!(t.contains("| lnt | – [150.0]"), "{t}");
+        assert!(t.contains("– [570.0]"), "LNT's four-way MR: {t}");
         assert_eq!(paper_episodes(Task::Roundabout), 500);
     }
 }

@@ -1,7 +1,10 @@
 //! Strategy wiring of every method, on short local runs with small networks.
 
-use actor::{LocalConfig, Method, train_local};
-use sim::Task;
+use actor::{
+    ActorError, Brain, EpisodeOutcome, EpisodeRunner, LocalBrain, LocalConfig, ManualReset, Method,
+    ResetStep, Step, train_local,
+};
+use sim::{Action, Task};
 
 fn small() -> LocalConfig {
     let mut c = LocalConfig::default();
@@ -58,4 +61,171 @@ fn rule_based_methods_drive_back_and_reset_only_on_failures() {
             );
         }
     }
+}
+
+/// `small()` with a small reset agent for LNT.
+fn small_lnt(q_min: f32) -> LocalConfig {
+    let mut c = small();
+    c.lnt.reset.sac.net.hidden = 32;
+    c.lnt.reset.sac.batch_size = 16;
+    c.lnt.reset.sac.threads = 1;
+    c.lnt.reset.warmup = 32;
+    c.lnt.reset.replay.capacity = 2_000;
+    c.lnt.q_min = q_min;
+    c
+}
+
+/// Counts the calls a runner makes into the brain, passing them on to a `LocalBrain`.
+struct Counting {
+    inner: LocalBrain,
+    reset_acts: u64,
+    reset_transitions: u64,
+    q_checks: u64,
+}
+
+impl Brain for Counting {
+    fn act(&mut self, obs: &[f32]) -> Result<Action, ActorError> {
+        self.inner.act(obs)
+    }
+    fn forward_bev(&mut self) -> Result<&mut [u8], ActorError> {
+        self.inner.forward_bev()
+    }
+    fn should_abort(&mut self) -> Result<bool, ActorError> {
+        panic!("LNT never asks for the novelty rule")
+    }
+    fn forward_transition(&mut self, t: &Step<'_>) -> Result<(), ActorError> {
+        self.inner.forward_transition(t)
+    }
+    fn reset_bev(&mut self) -> Result<&mut [u8], ActorError> {
+        panic!("LNT renders no reset states")
+    }
+    fn reset_state(&mut self, _: usize) -> Result<(), ActorError> {
+        panic!("LNT fills no reset buffers")
+    }
+    fn next_initial_state(&mut self, n: usize) -> Result<usize, ActorError> {
+        self.inner.next_initial_state(n)
+    }
+    fn reset_q_abort(&mut self, obs: &[f32], a: Action) -> Result<bool, ActorError> {
+        self.q_checks += 1;
+        self.inner.reset_q_abort(obs, a)
+    }
+    fn reset_act(&mut self, obs: &[f32]) -> Result<Action, ActorError> {
+        self.reset_acts += 1;
+        self.inner.reset_act(obs)
+    }
+    fn reset_transition(&mut self, t: &ResetStep<'_>) -> Result<(), ActorError> {
+        self.reset_transitions += 1;
+        self.inner.reset_transition(t)
+    }
+}
+
+fn run_lnt(
+    cfg: &LocalConfig,
+    episodes: usize,
+    seed: u64,
+) -> Result<(Counting, Vec<EpisodeOutcome>), ActorError> {
+    let n = sim::tasks::TaskSpec::build(Task::ThreeWay)
+        .initial_states
+        .len();
+    let mut brain = Counting {
+        inner: LocalBrain::new(Method::Lnt, cfg, n, seed)?,
+        reset_acts: 0,
+        reset_transitions: 0,
+        q_checks: 0,
+    };
+    let mut runner = EpisodeRunner::new(
+        Task::ThreeWay,
+        cfg.env.clone(),
+        Method::Lnt,
+        seed,
+        &mut brain,
+    )?;
+    let outs = (0..episodes)
+        .map(|_| runner.run_episode(&mut brain))
+        .collect::<Result<_, _>>()?;
+    Ok((brain, outs))
+}
+
+/// Every manual reset has a failure cause; otherwise the car arrived where the next episode
+/// starts, driven there by the reset policy alone.
+fn check_way_back(brain: &Counting, outs: &[EpisodeOutcome]) {
+    let reset_steps: u64 = outs.iter().map(|o| u64::from(o.reset_steps)).sum();
+    assert!(reset_steps > 0);
+    assert_eq!(
+        brain.reset_acts, reset_steps,
+        "every reset step is the reset policy's"
+    );
+    assert_eq!(brain.reset_transitions, reset_steps);
+    for o in outs {
+        assert_ne!(o.manual_reset, Some(ManualReset::Teleport), "{o:?}");
+    }
+}
+
+#[test]
+fn lnt_trains_both_agents_and_drives_back_with_the_reset_policy() {
+    let s = train_local(Task::ThreeWay, Method::Lnt, 6, 3, &small_lnt(0.0), |_| {}).unwrap();
+    let c = &s.counters;
+    assert_eq!(c.episodes, 6);
+    assert!(s.updates > 0, "forward SAC trained");
+    let lnt = s.lnt.as_ref().unwrap();
+    assert!(lnt.reset_updates > 0, "reset SAC trained: {lnt:?}");
+    assert_eq!(lnt.reset_transitions, c.reset_steps);
+    assert_eq!(s.rnd_updates, 0, "no RND under LNT");
+    assert_eq!(
+        c.manual_resets,
+        c.mr_collisions + c.mr_goal_failures + c.mr_return_failures,
+        "never a plain teleport"
+    );
+    assert_eq!(lnt.q_below, c.aborts, "aborts only through the Q rule");
+    assert!(c.episodes - c.manual_resets <= lnt.arrivals + 1);
+    let (brain, outs) = run_lnt(&small_lnt(0.0), 4, 3).unwrap();
+    check_way_back(&brain, &outs);
+    let forward: u64 = outs.iter().map(|o| u64::from(o.forward_steps)).sum();
+    let aborts = outs.iter().filter(|o| o.aborted).count() as u64;
+    assert_eq!(
+        brain.q_checks,
+        forward + aborts,
+        "one Q check per forward action"
+    );
+    // Other methods never touch the reset agent.
+    let o = train_local(Task::ThreeWay, Method::OursWoCurr, 2, 3, &small(), |_| {}).unwrap();
+    assert!(o.lnt.is_none());
+}
+
+#[test]
+fn lnt_aborts_only_by_the_q_rule() {
+    // Q below +inf always: every episode aborts before its first forward action.
+    let (brain, outs) = run_lnt(&small_lnt(f32::INFINITY), 4, 4).unwrap();
+    for o in &outs {
+        assert!(o.aborted, "{o:?}");
+        assert_eq!(o.forward_steps, 0);
+        assert!(!o.reached_goal);
+    }
+    assert_eq!(brain.q_checks, 4);
+    check_way_back(&brain, &outs);
+    // Q below -inf never: no aborts, one check per forward step.
+    let (brain, outs) = run_lnt(&small_lnt(f32::NEG_INFINITY), 4, 4).unwrap();
+    assert!(outs.iter().all(|o| !o.aborted));
+    let forward: u64 = outs.iter().map(|o| u64::from(o.forward_steps)).sum();
+    assert_eq!(brain.q_checks, forward);
+    assert!(forward > 0);
+    // The counters agree.
+    let cfg = small_lnt(f32::INFINITY);
+    let s = train_local(Task::ThreeWay, Method::Lnt, 2, 4, &cfg, |_| {}).unwrap();
+    assert_eq!(s.counters.aborts, 2);
+    assert_eq!(s.counters.forward_steps, 0);
+    assert_eq!(s.lnt.map(|l| l.q_below), Some(2));
+}
+
+#[test]
+fn lnt_failed_resets_are_manual_resets() {
+    // A reset budget too short to reach the goal: every reset drive is a goal failure.
+    let mut cfg = small_lnt(f32::INFINITY);
+    cfg.env.reset_max_steps = 5;
+    let (brain, outs) = run_lnt(&cfg, 3, 5).unwrap();
+    for o in &outs {
+        assert_eq!(o.manual_reset, Some(ManualReset::GoalFailure), "{o:?}");
+        assert_eq!(o.reset_steps, 5);
+    }
+    check_way_back(&brain, &outs);
 }

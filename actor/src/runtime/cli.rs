@@ -19,7 +19,8 @@ struct Cli {
     /// Task (detour, three-way, four-way, five-way, roundabout).
     #[arg(long, required = true)]
     task: Option<sim::Task>,
-    /// Method (random, oracle, ours-wo-curr, ours).
+    /// Method (random, oracle, ours-wo-curr, ours; lnt runs only in `actor local` and
+    /// `reproduce`).
     #[arg(long)]
     method: Option<crate::Method>,
     /// Episodes over all actors.
@@ -123,6 +124,11 @@ fn run(cli: Cli) -> Result<i32> {
         (None, true) => crate::Method::Random,
         (None, false) => bail!("--method is required (random, oracle, ours-wo-curr, ours)"),
     };
+    if method == crate::Method::Lnt {
+        bail!(
+            "the distributed runtime does not run lnt (its reset agent lives in-process): use `actor local` or `reproduce`"
+        );
+    }
     let mut config = match &cli.config {
         Some(p) => crate::cli::load_config(p)?,
         None => crate::LocalConfig::default(),

@@ -48,6 +48,11 @@ impl RunSpec {
             .parse()
             .map_err(|e| ActorError::Config(format!("{e}")))?;
         let method = Method::try_from(c.method).map_err(|e| ActorError::Config(format!("{e}")))?;
+        if method == Method::Lnt {
+            return Err(ActorError::Config(
+                "the distributed runtime does not run lnt: use `actor local` or `reproduce`".into(),
+            ));
+        }
         let training: LocalConfig = toml::from_str(&c.training).map_err(|e| {
             ActorError::Config(format!(
                 "training configuration: {}",
