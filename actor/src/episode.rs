@@ -51,7 +51,8 @@ pub struct ResetStep<'a> {
     pub action: Action,
     /// Policy vector of `s'` (after a switch onto the return route: its first state).
     pub next_obs: &'a [f32],
-    /// Metres driven along the current route in this step.
+    /// Metres by which the step brought the car closer, along its route, to where it must
+    /// stop (the goal, or the initial state); negative when driving on past it.
     pub progress: f32,
     /// Events of the step.
     pub events: Events,
@@ -407,9 +408,9 @@ impl EpisodeRunner {
         self.env.write_policy_obs(&mut self.obs)?;
         loop {
             let action = brain.reset_act(&self.obs)?;
-            let s0 = self.env.ego_progress().0;
+            let d0 = self.env.distance_to_target().abs();
             let r = self.env.step(action);
-            let progress = self.env.ego_progress().0 - s0;
+            let progress = d0 - self.env.distance_to_target().abs();
             out.reset_steps += 1;
             self.env.write_policy_obs(&mut self.next_obs)?;
             let collision = r.events.contains(Events::COLLISION);

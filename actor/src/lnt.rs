@@ -8,8 +8,10 @@
 //! a time-out, or stopping away from the initial state is a manual reset.
 //!
 //! Reset reward of one reset-phase step (weights in [`ResetRewardConfig`]):
-//! `r = progress·Δs − collision·1c − unsafe-distance·1u + arrival·1a − step`, with `Δs` the
-//! metres driven along the current route in the step, `1c` a collision, `1u` an unsafe
+//! `r = progress·Δd − collision·1c − unsafe-distance·1u + arrival·1a − step`, with `Δd` the
+//! metres by which the step brought the car closer (along its route) to where it must stop —
+//! the goal, then the initial state; negative when it drives on past the initial state, so
+//! overshooting is not paid for — `1c` a collision, `1u` an unsafe
 //! distance without a collision, `1a` the car stopped at the next initial state (close
 //! enough for the next episode to start there without a teleport). A collision and an
 //! arrival are terminal for the reset agent; a time-out is a truncation (bootstrapped);
@@ -27,7 +29,7 @@ use sim::{Action, Events, POLICY_OBS_LEN};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields, rename_all = "kebab-case")]
 pub struct ResetRewardConfig {
-    /// Per metre of progress along the reset route.
+    /// Per metre of progress towards the goal, then towards the initial state.
     pub progress: f32,
     /// On stopping at the next initial state.
     pub arrival: f32,
@@ -56,7 +58,8 @@ impl Default for ResetRewardConfig {
 #[serde(default, deny_unknown_fields, rename_all = "kebab-case")]
 pub struct LntConfig {
     /// The reset agent and its replay (its `sac.net.obs-dim` is forced to the simulator's
-    /// vector; seeds are derived from the run seed, apart from the forward agent's).
+    /// vector and its name to "reset"; seeds are derived from the run seed, apart from the
+    /// forward agent's).
     pub reset: TrainerConfig,
     /// Abort when the reset agent's `min(Q1, Q2)(s, a)` of the forward action is below this.
     pub q_min: f32,
@@ -119,6 +122,7 @@ impl ResetAgent {
     /// of its updates.
     pub fn new(cfg: &LntConfig, sync_every: u64, seed: u64) -> Result<Self, ActorError> {
         let mut tcfg = cfg.reset.clone();
+        "reset".clone_into(&mut tcfg.name);
         tcfg.sac.net.obs_dim = POLICY_OBS_LEN;
         tcfg.replay.bev_len = 0;
         tcfg.sample_seed = mix_seed(&[seed, 0x1a7, 1]);

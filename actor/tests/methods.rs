@@ -229,3 +229,18 @@ fn lnt_failed_resets_are_manual_resets() {
     }
     check_way_back(&brain, &outs);
 }
+
+#[test]
+fn deploy_profiles_configure_lnt() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../deploy");
+    let cpu = actor::cli::load_config(&dir.join("profile-cpu.toml")).unwrap();
+    assert_eq!(cpu.lnt.q_min, -1.0);
+    assert_eq!(cpu.lnt.reset.sac.net.hidden, cpu.learner.sac.net.hidden);
+    assert_eq!(cpu.lnt.reset.sac.alpha, cpu.learner.sac.alpha);
+    let paper = actor::cli::load_config(&dir.join("profile-paper.toml")).unwrap();
+    assert_eq!(
+        paper,
+        LocalConfig::default(),
+        "the paper profile is every default"
+    );
+}

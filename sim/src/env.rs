@@ -211,6 +211,12 @@ impl Env {
         (self.ego_s, self.paths[self.ego_path].length())
     }
 
+    /// Signed arc length from the ego to where it must stop on its current route (the goal,
+    /// or the initial state a return drive heads for); negative once past it.
+    pub fn distance_to_target(&self) -> Real {
+        self.target_s() - self.ego_s
+    }
+
     /// The surrounding vehicles on the road now.
     pub fn traffic(&self) -> impl Iterator<Item = VehicleView> + '_ {
         self.npcs.iter().filter(|n| n.active).map(|n| VehicleView {
