@@ -613,7 +613,8 @@ fn supervise(
     let tty = std::io::stderr().is_terminal();
     let mut last_line = Instant::now();
     let mut last_print = Instant::now();
-    let mut prev: Option<(Instant, u64, u64)> = None;
+    // Rates over the last 10 s (episodes end in bursts, so shorter windows jitter).
+    let mut window: std::collections::VecDeque<(Instant, u64, u64)> = Default::default();
     let mut learner = proto::LearnerStatus::default();
     loop {
         if signals::stop_requested() {
@@ -688,17 +689,20 @@ fn supervise(
             last_line = Instant::now();
             let tally = read_all_logs(dir, spec.actors())?;
             let now = Instant::now();
-            let (steps_s, updates_s) = match prev {
-                Some((t, steps, upd)) => {
-                    let dt = now.duration_since(t).as_secs_f64().max(1e-9);
+            window.push_back((now, tally.s.env_steps, learner.updates));
+            while window.len() > 2 && now.duration_since(window[0].0) > Duration::from_secs(10) {
+                window.pop_front();
+            }
+            let (steps_s, updates_s) = match window.front() {
+                Some(&(t, steps, upd)) if now > t => {
+                    let dt = now.duration_since(t).as_secs_f64();
                     (
                         tally.s.env_steps.saturating_sub(steps) as f64 / dt,
                         learner.updates.saturating_sub(upd) as f64 / dt,
                     )
                 }
-                None => (0.0, 0.0),
+                _ => (0.0, 0.0),
             };
-            prev = Some((now, tally.s.env_steps, learner.updates));
             let restarts: u32 = procs.iter().map(|p| p.restarts).sum();
             let line = serde_json::json!({
                 "t_s": t0.elapsed().as_secs_f64(),
