@@ -26,6 +26,8 @@ pub mod learner_proc;
 pub mod signals;
 /// The run manifest every process reads.
 pub mod spec;
+/// Run summaries, books and the ingest result.
+pub mod summary;
 /// The `spawn-actors` supervisor.
 pub mod supervisor;
 
@@ -33,4 +35,5 @@ pub use actor_proc::{ActorReport, RemoteBrain, run_actor};
 pub use curriculum_proc::{CurriculumReport, run_curriculum};
 pub use learner_proc::{LearnerReport, run_learner};
 pub use spec::RunSpec;
-pub use supervisor::{IngestResult, SpawnOptions, Summary, ingest_result, prepare, spawn_actors};
+pub use summary::{Accounting, IngestResult, Summary, ingest_result};
+pub use supervisor::{SpawnOptions, prepare, spawn_actors};
