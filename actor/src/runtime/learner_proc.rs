@@ -1,6 +1,7 @@
 //! The learner process: forward transitions from every actor into replay, SAC and RND
 //! predictor updates at the configured ratio, weights out every `sync-every` updates,
-//! checkpoints, and a status with per-actor credit.
+//! checkpoints, a status with per-actor credit, and `DIR/learner-metrics.jsonl` (updates,
+//! received, replay size and the last SAC step's losses, entropy, α and mean Q).
 //!
 //! Rate limiting (Reverb-style samples-per-insert): after each received batch the learner
 //! runs the gradient steps those inserts are owed (`updates-per-insert`) and only then
@@ -8,6 +9,7 @@
 //! batches, so they are throttled to the learner's pace; when actors are slower, the
 //! learner idles on its wake-up event. Neither side drifts silently.
 
+use std::io::Write;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
@@ -137,6 +139,14 @@ pub fn run_learner(spec: &RunSpec, resume: bool) -> Result<LearnerReport, ActorE
     let ckpt_every = Duration::from_secs_f64(spec.training.runtime.checkpoint_every_s.max(1.0));
     let tick = Duration::from_millis(100);
     let (mut last_ckpt, mut last_tick) = (Instant::now(), Instant::now());
+    let metrics_every = Duration::from_secs_f64(spec.training.runtime.progress_every_s.max(0.1));
+    let mut last_metrics = Instant::now();
+    let mpath = spec.dir.join("learner-metrics.jsonl");
+    let mut metrics = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&mpath)
+        .map_err(|e| ActorError::Io(format!("{}: {e}", mpath.display())))?;
     let with_bev = novelty;
     loop {
         // After a stop request, one last pass drains what is queued (the actors were
@@ -200,6 +210,26 @@ pub fn run_learner(spec: &RunSpec, resume: bool) -> Result<LearnerReport, ActorE
             }
             fill_status(&mut status, &sub, trainer.as_ref());
             status_pub.publish(&status)?;
+        }
+        if last_metrics.elapsed() >= metrics_every {
+            last_metrics = Instant::now();
+            let last = trainer.as_ref().and_then(|t| t.last_stats());
+            let line = serde_json::json!({
+                "t_s": t0.elapsed().as_secs_f64(),
+                "updates": status.updates,
+                "predictor_updates": status.predictor_updates,
+                "received": status.received,
+                "lost_batches": status.lost,
+                "replay_len": status.replay_len,
+                "policy_version": status.policy_version,
+                "q1_loss": last.map(|u| u.q1_loss),
+                "actor_loss": last.map(|u| u.actor_loss),
+                "entropy": last.map(|u| u.entropy),
+                "alpha": last.map(|u| u.alpha),
+                "mean_q": last.map(|u| u.mean_q),
+            });
+            writeln!(metrics, "{line}")
+                .map_err(|e| ActorError::Io(format!("{}: {e}", mpath.display())))?;
         }
         if let Some(t) = &trainer
             && last_ckpt.elapsed() >= ckpt_every
