@@ -145,6 +145,7 @@ pub struct LocalBrain {
     sampler: Option<Box<dyn InitialStateSampler>>,
     set: InitialStateSet,
     rng: SplitMix64,
+    e_samples: usize,
     bev: Vec<u8>,
     sync_every: u64,
     synced_at: u64,
@@ -197,6 +198,7 @@ impl LocalBrain {
             sampler,
             set: InitialStateSet::new(),
             rng: SplitMix64::new(mix_seed(&[seed, 5])),
+            e_samples: cfg.curriculum.e_samples,
             bev: vec![0; sim::BEV_LEN],
             sync_every: cfg.sync_every.max(1),
             synced_at: 0,
@@ -315,8 +317,8 @@ impl Brain for LocalBrain {
                     ));
                 }
             };
-            let e = resets.refresh(rnd)?;
             let rng = &mut self.rng;
+            let e = resets.refresh_sampled(rnd, self.e_samples, &mut || rng.next_u64())?;
             return Ok(sampler.next_initial_state(e, &mut self.set, &mut || rng.next_u64())?);
         }
         Ok(self.rng.below(n))

@@ -175,6 +175,9 @@ pub struct CurriculumConfig {
     pub units: Units,
     /// States kept per initial state (paper: 1000).
     pub reset_buffer_capacity: usize,
+    /// States sampled per buffer to estimate `e_i` (eq. 2 is an expectation over `s ~ D_r^i`);
+    /// 0 evaluates every state. Each estimate is the mean of this many uniform draws.
+    pub e_samples: usize,
 }
 
 impl Default for CurriculumConfig {
@@ -185,6 +188,7 @@ impl Default for CurriculumConfig {
             lambda2: 1.7,
             units: Units::Calibrated,
             reset_buffer_capacity: 1000,
+            e_samples: 128,
         }
     }
 }

@@ -31,6 +31,9 @@ pub struct ResetBuffers {
     e: Vec<Option<Novelty>>,
     /// per-shard partial sums of raw novelty per buffer, preallocated
     partial: Vec<Vec<f64>>,
+    /// gathered samples for [`ResetBuffers::refresh_sampled`] (grown on first use)
+    sample_bevs: Vec<u8>,
+    sample_targets: Vec<f32>,
 }
 
 impl ResetBuffers {
@@ -60,6 +63,8 @@ impl ResetBuffers {
             rings,
             e: vec![None; num_initial_states],
             partial: vec![vec![0.0; num_initial_states]; rnd.shards.len()],
+            sample_bevs: Vec::new(),
+            sample_targets: Vec::new(),
         })
     }
 
@@ -151,6 +156,63 @@ impl ResetBuffers {
                 let sum: f64 = self.partial.iter().map(|p| p[i]).sum();
                 rnd.calibrate((sum / ring.len as f64) as f32)
             });
+        }
+        Ok(&self.e)
+    }
+
+    /// Estimates every `e_i` from `samples` states drawn uniformly (with replacement) from
+    /// each buffer — eq. 2's expectation by Monte Carlo, at a fixed cost however full the
+    /// buffers are (a buffer of at most `samples` states is evaluated exactly); `samples == 0`
+    /// is [`ResetBuffers::refresh`]. Returns them as `refresh`.
+    pub fn refresh_sampled(
+        &mut self,
+        rnd: &Rnd,
+        samples: usize,
+        rng: &mut dyn FnMut() -> u64,
+    ) -> Result<&[Option<Novelty>]> {
+        if samples == 0 || self.rings.iter().all(|r| r.len <= samples) {
+            // Every buffer is small enough to evaluate exactly (and more cheaply).
+            return self.refresh(rnd);
+        }
+        self.check(rnd)?;
+        let bev_len = self.bev_len;
+        self.sample_bevs.resize(samples * bev_len, 0);
+        self.sample_targets.resize(samples * FEATURES, 0.0);
+        let mut ws = lock(&rnd.shards[0]);
+        let cap = ws.cap;
+        for (i, ring) in self.rings.iter().enumerate() {
+            if ring.len == 0 {
+                self.e[i] = None;
+                continue;
+            }
+            // A buffer no larger than the sample is evaluated exactly.
+            let exact = ring.len <= samples;
+            let n = if exact { ring.len } else { samples };
+            for k in 0..n {
+                let j = if exact {
+                    k
+                } else {
+                    ((rng() as u128 * ring.len as u128) >> 64) as usize
+                };
+                self.sample_bevs[k * bev_len..(k + 1) * bev_len]
+                    .copy_from_slice(&ring.bevs[j * bev_len..(j + 1) * bev_len]);
+                self.sample_targets[k * FEATURES..(k + 1) * FEATURES]
+                    .copy_from_slice(&ring.targets[j * FEATURES..(j + 1) * FEATURES]);
+            }
+            let mut sum = 0.0f64;
+            let mut at = 0;
+            while at < n {
+                let count = (n - at).min(cap);
+                rnd.cached_errors(
+                    &mut ws,
+                    &self.sample_bevs[at * bev_len..(at + count) * bev_len],
+                    &self.sample_targets[at * FEATURES..(at + count) * FEATURES],
+                    count,
+                );
+                sum += ws.err[..count].iter().map(|&e| f64::from(e)).sum::<f64>();
+                at += count;
+            }
+            self.e[i] = Some(rnd.calibrate((sum / n as f64) as f32));
         }
         Ok(&self.e)
     }

@@ -473,6 +473,48 @@ fn informativeness_and_band_selection_on_constructed_buffers() {
 }
 
 #[test]
+fn sampled_e_i_estimates_the_buffer_mean_and_keeps_the_order() {
+    let mut rng = SplitMix64::new(41);
+    let train: Vec<Vec<u8>> = (0..96).map(|_| crossing(1, &mut rng)).collect();
+    let rnd = trained(1, &train, 120);
+    let mut resets = ResetBuffers::new(&rnd, 3, 60).unwrap();
+    for (k, s) in train.iter().take(60).enumerate() {
+        let other = ring(1, &mut rng);
+        resets.push(&rnd, 0, s).unwrap();
+        resets.push(&rnd, 1, &other).unwrap();
+        resets
+            .push(&rnd, 2, if k % 2 == 0 { s } else { &other })
+            .unwrap();
+    }
+    let exact: Vec<f32> = resets
+        .refresh(&rnd)
+        .unwrap()
+        .iter()
+        .map(|e| e.unwrap().raw)
+        .collect();
+    let mut draws = SplitMix64::new(7);
+    let mut next = || draws.next_u64();
+    let est: Vec<f32> = resets
+        .refresh_sampled(&rnd, 256, &mut next)
+        .unwrap()
+        .iter()
+        .map(|e| e.unwrap().raw)
+        .collect();
+    for i in 0..3 {
+        assert!(
+            (est[i] - exact[i]).abs() <= 0.15 * exact[i],
+            "buffer {i}: sampled {} vs exact {}",
+            est[i],
+            exact[i]
+        );
+    }
+    assert!(est[0] < est[2] && est[2] < est[1], "{est:?}");
+    // 0 samples is the exact refresh
+    let again = resets.refresh_sampled(&rnd, 0, &mut next).unwrap();
+    assert_eq!(again[1].unwrap().raw, exact[1]);
+}
+
+#[test]
 fn reset_buffers_are_rings_of_fixed_capacity() {
     let rnd = small_rnd(1, 1, 0);
     let mut resets = ResetBuffers::new(&rnd, 2, 3).unwrap();

@@ -7,8 +7,9 @@
 use std::io::Write;
 use std::time::{Duration, Instant};
 
-use novelty::{InitialStateSet as Members, ResetBuffers};
+use novelty::{InitialStateSet as Members, ResetBuffers, Rng64, SplitMix64};
 use serde::Serialize;
+use sim::math::mix_seed;
 
 use crate::error::ActorError;
 use crate::local::build_rnd;
@@ -58,6 +59,7 @@ pub fn run_curriculum(spec: &RunSpec) -> Result<CurriculumReport, ActorError> {
     let mut resets = ResetBuffers::new(&rnd, n, cfg.curriculum.reset_buffer_capacity)?;
     let sampler = novelty::sampler(&cfg.curriculum)?;
     let mut members = Members::new();
+    let mut draws = SplitMix64::new(mix_seed(&[spec.seed(), 0xe5]));
     let mut report = CurriculumReport::default();
     let path = spec.dir.join("curriculum.jsonl");
     let mut lines = std::fs::OpenOptions::new()
@@ -103,7 +105,8 @@ pub fn run_curriculum(spec: &RunSpec) -> Result<CurriculumReport, ActorError> {
             dirty = true;
         }
         if dirty && last_publish.is_none_or(|t| t.elapsed() >= min_gap) {
-            let e = resets.refresh(&rnd)?;
+            let e =
+                resets.refresh_sampled(&rnd, cfg.curriculum.e_samples, &mut || draws.next_u64())?;
             sampler.select(e, &mut members)?;
             report.sets += 1;
             let ids: Vec<u16> = members.members().iter().map(|&i| i as u16).collect();
