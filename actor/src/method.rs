@@ -20,6 +20,9 @@ pub enum Method {
     OursWoCurr,
     /// Novelty aborts, rule-based way back, informative initial states.
     Ours,
+    /// Ablation of `ours` (Figs. 6–7): novelty aborts and the rule-based way back, but
+    /// uniform initial states instead of the informative set.
+    OursUniform,
 }
 
 /// When a forward episode is cut short.
@@ -86,6 +89,9 @@ impl Method {
         Method::Ours,
     ];
 
+    /// Ablations: runnable by name, not rows of Table II.
+    pub const ABLATIONS: [Method; 1] = [Method::OursUniform];
+
     /// The method's strategies.
     pub fn strategies(self) -> Strategies {
         use AbortRule as A;
@@ -97,6 +103,7 @@ impl Method {
             Method::Lnt => (A::ResetQ, W::ResetPolicy, N::Uniform, Driver::Sac),
             Method::OursWoCurr => (A::Never, W::RuleBased, N::Uniform, Driver::Sac),
             Method::Ours => (A::Novelty, W::RuleBased, N::Informative, Driver::Sac),
+            Method::OursUniform => (A::Novelty, W::RuleBased, N::Uniform, Driver::Sac),
         };
         Strategies {
             abort,
@@ -114,6 +121,7 @@ impl Method {
             Method::Lnt => "lnt",
             Method::OursWoCurr => "ours-wo-curr",
             Method::Ours => "ours",
+            Method::OursUniform => "ours-uniform",
         }
     }
 }
@@ -126,7 +134,9 @@ impl fmt::Display for Method {
 
 /// Error for an unknown method name.
 #[derive(Debug, thiserror::Error)]
-#[error("unknown method '{0}' (expected one of: random, oracle, lnt, ours-wo-curr, ours)")]
+#[error(
+    "unknown method '{0}' (expected one of: random, oracle, lnt, ours-wo-curr, ours, ours-uniform)"
+)]
 pub struct UnknownMethod(pub String);
 
 impl FromStr for Method {
@@ -134,6 +144,7 @@ impl FromStr for Method {
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         Method::ALL
             .into_iter()
+            .chain(Method::ABLATIONS)
             .find(|m| m.name() == s)
             .ok_or_else(|| UnknownMethod(s.to_owned()))
     }
@@ -147,6 +158,7 @@ impl From<Method> for proto::Method {
             Method::Lnt => proto::Method::Lnt,
             Method::OursWoCurr => proto::Method::OursWoCurr,
             Method::Ours => proto::Method::Ours,
+            Method::OursUniform => proto::Method::OursUniform,
         }
     }
 }
@@ -159,6 +171,7 @@ impl TryFrom<proto::Method> for Method {
             proto::Method::Oracle => Ok(Method::Oracle),
             proto::Method::OursWoCurr => Ok(Method::OursWoCurr),
             proto::Method::Ours => Ok(Method::Ours),
+            proto::Method::OursUniform => Ok(Method::OursUniform),
             proto::Method::Lnt => Ok(Method::Lnt),
         }
     }
@@ -190,9 +203,19 @@ mod tests {
         assert_eq!(lnt.next, NextInitialState::Uniform);
         assert_eq!(lnt.driver, Driver::Sac);
         assert_eq!("lnt".parse::<Method>().ok(), Some(Method::Lnt));
-        for m in Method::ALL {
+        for m in Method::ALL.into_iter().chain(Method::ABLATIONS) {
             assert_eq!(Method::try_from(proto::Method::from(m)).ok(), Some(m));
+            assert_eq!(m.name().parse::<Method>().ok(), Some(m));
         }
+        let ab = Method::OursUniform.strategies();
+        assert_eq!(
+            (ab.abort, ab.way_back, ab.next),
+            (
+                AbortRule::Novelty,
+                WayBack::RuleBased,
+                NextInitialState::Uniform
+            )
+        );
         assert!("leave-no-trace".parse::<Method>().is_err());
     }
 }

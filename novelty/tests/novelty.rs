@@ -509,7 +509,10 @@ fn sampled_e_i_estimates_the_buffer_mean_and_keeps_the_order() {
         );
     }
     assert!(est[0] < est[1], "{est:?}");
-    assert_ne!(est, exact, "40 of 60 states: an estimate, not the exact mean");
+    assert_ne!(
+        est, exact,
+        "40 of 60 states: an estimate, not the exact mean"
+    );
     // 0 samples is the exact refresh
     let again = resets.refresh_sampled(&rnd, 0, &mut next).unwrap();
     assert_eq!(again[1].unwrap().raw, exact[1]);

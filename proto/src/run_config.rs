@@ -18,6 +18,8 @@ pub enum Method {
     /// Novelty abort, rule-based way back, informative initial-state set.
     #[default]
     Ours,
+    /// Ablation: novelty abort, rule-based way back, uniform initial states.
+    OursUniform,
 }
 
 /// What the learner does with the transitions it receives.

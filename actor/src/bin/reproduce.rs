@@ -18,7 +18,8 @@ struct Cli {
     /// Seeds per (task, method): 0..N.
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(1..))]
     seeds: u64,
-    /// Training profile: `cpu` or `paper` (read from `<config-dir>/profile-<name>.toml`).
+    /// Training profile: `cpu`, `paper` or `ablation` (read from
+    /// `<config-dir>/profile-<name>.toml`).
     #[arg(long, default_value = "cpu")]
     profile: String,
     /// Folder of the profile files.
@@ -53,10 +54,14 @@ fn main() {
 fn run(cli: Cli) -> Result<()> {
     let tasks = list(&cli.tasks, &sim::Task::ALL)?;
     let methods = list(&cli.methods, &actor::Method::ALL)?;
-    if !matches!(cli.profile.as_str(), "cpu" | "paper") {
-        bail!("unknown profile '{}' (expected cpu or paper)", cli.profile);
-    }
     let path = cli.config_dir.join(format!("profile-{}.toml", cli.profile));
+    if !path.is_file() {
+        bail!(
+            "unknown profile '{}' (no {}; deploy/ has cpu, paper and ablation)",
+            cli.profile,
+            path.display()
+        );
+    }
     let cfg = actor::cli::load_config(&path)?;
     let t0 = std::time::Instant::now();
     let clock = || t0.elapsed().as_secs_f64();
