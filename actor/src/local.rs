@@ -440,15 +440,28 @@ fn evaluate_brain(
     seed: u64,
     brain: &mut LocalBrain,
 ) -> Result<(f64, f64), ActorError> {
-    if method == Method::Random {
+    let policy = (method != Method::Random).then(|| brain.policy_mut());
+    evaluate_policy(task, cfg, episodes, seed, policy)
+}
+
+/// Success rate and average steps of `episodes` evaluation episodes (external resets, the
+/// scenarios of `seed`) of `policy` — greedy or sampled as `cfg.eval-greedy` says — or of
+/// uniformly random actions when `policy` is `None`.
+pub fn evaluate_policy(
+    task: Task,
+    cfg: &LocalConfig,
+    episodes: usize,
+    seed: u64,
+    policy: Option<&mut InferencePolicy>,
+) -> Result<(f64, f64), ActorError> {
+    let Some(policy) = policy else {
         let mut rng = SplitMix64::new(mix_seed(&[seed, 6]));
         return evaluate(task, cfg.env.clone(), episodes, seed, |_| {
             Ok(Action::ALL[rng.below(Action::COUNT)])
         });
-    }
+    };
     let greedy = cfg.eval_greedy;
     let mut rng = SplitMix64::new(mix_seed(&[seed, 7]));
-    let policy = brain.policy_mut();
     evaluate(task, cfg.env.clone(), episodes, seed, |obs| {
         let a = if greedy {
             policy.greedy(obs)?

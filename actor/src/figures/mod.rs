@@ -24,8 +24,8 @@ fn curves(r: &RunRecord) -> Option<Curves> {
 }
 
 /// Runs grouped by (task, method), with their curves, in a fixed method order.
-fn grouped(records: &[RunRecord]) -> BTreeMap<(String, String), Vec<Curves>> {
-    let mut m: BTreeMap<(String, String), Vec<Curves>> = BTreeMap::new();
+fn grouped(records: &[RunRecord]) -> Grouped {
+    let mut m: Grouped = BTreeMap::new();
     for r in records {
         if let Some(c) = curves(r) {
             m.entry((r.task.clone(), r.method.clone()))
@@ -103,18 +103,52 @@ fn empty(c: &mut Canvas, r: Rect, title: &str) {
     );
 }
 
-/// Fig. 5: share of forward-policy steps per episode (smoothed over 25 episodes).
-fn forward_ratio(
-    g: &BTreeMap<(String, String), Vec<Curves>>,
+type Grouped = BTreeMap<(String, String), Vec<Curves>>;
+
+/// One panel per task: `item(method, runs)` turns the runs of each (task, method) kept by
+/// `keep` into something to draw (`None`: nothing), `draw` draws a panel's items; a panel
+/// without items says so.
+fn per_task<T>(
+    g: &Grouped,
     out: &Path,
+    file: &str,
+    what: &str,
+    keep: impl Fn(&str) -> bool,
+    item: impl Fn(&str, &[Curves]) -> Option<T>,
+    draw: impl Fn(&mut Canvas, Rect, &str, &[T]),
 ) -> Result<PathBuf, ActorError> {
     let (mut c, rects) = grid(Task::ALL.len());
     for (t, r) in Task::ALL.iter().zip(rects) {
-        let mut series = Vec::new();
-        for ((task, method), runs) in g {
-            if task != t.name() || matches!(method.as_str(), "random" | "oracle") {
-                continue;
-            }
+        let items: Vec<T> = g
+            .iter()
+            .filter(|((task, m), _)| task == t.name() && keep(m))
+            .filter_map(|((_, m), runs)| item(m, runs))
+            .collect();
+        let title = format!("{}: {what}", t.name());
+        if items.is_empty() {
+            empty(&mut c, r, &title);
+        } else {
+            draw(&mut c, r, &title, &items);
+        }
+    }
+    let p = out.join(file);
+    c.save_png(&p)?;
+    Ok(p)
+}
+
+fn label(method: &str, runs: &[Curves]) -> String {
+    format!("{method} (n={})", runs.len())
+}
+
+/// Fig. 5: share of forward-policy steps per episode (smoothed over 25 episodes).
+fn forward_ratio(g: &Grouped, out: &Path) -> Result<PathBuf, ActorError> {
+    per_task(
+        g,
+        out,
+        "forward_step_ratio.png",
+        "forward-step ratio",
+        |m| !matches!(m, "random" | "oracle"),
+        |method, runs| {
             let per: Vec<Vec<f64>> = runs
                 .iter()
                 .map(|c| {
@@ -127,46 +161,30 @@ fn forward_ratio(
                 })
                 .collect();
             let (mean, std) = mean_std(&per);
-            series.push(Series {
-                label: format!("{method} (n={})", runs.len()),
+            Some(Series {
+                label: label(method, runs),
                 color: color_of(method),
                 x: (1..=mean.len()).map(|k| k as f64).collect(),
                 mean,
                 std: Some(std),
-            });
-        }
-        let title = format!("{}: forward-step ratio", t.name());
-        if series.is_empty() {
-            empty(&mut c, r, &title);
-        } else {
-            plot::line_chart(
-                &mut c,
-                r,
-                &title,
-                "episode",
-                "forward / all steps",
-                &series,
-                Some((0.0, 1.0)),
-            );
-        }
-    }
-    let p = out.join("forward_step_ratio.png");
-    c.save_png(&p)?;
-    Ok(p)
+            })
+        },
+        |c, r, title, series| {
+            let y = Some((0.0, 1.0));
+            plot::line_chart(c, r, title, "episode", "forward / all steps", series, y);
+        },
+    )
 }
 
 /// Fig. 6: average steps of the periodic evaluations.
-fn as_curves(
-    g: &BTreeMap<(String, String), Vec<Curves>>,
-    out: &Path,
-) -> Result<PathBuf, ActorError> {
-    let (mut c, rects) = grid(Task::ALL.len());
-    for (t, r) in Task::ALL.iter().zip(rects) {
-        let mut series = Vec::new();
-        for ((task, method), runs) in g {
-            if task != t.name() || method == "random" {
-                continue;
-            }
+fn as_curves(g: &Grouped, out: &Path) -> Result<PathBuf, ActorError> {
+    per_task(
+        g,
+        out,
+        "as_curves.png",
+        "evaluation AS",
+        |m| m != "random",
+        |method, runs| {
             let per: Vec<Vec<f64>> = runs
                 .iter()
                 .map(|c| c.evals.iter().map(|e| e.avg_steps).collect())
@@ -176,64 +194,47 @@ fn as_curves(
                 .map(|c| c.evals.iter().map(|e| e.episode as f64).collect())
                 .unwrap_or_default();
             let (mean, std) = mean_std(&per);
-            if mean.len() < 2 {
-                continue;
-            }
-            series.push(Series {
-                label: format!("{method} (n={})", runs.len()),
+            (mean.len() >= 2).then(|| Series {
+                label: label(method, runs),
                 color: color_of(method),
                 x: xs[..mean.len()].to_vec(),
                 mean,
                 std: Some(std),
-            });
-        }
-        let title = format!("{}: evaluation AS", t.name());
-        if series.is_empty() {
-            empty(&mut c, r, &title);
-        } else {
+            })
+        },
+        |c, r, title, series| {
             plot::line_chart(
-                &mut c,
+                c,
                 r,
-                &title,
+                title,
                 "training episode",
                 "average steps",
-                &series,
+                series,
                 None,
             );
-        }
-    }
-    let p = out.join("as_curves.png");
-    c.save_png(&p)?;
-    Ok(p)
+        },
+    )
 }
 
-/// Fig. 7: share of episodes started from each initial state, first and second half of
-/// training, for the methods that choose initial states.
-fn visitation(
-    g: &BTreeMap<(String, String), Vec<Curves>>,
-    out: &Path,
-) -> Result<PathBuf, ActorError> {
-    let (mut c, rects) = grid(Task::ALL.len());
-    for (t, r) in Task::ALL.iter().zip(rects) {
-        let mut series = Vec::new();
-        let mut n_states = 0;
-        for ((task, method), runs) in g {
-            if task != t.name()
-                || !matches!(method.as_str(), "ours" | "ours-uniform" | "ours-wo-curr")
-            {
-                continue;
-            }
-            n_states = runs
+/// Fig. 7: share of episodes started from each initial state in the second half of
+/// training, for the methods with a way back.
+fn visitation(g: &Grouped, out: &Path) -> Result<PathBuf, ActorError> {
+    per_task(
+        g,
+        out,
+        "initial_state_visits.png",
+        "initial states, 2nd half",
+        |m| matches!(m, "ours" | "ours-uniform" | "ours-wo-curr"),
+        |method, runs| {
+            let n = runs
                 .iter()
                 .flat_map(|c| c.episodes.iter().map(|e| usize::from(e.i) + 1))
-                .max()
-                .unwrap_or(0)
-                .max(n_states);
+                .max()?;
             let shares: Vec<Vec<f64>> = runs
                 .iter()
                 .map(|c| {
                     let half = &c.episodes[c.episodes.len() / 2..];
-                    let mut v = vec![0.0; 64];
+                    let mut v = vec![0.0; n];
                     for e in half {
                         if let Some(x) = v.get_mut(usize::from(e.i)) {
                             *x += 1.0 / half.len().max(1) as f64;
@@ -243,38 +244,29 @@ fn visitation(
                 })
                 .collect();
             let (mean, std) = mean_std(&shares);
-            series.push((
-                format!("{method} (n={})", runs.len()),
-                color_of(method),
-                mean,
-                Some(std),
-            ));
-        }
-        let title = format!("{}: initial states, 2nd half", t.name());
-        if series.is_empty() || n_states == 0 {
-            empty(&mut c, r, &title);
-            continue;
-        }
-        for s in &mut series {
-            s.2.truncate(n_states);
-            if let Some(e) = s.3.as_mut() {
-                e.truncate(n_states);
+            Some((label(method, runs), color_of(method), mean, Some(std)))
+        },
+        |c, r, title, series: &[plot::BarSeries]| {
+            let n = series.iter().map(|s| s.2.len()).max().unwrap_or(0);
+            let mut series = series.to_vec();
+            for s in &mut series {
+                s.2.resize(n, 0.0);
+                if let Some(e) = s.3.as_mut() {
+                    e.resize(n, 0.0);
+                }
             }
-        }
-        let cats: Vec<String> = (0..n_states).map(|i| i.to_string()).collect();
-        plot::bars(
-            &mut c,
-            r,
-            &title,
-            "initial state",
-            "share of episodes",
-            &cats,
-            &series,
-        );
-    }
-    let p = out.join("initial_state_visits.png");
-    c.save_png(&p)?;
-    Ok(p)
+            let cats: Vec<String> = (0..n).map(|i| i.to_string()).collect();
+            plot::bars(
+                c,
+                r,
+                title,
+                "initial state",
+                "share of episodes",
+                &cats,
+                &series,
+            );
+        },
+    )
 }
 
 /// Fig. 4: novelty of the rule-based agent's states across the map, per task, for the first

@@ -109,37 +109,22 @@ impl Canvas {
 
     /// Text at `(x, y)` (top left), `scale` pixels per font pixel.
     pub fn text(&mut self, x: i32, y: i32, s: &str, c: Rgb, scale: i32) {
-        let mut cx = x;
-        for ch in s.chars() {
-            let glyph = font8x8::legacy::BASIC_LEGACY
-                .get(ch as usize)
-                .copied()
-                .unwrap_or([0; 8]);
-            for (row, bits) in glyph.iter().enumerate() {
-                for col in 0..8 {
-                    if bits >> col & 1 == 1 {
-                        self.fill(
-                            Rect {
-                                x: cx + col * scale,
-                                y: y + row as i32 * scale,
-                                w: scale,
-                                h: scale,
-                            },
-                            c,
-                            1.0,
-                        );
-                    }
-                }
-            }
-            cx += 8 * scale;
-        }
+        self.glyphs(s, c, scale, |k, row, col| {
+            (x + (8 * k + col) * scale, y + row * scale)
+        });
     }
 
     /// Text rotated 90° counter-clockwise, reading bottom to top, starting at `(x, y)`
     /// (bottom left).
     pub fn text_up(&mut self, x: i32, y: i32, s: &str, c: Rgb, scale: i32) {
-        let mut cy = y;
-        for ch in s.chars() {
+        self.glyphs(s, c, scale, |k, row, col| {
+            (x + row * scale, y - (8 * k + col + 1) * scale)
+        });
+    }
+
+    /// Draws the 8×8 glyphs of `s`; `at(char index, row, col)` places each font pixel.
+    fn glyphs(&mut self, s: &str, c: Rgb, scale: i32, at: impl Fn(i32, i32, i32) -> (i32, i32)) {
+        for (k, ch) in s.chars().enumerate() {
             let glyph = font8x8::legacy::BASIC_LEGACY
                 .get(ch as usize)
                 .copied()
@@ -147,10 +132,11 @@ impl Canvas {
             for (row, bits) in glyph.iter().enumerate() {
                 for col in 0..8 {
                     if bits >> col & 1 == 1 {
+                        let (px, py) = at(k as i32, row as i32, col);
                         self.fill(
                             Rect {
-                                x: x + row as i32 * scale,
-                                y: cy - (col + 1) * scale,
+                                x: px,
+                                y: py,
                                 w: scale,
                                 h: scale,
                             },
@@ -160,7 +146,6 @@ impl Canvas {
                     }
                 }
             }
-            cy -= 8 * scale;
         }
     }
 
@@ -202,7 +187,9 @@ pub fn ticks(lo: f64, hi: f64, n: usize) -> Vec<f64> {
 }
 
 fn fmt_tick(v: f64) -> String {
-    if v.abs() >= 1000.0 || (v.fract() == 0.0 && v.abs() >= 1.0) {
+    if v == 0.0 {
+        "0".to_owned()
+    } else if v.abs() >= 1000.0 || (v.fract() == 0.0 && v.abs() >= 1.0) {
         format!("{v:.0}")
     } else if (v * 10.0).fract().abs() < 1e-9 {
         format!("{v:.1}")

@@ -17,15 +17,14 @@ use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::*;
 use learner::InferencePolicy;
-use novelty::{Rng64, SplitMix64};
 use proto::{LearnerMode, RunConfig, RunManifest};
 use serde::Serialize;
 use sim::math::mix_seed;
-use sim::{Action, POLICY_OBS_LEN, Task};
+use sim::{POLICY_OBS_LEN, Task};
 
-use crate::episode::evaluate;
 use crate::error::ActorError;
 use crate::local::LocalConfig;
+use crate::local::evaluate_policy;
 use crate::method::Method;
 use crate::runtime::episode_log::{EpisodeLog, EpisodeRecord, log_path, repair_and_read};
 use crate::runtime::signals;
@@ -437,29 +436,21 @@ fn account(dir: &Path, procs: &[Proc], s: &mut Summary) -> Result<(), ActorError
 
 fn final_evaluation(spec: &RunSpec) -> Result<(f64, f64), ActorError> {
     let cfg = &spec.training;
-    let seed = mix_seed(&[spec.seed(), 0xe7a1]);
     if spec.method == Method::Random {
-        let mut rng = SplitMix64::new(seed);
-        return evaluate(spec.task, cfg.env.clone(), cfg.eval_episodes, seed, |_| {
-            Ok(Action::ALL[rng.below(Action::COUNT)])
-        });
+        return evaluate_policy(spec.task, cfg, cfg.eval_episodes, spec.seed(), None);
     }
     let path = spec.policy_path();
     let blob =
         std::fs::read(&path).map_err(|e| ActorError::Io(format!("{}: {e}", path.display())))?;
     let mut policy = InferencePolicy::from_blob(POLICY_OBS_LEN, cfg.learner.sac.net.hidden, &blob)
         .map_err(|e| ActorError::Blob(e.to_string()))?;
-    let greedy = cfg.eval_greedy;
-    let mut rng = SplitMix64::new(seed ^ 1);
-    evaluate(spec.task, cfg.env.clone(), cfg.eval_episodes, seed, |obs| {
-        let a = if greedy {
-            policy.greedy(obs)?
-        } else {
-            policy.sample(obs, rng.next_f32())?
-        };
-        Action::from_index(a)
-            .ok_or_else(|| ActorError::Config(format!("policy returned action {a}")))
-    })
+    evaluate_policy(
+        spec.task,
+        cfg,
+        cfg.eval_episodes,
+        spec.seed(),
+        Some(&mut policy),
+    )
 }
 
 /// The supervision loop; returns whether it was interrupted and the metrics file.

@@ -5,7 +5,7 @@
 //! behind sees only the newest value (older ones are worthless), the writer never blocks, and
 //! a late joiner gets the newest value once the writer next sends or calls `refresh`.
 
-use iceoryx2::port::listener::{Listener, ListenerWaitError};
+use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
@@ -15,7 +15,9 @@ use proto::{Handshake, InitialStateSet, LearnerStatus, ServiceNames, WeightBlobH
 
 use crate::clock::monotonic_ns;
 use crate::error::TransportError;
-use crate::transport::service::{check_existing, open_event, open_failure, service_name, verifier};
+use crate::transport::service::{
+    check_existing, open_event, open_failure, service_name, verifier, wait_on,
+};
 use crate::transport::sizing::TransportSizing;
 
 fn err(op: &'static str, service: &str, e: &dyn core::fmt::Debug) -> TransportError {
@@ -374,10 +376,7 @@ impl<S: iceoryx2::service::Service, T: LatestValue> LatestSubscriber<S, T> {
 
     /// Blocks until the writer notifies or `timeout` passes (no spinning).
     pub fn wait(&self, timeout: std::time::Duration) -> Result<(), TransportError> {
-        match self.listener.timed_wait(|_| {}, timeout) {
-            Ok(_) | Err(ListenerWaitError::InterruptSignal) => Ok(()),
-            Err(e) => Err(recv_err("wait", &self.service, &e)),
-        }
+        wait_on(&self.listener, timeout, &self.service).map(|_| ())
     }
 
     /// The wake-up listener (attach it to a [`crate::transport::EventLoop`]).

@@ -119,3 +119,21 @@ pub(crate) fn open_event<S: iceoryx2::service::Service>(
         .open_or_create_with_attributes(&verifier()?)
         .map_err(|e| open_failure::<S, _>(&sname, node.config(), MessagingPattern::Event, e))
 }
+
+/// Sleeps on `listener` until notified or `timeout` passes; returns whether it was woken. A
+/// signal interrupting the wait is a plain return (the caller checks its stop flag).
+pub(crate) fn wait_on<S: iceoryx2::service::Service>(
+    listener: &iceoryx2::port::listener::Listener<S>,
+    timeout: std::time::Duration,
+    service: &str,
+) -> Result<bool, TransportError> {
+    match listener.timed_wait(|_| {}, timeout) {
+        Ok(n) => Ok(n > 0),
+        Err(iceoryx2::port::listener::ListenerWaitError::InterruptSignal) => Ok(false),
+        Err(e) => Err(TransportError::Receive {
+            op: "wait",
+            service: service.to_owned(),
+            cause: format!("{e:?}"),
+        }),
+    }
+}

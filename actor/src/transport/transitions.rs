@@ -11,7 +11,7 @@ use std::collections::HashMap;
 use std::mem::MaybeUninit;
 
 use iceoryx2::port::ReceiveError;
-use iceoryx2::port::listener::{Listener, ListenerWaitError};
+use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
@@ -23,7 +23,9 @@ use proto::{BatchHeader, Handshake, ServiceNames, Transition};
 
 use crate::clock::monotonic_ns;
 use crate::error::TransportError;
-use crate::transport::service::{check_existing, open_event, open_failure, service_name, verifier};
+use crate::transport::service::{
+    check_existing, open_event, open_failure, service_name, verifier, wait_on,
+};
 use crate::transport::sizing::TransportSizing;
 
 type Factory<S> = PubSubFactory<S, [Transition], BatchHeader>;
@@ -514,16 +516,7 @@ impl<S: iceoryx2::service::Service> TransitionSubscriber<S> {
     /// Blocks until a publisher signals new data or `timeout` passes (no spinning); returns
     /// whether it was woken. Call [`Self::drain`] afterwards either way.
     pub fn wait(&self, timeout: std::time::Duration) -> Result<bool, TransportError> {
-        match self.listener.timed_wait(|_| {}, timeout) {
-            Ok(n) => Ok(n > 0),
-            // A signal woke the wait: not a failure, the caller checks its stop flag.
-            Err(ListenerWaitError::InterruptSignal) => Ok(false),
-            Err(e) => Err(TransportError::Receive {
-                op: "wait",
-                service: self.service.clone(),
-                cause: format!("{e:?}"),
-            }),
-        }
+        wait_on(&self.listener, timeout, &self.service)
     }
 
     /// The wake-up listener, to attach to a [`crate::transport::EventLoop`] with other sources.
