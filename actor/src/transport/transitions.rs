@@ -317,17 +317,15 @@ impl<S: iceoryx2::service::Service> OpenBatch<S> {
         self.filled == self.sample.payload().len()
     }
 
-    /// The record being filled (the first unfilled one), without committing it.
-    ///
-    /// # Panics
-    /// Never: callers check [`Self::is_full`] first; a full batch hands out its last record.
+    /// The record being filled (the first unfilled one), without committing it. Callers send
+    /// a full batch before asking again; a full batch hands out its last record.
     pub fn current(&mut self) -> &mut Transition {
         let last = self.sample.payload().len().saturating_sub(1);
         let i = self.filled.min(last);
         &mut self.sample.payload_mut()[i]
     }
 
-    /// Commits the current record and returns the next one to fill.
+    /// Commits the current record (the next call to [`Self::current`] gives the next one).
     pub fn commit(&mut self) {
         self.filled = (self.filled + 1).min(self.sample.payload().len());
     }
