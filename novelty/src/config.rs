@@ -42,6 +42,10 @@ pub struct RndConfig {
     /// Quantile of each training batch's raw novelty that the calibration scale tracks
     /// (default 0.9: calibrated novelty 1.0 is the 90th percentile of familiar states).
     pub calibration_quantile: f32,
+    /// Predictor updates after which the calibration scale stops moving (0 = never): from
+    /// then on the thresholds act on the raw error in fixed units, as the paper's absolute
+    /// λ₀ does, so the novelty of the frontier can fall as the predictor generalises.
+    pub calibration_freeze_after: u64,
     /// Abort threshold λ₀ (paper: 1.4), compared in `units`.
     pub lambda0: f32,
     /// Units `lambda0` is compared in.
@@ -57,6 +61,7 @@ impl Default for RndConfig {
             normaliser_freeze_after: 50_000,
             calibration_rate: 0.05,
             calibration_quantile: 0.9,
+            calibration_freeze_after: 0,
             lambda0: 1.4,
             units: Units::Calibrated,
         }

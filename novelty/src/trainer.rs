@@ -121,7 +121,10 @@ impl Trainer {
             }
         }
         self.adam.step(&mut rnd.predictor, &grads[..used]);
-        rnd.calibration.observe(report.novelty_quantile);
+        let freeze = rnd.cfg.calibration_freeze_after;
+        if freeze == 0 || rnd.version < freeze {
+            rnd.calibration.observe(report.novelty_quantile);
+        }
         rnd.version += 1;
         self.updates += 1;
         Ok(report)
@@ -299,6 +302,32 @@ mod tests {
         assert_eq!(rnd.version(), 61);
         assert_eq!(t.updates(), 61);
         assert!(rnd.calibration_scale() > 0.0);
+    }
+
+    #[test]
+    fn calibration_freezes_after_the_configured_updates() {
+        let (mut rnd, mut t, buf) = setup(1, 16);
+        rnd.cfg.calibration_freeze_after = 5;
+        let mut rng = SplitMix64::new(2);
+        for _ in 0..5 {
+            t.step(&mut rnd, &buf, &mut rng).unwrap();
+        }
+        let frozen = rnd.calibration_scale();
+        assert!(frozen > 0.0);
+        for _ in 0..20 {
+            t.step(&mut rnd, &buf, &mut rng).unwrap();
+        }
+        assert_eq!(
+            rnd.calibration_scale(),
+            frozen,
+            "no update after the freeze"
+        );
+        // without a freeze the scale follows the falling training novelty
+        let (mut moving, mut t2, buf2) = setup(1, 16);
+        for _ in 0..25 {
+            t2.step(&mut moving, &buf2, &mut rng).unwrap();
+        }
+        assert_ne!(moving.calibration_scale(), frozen);
     }
 
     #[test]
