@@ -379,3 +379,67 @@ fn bad_input_is_one_line_and_exit_2_with_nothing_started() {
     );
     std::fs::remove_dir_all(&root).unwrap();
 }
+
+#[test]
+fn ctrl_c_stops_cleanly_and_resume_finishes_the_budget() {
+    let mut run = Run::start(
+        "resume",
+        &[
+            "-n",
+            "2",
+            "--task",
+            "three-way",
+            "--method",
+            "ours-wo-curr",
+            "--episodes",
+            "200",
+            "--seed",
+            "5",
+        ],
+    );
+    let log = run.dir.join("episodes").join("actor-0.jsonl");
+    poll(Duration::from_secs(120), "two episodes", || {
+        (lines(&log).len() >= 2).then_some(())
+    });
+    let pid = run.child.as_ref().unwrap().id() as i32;
+    // SAFETY: a plain syscall on the supervisor this test started.
+    assert_eq!(unsafe { libc::kill(pid, libc::SIGINT) }, 0);
+    let status = run.wait(Duration::from_secs(120));
+    assert_eq!(status.code(), Some(130), "interrupted runs exit 130");
+    let s = run.summary();
+    assert_eq!(s["interrupted"], true);
+    let done = s["episodes"].as_u64().unwrap();
+    assert!(done < 200, "stopped early: {s}");
+    assert!(
+        s["success_rate"].is_null(),
+        "no evaluation of an interrupted run"
+    );
+    assert!(
+        run.dir.join("policy.blob").is_file(),
+        "final checkpoint and policy"
+    );
+
+    let out = Command::new(EXE)
+        .args(["--resume", "--json", "--out"])
+        .arg(&run.dir)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    run.child = Some(out);
+    let status = run.wait(Duration::from_secs(300));
+    assert!(status.success(), "resume failed: {status}");
+    let s = run.summary();
+    assert_eq!(s["episodes"], 200, "{s}");
+    assert_eq!(s["interrupted"], false);
+    assert!(s["success_rate"].is_number());
+    assert_eq!(read_json(&run.dir.join("learner.json"))["resumed"], true);
+    let incarnations: Vec<u64> = lines(&log)
+        .iter()
+        .map(|l| l["incarnation"].as_u64().unwrap())
+        .collect();
+    assert!(
+        incarnations.contains(&1) && incarnations.contains(&2),
+        "{incarnations:?}"
+    );
+}

@@ -17,7 +17,7 @@ struct Cli {
     #[arg(short = 'n', long = "actors", default_value_t = 8)]
     n: u16,
     /// Task (detour, three-way, four-way, five-way, roundabout).
-    #[arg(long, required = true)]
+    #[arg(long, required_unless_present = "resume")]
     task: Option<sim::Task>,
     /// Method (random, oracle, ours-wo-curr, ours; lnt runs only in `actor local` and
     /// `reproduce`).
@@ -116,13 +116,21 @@ fn run(cli: Cli) -> Result<i32> {
         }
         return Ok(0);
     }
-    let Some(task) = cli.task else {
+    let resumed = match (&cli.out, cli.resume) {
+        (Some(out), true) => Some(RunSpec::load(&out.join(runtime::spec::MANIFEST))?),
+        (None, true) => bail!("--resume needs --out (the folder of the run to continue)"),
+        _ => None,
+    };
+    let Some(task) = cli.task.or(resumed.as_ref().map(|s| s.task)) else {
         bail!("--task is required");
     };
-    let method = match (cli.method, cli.ingest_only) {
-        (Some(m), _) => m,
-        (None, true) => crate::Method::Random,
-        (None, false) => bail!("--method is required (random, oracle, ours-wo-curr, ours)"),
+    let method = match (cli.method, cli.ingest_only, &resumed) {
+        (Some(m), _, _) => m,
+        (None, _, Some(s)) => s.method,
+        (None, true, None) => crate::Method::Random,
+        (None, false, None) => {
+            bail!("--method is required (random, oracle, ours-wo-curr, ours, ours-uniform)")
+        }
     };
     if method == crate::Method::Lnt {
         bail!(
