@@ -4,10 +4,8 @@
 
 use std::mem::{align_of, offset_of, size_of};
 
-use crate::actor_status::ActorStatus;
 use crate::actor_to_learner::{BatchHeader, TransitionBatch};
 use crate::curriculum_to_actor::InitialStateSet;
-use crate::episode_summary::EpisodeSummary;
 use crate::handshake::Handshake;
 use crate::learner_status::LearnerStatus;
 use crate::learner_to_actor::WeightBlobHeader;
@@ -92,39 +90,6 @@ const LAYOUTS: &[TypeLayout] = &[
         InitialStateSet,
         "InitialStateSet",
         [version, count, _reserved, ids]
-    ),
-    layout!(
-        EpisodeSummary,
-        "EpisodeSummary",
-        [
-            episode_id,
-            policy_version,
-            total_reward,
-            steps,
-            reset_steps,
-            actor_id,
-            initial_state,
-            outcome,
-            manual_reset,
-            _reserved
-        ]
-    ),
-    layout!(
-        ActorStatus,
-        "ActorStatus",
-        [
-            steps,
-            episodes,
-            manual_resets,
-            dropped_transitions,
-            policy_version,
-            initial_set_version,
-            stamp_ns,
-            actor_id,
-            phase,
-            state,
-            _reserved
-        ]
     ),
 ];
 
@@ -233,7 +198,7 @@ mod tests {
     /// Bump `PROTOCOL_VERSION`, then update both pinned values here.
     #[test]
     fn layout_hash_is_pinned() {
-        assert_eq!(crate::PROTOCOL_VERSION, 2);
+        assert_eq!(crate::PROTOCOL_VERSION, 3);
         let expected = "Transition size=29288 align=8 obs@0 next_obs@512 reward@1024 step@1028 \
 episode_id@1032 policy_version@1040 stamp_ns@1048 actor_id@1056 initial_state@1058 action@1060 \
 flags@1061 _reserved@1062 bev@1064\n";
@@ -250,5 +215,5 @@ flags@1061 _reserved@1062 bev@1064\n";
         );
     }
 
-    const PINNED: u64 = 0x19e3_0e69_a973_d380;
+    const PINNED: u64 = 0x63b8_7f07_d1e1_4a35;
 }

@@ -18,15 +18,13 @@
 //!
 //! [`ZeroCopySend`]: iceoryx2::prelude::ZeroCopySend
 
-/// Actor status (actor → supervisor).
-pub mod actor_status;
 /// Transition batches (actor → learner): header, fixed-array variant.
 pub mod actor_to_learner;
 /// The one encode/decode pair (bincode via serde).
 pub mod codec;
 /// The informative initial-state set (curriculum daemon → actors).
 pub mod curriculum_to_actor;
-/// Episode summaries, outcomes and manual-reset causes.
+/// Episode records (actor → supervisor, one JSON line per episode).
 pub mod episode_summary;
 /// Error types.
 pub mod error;
@@ -49,10 +47,9 @@ pub mod transition;
 /// serde for the transition record.
 mod transition_serde;
 
-pub use actor_status::ActorStatus;
 pub use actor_to_learner::{BATCH_K, BatchHeader, TransitionBatch};
 pub use curriculum_to_actor::InitialStateSet;
-pub use episode_summary::{EpisodeSummary, ManualResetCause, Outcome};
+pub use episode_summary::EpisodeRecord;
 pub use error::{CodecError, HandshakeError, InitialStateSetError, RunIdError};
 pub use handshake::{Handshake, PROTOCOL_VERSION};
 pub use layout::{BEV_CHANNELS, BEV_LEN, BEV_SIZE, MAX_INITIAL_STATES, POLICY_OBS_LEN};

@@ -2,8 +2,8 @@
 
 use proptest::prelude::*;
 use proto::{
-    ActorEntry, ActorStatus, BEV_LEN, EpisodeSummary, LearnerMode, Method, POLICY_OBS_LEN,
-    RunConfig, RunManifest, Transition, TransitionFlags, codec,
+    ActorEntry, BEV_LEN, EpisodeRecord, LearnerMode, Method, POLICY_OBS_LEN, RunConfig,
+    RunManifest, Transition, TransitionFlags, codec,
 };
 
 fn method() -> impl Strategy<Value = Method> {
@@ -121,26 +121,19 @@ proptest! {
     }
 
     #[test]
-    fn episode_summary_round_trips(
-        episode_id in any::<u64>(), policy_version in any::<u64>(), total_reward in -1e6f32..1e6,
-        steps in any::<u32>(), reset_steps in any::<u32>(), actor_id in any::<u16>(),
-        initial_state in any::<u16>(), outcome in 0u8..4, manual_reset in 0u8..5,
+    fn episode_record_round_trips(
+        actor in any::<u16>(), incarnation in any::<u16>(), episode in any::<u64>(),
+        initial_state in 0usize..64, forward_steps in any::<u32>(), reset_steps in any::<u32>(),
+        reached_goal in any::<bool>(), aborted in any::<bool>(), lost in any::<bool>(),
     ) {
-        let e = EpisodeSummary { episode_id, policy_version, total_reward, steps, reset_steps,
-            actor_id, initial_state, outcome, manual_reset, _reserved: [0; 6] };
-        let back: EpisodeSummary = codec::decode(&codec::encode(&e).unwrap()).unwrap();
+        let e = EpisodeRecord { actor, incarnation, episode, initial_state, forward_steps,
+            reset_steps, reached_goal, aborted,
+            manual_reset: lost.then(|| EpisodeRecord::LOST.to_owned()),
+            next_initial_state: 3, policy_version: 9 };
+        let line = serde_json::to_string(&e).unwrap();
+        prop_assert!(!line.contains('\n'), "one line per record");
+        let back: EpisodeRecord = serde_json::from_str(&line).unwrap();
         prop_assert_eq!(back, e);
-        prop_assert!(back.outcome().is_some() && back.manual_reset().is_some());
-    }
-
-    #[test]
-    fn actor_status_round_trips(v in prop::array::uniform7(any::<u64>()), actor_id in any::<u16>(),
-                                phase in 0u8..3, state in 0u8..3) {
-        let s = ActorStatus { steps: v[0], episodes: v[1], manual_resets: v[2],
-            dropped_transitions: v[3], policy_version: v[4], initial_set_version: v[5],
-            stamp_ns: v[6], actor_id, phase, state, _reserved: [0; 4] };
-        let back: ActorStatus = codec::decode(&codec::encode(&s).unwrap()).unwrap();
-        prop_assert_eq!(back, s);
     }
 
     #[test]
@@ -178,8 +171,7 @@ fn wire_sizes_are_fixed() {
     assert_eq!(size_of::<proto::BatchHeader>(), 40);
     assert_eq!(size_of::<proto::WeightBlobHeader>(), 48);
     assert_eq!(size_of::<proto::InitialStateSet>(), 144);
-    assert_eq!(size_of::<EpisodeSummary>(), 40);
-    assert_eq!(size_of::<ActorStatus>(), 64);
+    assert_eq!(size_of::<proto::LearnerStatus>(), 720);
     assert_eq!(
         size_of::<proto::TransitionBatch>(),
         8 + proto::BATCH_K * size_of::<Transition>()
@@ -187,7 +179,7 @@ fn wire_sizes_are_fixed() {
     for a in [
         align_of::<Transition>(),
         align_of::<proto::BatchHeader>(),
-        align_of::<ActorStatus>(),
+        align_of::<proto::LearnerStatus>(),
     ] {
         assert_eq!(a, 8);
     }

@@ -23,7 +23,7 @@ use crate::episode::{Brain, EpisodeRunner, Step};
 use crate::error::ActorError;
 use crate::local::build_rnd;
 use crate::method::{AbortRule, Method, NextInitialState, Strategies};
-use crate::runtime::episode_log::{EpisodeLog, EpisodeRecord, log_path, repair_and_read};
+use crate::runtime::episode_log::{EpisodeLog, log_path, record_of, repair_and_read};
 use crate::runtime::signals;
 use crate::runtime::spec::RunSpec;
 use crate::transport::{
@@ -561,7 +561,7 @@ fn run_episodes(
     while quota == 0 || *done < quota {
         match runner.run_episode(brain) {
             Ok(o) => {
-                log.append(&EpisodeRecord::from_outcome(
+                log.append(&record_of(
                     id,
                     incarnation,
                     *done,

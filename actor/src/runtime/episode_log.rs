@@ -7,82 +7,40 @@ use std::fs::{File, OpenOptions};
 use std::io::{BufRead, BufReader, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
-use serde::{Deserialize, Serialize};
-
 use crate::episode::{EpisodeOutcome, ManualReset};
 use crate::error::ActorError;
 
-/// One finished (or lost) episode.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
-pub struct EpisodeRecord {
-    /// The actor.
-    pub actor: u16,
-    /// Its process (1, 2, … over restarts).
-    pub incarnation: u16,
-    /// The actor's episode number (over all its processes).
-    pub episode: u64,
-    /// The initial state it started from.
-    pub initial_state: usize,
-    /// Forward-policy steps.
-    pub forward_steps: u32,
-    /// Rule-based steps (to the goal and back).
-    pub reset_steps: u32,
-    /// The forward policy reached the goal.
-    pub reached_goal: bool,
-    /// Aborted by the novelty rule.
-    pub aborted: bool,
-    /// The manual reset it ended in: `teleport`, `collision`, `goal-failure`,
-    /// `return-failure`, `lost` (the actor process died mid-episode), or none.
-    pub manual_reset: Option<String>,
-    /// The next episode's initial state.
-    pub next_initial_state: usize,
-    /// Policy version in use at the episode's end.
-    pub policy_version: u64,
-}
+pub use proto::EpisodeRecord;
 
-impl EpisodeRecord {
-    /// The record of an outcome.
-    pub fn from_outcome(
-        actor: u16,
-        incarnation: u16,
-        episode: u64,
-        o: &EpisodeOutcome,
-        policy_version: u64,
-    ) -> Self {
-        let manual_reset = o.manual_reset.map(|m| {
-            match m {
-                ManualReset::Teleport => "teleport",
-                ManualReset::Collision => "collision",
-                ManualReset::GoalFailure => "goal-failure",
-                ManualReset::ReturnFailure => "return-failure",
-            }
-            .to_owned()
-        });
-        EpisodeRecord {
-            actor,
-            incarnation,
-            episode,
-            initial_state: o.initial_state,
-            forward_steps: o.forward_steps,
-            reset_steps: o.reset_steps,
-            reached_goal: o.reached_goal,
-            aborted: o.aborted,
-            manual_reset,
-            next_initial_state: o.next_initial_state,
-            policy_version,
+/// The record of a finished episode.
+pub fn record_of(
+    actor: u16,
+    incarnation: u16,
+    episode: u64,
+    o: &EpisodeOutcome,
+    policy_version: u64,
+) -> EpisodeRecord {
+    let manual_reset = o.manual_reset.map(|m| {
+        match m {
+            ManualReset::Teleport => "teleport",
+            ManualReset::Collision => "collision",
+            ManualReset::GoalFailure => "goal-failure",
+            ManualReset::ReturnFailure => "return-failure",
         }
-    }
-
-    /// The record of an episode lost with its actor process.
-    pub fn lost(actor: u16, incarnation: u16, episode: u64) -> Self {
-        EpisodeRecord {
-            actor,
-            incarnation,
-            episode,
-            manual_reset: Some("lost".to_owned()),
-            ..EpisodeRecord::default()
-        }
+        .to_owned()
+    });
+    EpisodeRecord {
+        actor,
+        incarnation,
+        episode,
+        initial_state: o.initial_state,
+        forward_steps: o.forward_steps,
+        reset_steps: o.reset_steps,
+        reached_goal: o.reached_goal,
+        aborted: o.aborted,
+        manual_reset,
+        next_initial_state: o.next_initial_state,
+        policy_version,
     }
 }
 
