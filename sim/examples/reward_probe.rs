@@ -1,25 +1,41 @@
 //! Reward probe: per task and fixed agent (rule-based, random, always go / stop / crawl),
 //! outcome rates, unsafe-distance and centre-line steps per episode, and the mean return
 //! and discounted return (γ 0.99) under reward weights given as
-//! `W=goal,centre-line,collision,survive,speed` (default: `RewardConfig`'s, speed term in
-//! DETOUR too). A reward under which the rule-based agent does not clearly beat standing
-//! still cannot teach SAC to drive.
+//! `W=goal,centre-line,collision,survive,speed[,unsafe-distance]` (default: `RewardConfig`'s,
+//! speed term in DETOUR too; without the sixth weight a close pass costs as much as a
+//! collision, eq. (4)'s single λc). A reward under which the rule-based agent does not
+//! clearly beat standing still and always-go cannot teach SAC to drive safely.
 //!
-//! `W=10,0.1,10,0.05,0.2 TASK=detour cargo run --release -p sim --example reward_probe -- 600`
+//! `W=10,0.1,50,0.05,0.2,1 TASK=detour cargo run --release -p sim --example reward_probe -- 600`
 use sim::math::{Rng, mix_seed};
-use sim::{Action, Env, EnvConfig, Events, Task};
+use sim::{Action, Env, EnvConfig, Events, RewardConfig, Task};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
     let max_steps: u32 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(600);
     let eps = 200;
-    let w: Vec<f64> = std::env::var("W")
-        .unwrap_or("10,0.1,10,0.05,0.2".into())
-        .split(',')
-        .map(|x| x.parse::<f64>())
-        .collect::<Result<_, _>>()?;
-    let [wg, wp, wc, ws, wv] = w[..] else {
-        return Err("W needs five comma-separated weights".into());
+    let d = RewardConfig::default();
+    let w: Vec<f64> = match std::env::var("W") {
+        Ok(s) => s
+            .split(',')
+            .map(|x| x.parse::<f64>())
+            .collect::<Result<_, _>>()?,
+        Err(_) => [
+            d.goal,
+            d.centre_line,
+            d.collision,
+            d.survive,
+            d.speed,
+            d.unsafe_distance,
+        ]
+        .iter()
+        .map(|&x| x as f64)
+        .collect(),
+    };
+    let (wg, wp, wc, ws, wv, wu) = match w[..] {
+        [g, p, c, s, v] => (g, p, c, s, v, c),
+        [g, p, c, s, v, u] => (g, p, c, s, v, u),
+        _ => return Err("W needs five or six comma-separated weights".into()),
     };
     let only: Option<String> = std::env::var("TASK").ok();
     for task in Task::ALL {
@@ -56,12 +72,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     let r = env.step(a);
                     steps += 1;
                     let ev = r.events;
-                    let c =
-                        if ev.contains(Events::COLLISION) || ev.contains(Events::UNSAFE_DISTANCE) {
-                            1.0
-                        } else {
-                            0.0
-                        };
+                    let c = if ev.contains(Events::COLLISION) {
+                        wc
+                    } else if ev.contains(Events::UNSAFE_DISTANCE) {
+                        wu
+                    } else {
+                        0.0
+                    };
                     let surv = if r.done { 0.0 } else { 1.0 };
                     let gl = if ev.contains(Events::GOAL) { 1.0 } else { 0.0 };
                     let p = if ev.contains(Events::CENTRE_LINE) {
@@ -70,7 +87,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         0.0
                     };
                     let vv = env.ego_speed() as f64 / env.spec().v_limit as f64;
-                    let rew = wg * gl - wp * p - wc * c - ws * surv + wv * vv;
+                    let rew = wg * gl - wp * p - c - ws * surv + wv * vv;
                     ret += rew;
                     dret += g * rew;
                     g *= 0.99;

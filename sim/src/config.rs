@@ -23,8 +23,13 @@ pub struct RewardConfig {
     pub goal: Real,
     /// λp: per step with the ego over the centre line (detour).
     pub centre_line: Real,
-    /// λc: collision or unsafe distance.
+    /// λc for a collision (the terminal step). A documented deviation: eq. (4)'s single λc
+    /// (10) for collisions and unsafe distance made a crash cheaper than waiting for a gap.
     pub collision: Real,
+    /// λc for a step closer than the safe distance without touching (eq. (4)'s `1c` counts
+    /// both with one weight; split so that a crash can cost more than a close pass, which the
+    /// rule-based agent itself makes now and then).
+    pub unsafe_distance: Real,
     /// λs: per surviving step.
     pub survive: Real,
     /// λv: speed term (intersections, roundabout; DETOUR too when `detour_speed`).
@@ -38,7 +43,8 @@ impl Default for RewardConfig {
         Self {
             goal: 10.0,
             centre_line: 0.1,
-            collision: 10.0,
+            collision: 50.0,
+            unsafe_distance: 1.0,
             survive: 0.05,
             speed: 0.2,
             detour_speed: true,

@@ -610,8 +610,11 @@ impl Env {
     fn finish_step(&self, ev: Events) -> StepResult {
         let r = &self.cfg.reward;
         let collided = ev.contains(Events::COLLISION);
-        let c = if collided || ev.contains(Events::UNSAFE_DISTANCE) {
-            1.0
+        // Eq. (4)'s λc·1c with separate weights for touching and for a close pass.
+        let c = if collided {
+            r.collision
+        } else if ev.contains(Events::UNSAFE_DISTANCE) {
+            r.unsafe_distance
         } else {
             0.0
         };
@@ -633,9 +636,9 @@ impl Env {
             } else {
                 0.0
             };
-            r.goal * g - r.centre_line * p - r.collision * c - r.survive * survive + v
+            r.goal * g - r.centre_line * p - c - r.survive * survive + v
         } else {
-            r.speed * self.ego.v / self.spec.v_limit - r.collision * c - r.survive * survive
+            r.speed * self.ego.v / self.spec.v_limit - c - r.survive * survive
         };
         StepResult {
             reward,

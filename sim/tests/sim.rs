@@ -276,3 +276,55 @@ fn detour_reward_rewards_speed_unless_eq3_verbatim() {
         "{with} {without}"
     );
 }
+
+/// A collision and a step closer than the safe distance cost their own weights
+/// (`reward.collision`, `reward.unsafe-distance`), the collision once, on the terminal step.
+#[test]
+fn collision_and_unsafe_distance_are_weighted_separately() {
+    let mut cfg = EnvConfig {
+        safe_distance: 3.0,
+        ..EnvConfig::default()
+    };
+    cfg.reward.collision = 37.0;
+    cfg.reward.unsafe_distance = 3.0;
+    let w = cfg.reward;
+    let mut env = Env::new(Task::Detour, cfg);
+    env.reset(0, 0).unwrap();
+    env.clear_traffic();
+    env.place_traffic(
+        0,
+        env.paths()[2].project_global(Point2::new(0.0, 1.75)).0,
+        0.0,
+    )
+    .unwrap();
+    let (mut unsafe_steps, mut hit) = (0, false);
+    for _ in 0..400 {
+        let r = env.step(Action::Go);
+        let ev = r.events;
+        let base = w.speed * env.ego_speed() / env.spec().v_limit
+            - if ev.contains(Events::CENTRE_LINE) {
+                w.centre_line
+            } else {
+                0.0
+            };
+        if ev.contains(Events::COLLISION) {
+            assert!(r.done);
+            assert!((r.reward - (base - 37.0)).abs() < 1e-4, "{}", r.reward);
+            hit = true;
+            break;
+        }
+        let c = if ev.contains(Events::UNSAFE_DISTANCE) {
+            unsafe_steps += 1;
+            3.0
+        } else {
+            0.0
+        };
+        assert!(
+            (r.reward - (base - c - w.survive)).abs() < 1e-4,
+            "{} {ev:?}",
+            r.reward
+        );
+    }
+    assert!(hit);
+    assert!(unsafe_steps > 0);
+}
