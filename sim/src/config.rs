@@ -14,8 +14,14 @@ use serde::{Deserialize, Serialize};
 /// Deviation (on by default, `detour-speed`): DETOUR also gets eq. (4)'s speed term
 /// `λv·v/vmax`. With eq. (3) alone the rule-based agent's discounted return (γ 0.99) is
 /// −4.6, standing still until the time limit −5.0: passing is barely worth more than
-/// waiting, and SAC learns to stop. With the speed term: +1.8 against −5.0 (random −8.0),
-/// the same margin eq. (4) gives the intersections.
+/// waiting, and SAC learns to stop. With the speed term: +1.8 against −5.0 (random −8.0
+/// with λc 10 for both parts of `1c`), the same margin eq. (4) gives the intersections.
+///
+/// Deviation: `1c`'s two parts have their own weights, `collision` 50 (terminal) and
+/// `unsafe-distance` 1 per step, instead of one λc 10. With λc 10 a crash at a conflict costs
+/// about as much as waiting 50 steps for a gap, and SAC learns to rush (four-way oracle SR
+/// ≈ random); one λc of 30 or more makes the rule-based agent's own occasional close passes
+/// (0.4–0.9 a FOUR-/THREE-WAY episode) cost it its margin over standing still.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields, rename_all = "kebab-case")]
 pub struct RewardConfig {
