@@ -237,17 +237,26 @@ fn deploy_profiles_configure_lnt() {
     assert_eq!(cpu.lnt.q_min, -1.0);
     assert_eq!(cpu.lnt.reset.sac.net.hidden, cpu.learner.sac.net.hidden);
     assert_eq!(cpu.lnt.reset.sac.alpha, cpu.learner.sac.alpha);
-    assert_eq!(cpu.lnt.reset.updates_per_insert, cpu.learner.updates_per_insert);
+    assert_eq!(
+        cpu.lnt.reset.updates_per_insert,
+        cpu.learner.updates_per_insert
+    );
     // The ablation and smoke profiles are the cpu profile plus their documented keys.
     let mut ablation = actor::cli::load_config(&dir.join("profile-ablation.toml")).unwrap();
     assert_eq!(ablation.env.non_informative, [0, 2, 4, 6]);
     ablation.env.non_informative.clear();
-    assert_eq!(ablation, cpu, "profile-ablation.toml drifted from profile-cpu.toml");
+    assert_eq!(
+        ablation, cpu,
+        "profile-ablation.toml drifted from profile-cpu.toml"
+    );
     let mut smoke = actor::cli::load_config(&dir.join("profile-smoke.toml")).unwrap();
     assert_eq!(smoke.curves.eval_every, 10);
     smoke.curves = cpu.curves.clone();
     smoke.eval_episodes = cpu.eval_episodes;
-    assert_eq!(smoke, cpu, "profile-smoke.toml drifted from profile-cpu.toml");
+    assert_eq!(
+        smoke, cpu,
+        "profile-smoke.toml drifted from profile-cpu.toml"
+    );
     let paper = actor::cli::load_config(&dir.join("profile-paper.toml")).unwrap();
     assert_eq!(
         paper,
