@@ -16,7 +16,7 @@ use proto::{Handshake, InitialStateSet, LearnerStatus, ServiceNames, WeightBlobH
 use crate::clock::monotonic_ns;
 use crate::error::TransportError;
 use crate::transport::service::{
-    check_existing, open_event, open_failure, service_name, verifier, wait_on,
+    check_existing, check_sample, open_event, open_failure, service_name, verifier, wait_on,
 };
 use crate::transport::sizing::TransportSizing;
 
@@ -228,13 +228,7 @@ impl<S: iceoryx2::service::Service> WeightsSubscriber<S> {
             return Ok(None);
         };
         let header = *sample.user_header();
-        header
-            .handshake
-            .check()
-            .map_err(|source| TransportError::SampleHandshake {
-                service: self.service.clone(),
-                source,
-            })?;
+        check_sample(&header.handshake, &self.service)?;
         on_blob(&header, sample.payload());
         Ok(Some(header.version))
     }
@@ -363,12 +357,7 @@ impl<S: iceoryx2::service::Service, T: LatestValue> LatestSubscriber<S, T> {
             .receive()
             .map_err(|e| recv_err("receive", &self.service, &e))?
         {
-            s.user_header()
-                .check()
-                .map_err(|source| TransportError::SampleHandshake {
-                    service: self.service.clone(),
-                    source,
-                })?;
+            check_sample(s.user_header(), &self.service)?;
             newest = Some(*s.payload());
         }
         Ok(newest)

@@ -137,3 +137,11 @@ pub(crate) fn wait_on<S: iceoryx2::service::Service>(
         }),
     }
 }
+
+/// Checks the handshake a sample's writer put in its header.
+pub(crate) fn check_sample(h: &Handshake, service: &str) -> Result<(), TransportError> {
+    h.check().map_err(|source| TransportError::SampleHandshake {
+        service: service.to_owned(),
+        source,
+    })
+}

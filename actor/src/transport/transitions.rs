@@ -24,7 +24,7 @@ use proto::{BatchHeader, Handshake, ServiceNames, Transition};
 use crate::clock::monotonic_ns;
 use crate::error::TransportError;
 use crate::transport::service::{
-    check_existing, open_event, open_failure, service_name, verifier, wait_on,
+    check_existing, check_sample, open_event, open_failure, service_name, verifier, wait_on,
 };
 use crate::transport::sizing::TransportSizing;
 
@@ -481,13 +481,7 @@ impl<S: iceoryx2::service::Service> TransitionSubscriber<S> {
         };
         let sample = self.pending.swap_remove(oldest);
         let header = *sample.user_header();
-        header
-            .handshake
-            .check()
-            .map_err(|source| TransportError::SampleHandshake {
-                service: self.service.clone(),
-                source,
-            })?;
+        check_sample(&header.handshake, &self.service)?;
         let src = self
             .sources
             .entry((header.actor_id, header.incarnation))
