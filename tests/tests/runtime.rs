@@ -51,6 +51,9 @@ impl Run {
         let cfg = root.join("config.toml");
         std::fs::write(&cfg, CONFIG).unwrap();
         let dir = root.join("run");
+        // Files, not pipes: a pipe nobody reads would block a chatty child.
+        let stdout = std::fs::File::create(root.join("stdout")).unwrap();
+        let stderr = std::fs::File::create(root.join("stderr")).unwrap();
         let child = Command::new(EXE)
             .args(args)
             .arg("--config")
@@ -58,8 +61,8 @@ impl Run {
             .arg("--out")
             .arg(&dir)
             .arg("--json")
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
+            .stdout(stdout)
+            .stderr(stderr)
             .spawn()
             .unwrap();
         Run {
@@ -67,6 +70,22 @@ impl Run {
             dir,
             root,
         }
+    }
+
+    /// Waits for the run to end (at most `limit`) and asserts that it succeeded; a failure
+    /// names the status and quotes the run's stderr.
+    fn wait_success(&mut self, limit: Duration) {
+        let status = self.wait(limit);
+        assert!(
+            status.success(),
+            "spawn-actors failed: {status}; stderr:\n{}",
+            self.stderr()
+        );
+    }
+
+    /// What the run has written to stderr so far.
+    fn stderr(&self) -> String {
+        std::fs::read_to_string(self.root.join("stderr")).unwrap_or_default()
     }
 
     /// Waits for the run to end (at most `limit`), returning its status.
@@ -80,8 +99,9 @@ impl Run {
             }
             if t0.elapsed() > limit {
                 panic!(
-                    "spawn-actors did not finish within {limit:?}; logs in {}",
-                    self.dir.display()
+                    "spawn-actors did not finish within {limit:?}; logs in {}; stderr:\n{}",
+                    self.dir.display(),
+                    self.stderr()
                 );
             }
             std::thread::sleep(Duration::from_millis(50));
@@ -184,8 +204,7 @@ fn a_killed_actor_is_restarted_and_every_count_adds_up() {
     assert_eq!(new_inc, 2);
     assert!(restart < Duration::from_secs(2), "restart took {restart:?}");
 
-    let status = run.wait(Duration::from_secs(300));
-    assert!(status.success(), "spawn-actors failed: {status}");
+    run.wait_success(Duration::from_secs(300));
     let s = run.summary();
     assert_eq!(s["episodes"], 90, "{s}");
     assert_eq!(s["mr_lost"], 1, "the killed episode counts once, as lost");
@@ -227,6 +246,7 @@ fn a_killed_actor_is_restarted_and_every_count_adds_up() {
 
 #[test]
 fn a_killed_learner_resumes_from_its_checkpoint() {
+    let episodes = 120;
     let mut run = Run::start(
         "learner",
         &[
@@ -237,11 +257,12 @@ fn a_killed_learner_resumes_from_its_checkpoint() {
             "--method",
             "oracle",
             "--episodes",
-            "60",
+            &episodes.to_string(),
             "--seed",
             "4",
         ],
     );
+    // A periodic checkpoint (written even while batches keep arriving), then the kill.
     let ckpt = run.dir.join("checkpoints");
     poll(Duration::from_secs(120), "a learner checkpoint", || {
         let n = std::fs::read_dir(&ckpt)
@@ -253,16 +274,60 @@ fn a_killed_learner_resumes_from_its_checkpoint() {
     });
     let (pid, _) = pid_of(&run.dir, "learner").unwrap();
     kill9(pid);
-    let status = run.wait(Duration::from_secs(300));
-    assert!(status.success(), "spawn-actors failed: {status}");
+    run.wait_success(Duration::from_secs(300));
     let s = run.summary();
-    assert_eq!(s["episodes"], 60, "{s}");
+    assert_eq!(s["episodes"], episodes, "{s}");
     assert_eq!(s["learner_restarts"], 1);
     let learner = read_json(&run.dir.join("learner.json"));
     assert_eq!(learner["resumed"], true);
     assert!(learner["updates"].as_u64().unwrap() > 0);
     assert!(run.dir.join("policy.blob").is_file());
     assert!(s["success_rate"].is_number());
+    // The learner died mid-run: the actors went on with the restarted one.
+    let during = lines(&run.dir.join("metrics.jsonl"))
+        .iter()
+        .any(|l| l["restarts"] == 1 && l["episodes"].as_u64().unwrap() < episodes);
+    assert!(during, "the kill landed before the last episode");
+}
+
+/// Ctrl-C as soon as the children are started ends every process cleanly. (The children
+/// start with the stop signals blocked, so a request that beats their handlers is pending,
+/// not fatal; this run only sometimes lands in that window.)
+#[test]
+fn an_immediate_ctrl_c_stops_every_process_cleanly() {
+    let mut run = Run::start(
+        "early-stop",
+        &[
+            "-n",
+            "2",
+            "--task",
+            "four-way",
+            "--method",
+            "ours",
+            "--episodes",
+            "50",
+            "--seed",
+            "6",
+        ],
+    );
+    poll(Duration::from_secs(60), "the children", || {
+        pid_of(&run.dir, "learner")
+    });
+    let pid = run.child.as_ref().unwrap().id() as i32;
+    // SAFETY: a plain syscall on the supervisor this test started.
+    assert_eq!(unsafe { libc::kill(pid, libc::SIGINT) }, 0);
+    let status = run.wait(Duration::from_secs(120));
+    assert_eq!(
+        status.code(),
+        Some(130),
+        "interrupted runs exit 130; stderr:\n{}",
+        run.stderr()
+    );
+    assert_eq!(run.summary()["interrupted"], true);
+    assert!(
+        run.dir.join("learner.json").is_file(),
+        "the learner stopped by itself and wrote its report"
+    );
 }
 
 #[test]
@@ -422,13 +487,12 @@ fn ctrl_c_stops_cleanly_and_resume_finishes_the_budget() {
     let out = Command::new(EXE)
         .args(["--resume", "--json", "--out"])
         .arg(&run.dir)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
+        .stdout(std::fs::File::create(run.root.join("stdout")).unwrap())
+        .stderr(std::fs::File::create(run.root.join("stderr")).unwrap())
         .spawn()
         .unwrap();
     run.child = Some(out);
-    let status = run.wait(Duration::from_secs(300));
-    assert!(status.success(), "resume failed: {status}");
+    run.wait_success(Duration::from_secs(300));
     let s = run.summary();
     assert_eq!(s["episodes"], 200, "{s}");
     assert_eq!(s["interrupted"], false);

@@ -54,9 +54,20 @@ fn io(path: &Path) -> impl Fn(std::io::Error) -> ActorError + '_ {
 }
 
 /// Cuts an unfinished last line (a write interrupted by a kill) and returns the complete
-/// records.
+/// records. Only for a log whose writer is gone or not yet started: a live writer's line
+/// may be in flight (use [`read_records`]).
 pub fn repair_and_read(path: &Path) -> Result<Vec<EpisodeRecord>, ActorError> {
-    let mut f = match OpenOptions::new().read(true).write(true).open(path) {
+    read_log(path, true)
+}
+
+/// The complete records of a log that may be being written: an unfinished last line is
+/// skipped, the file is never changed.
+pub fn read_records(path: &Path) -> Result<Vec<EpisodeRecord>, ActorError> {
+    read_log(path, false)
+}
+
+fn read_log(path: &Path, repair: bool) -> Result<Vec<EpisodeRecord>, ActorError> {
+    let mut f = match OpenOptions::new().read(true).write(repair).open(path) {
         Ok(f) => f,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
         Err(e) => return Err(io(path)(e)),
@@ -64,7 +75,7 @@ pub fn repair_and_read(path: &Path) -> Result<Vec<EpisodeRecord>, ActorError> {
     let mut bytes = Vec::new();
     std::io::Read::read_to_end(&mut f, &mut bytes).map_err(io(path))?;
     let complete = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
-    if complete < bytes.len() {
+    if repair && complete < bytes.len() {
         f.set_len(complete as u64).map_err(io(path))?;
         f.seek(SeekFrom::End(0)).map_err(io(path))?;
     }
@@ -136,6 +147,13 @@ mod tests {
         let mut f = OpenOptions::new().append(true).open(&path).unwrap();
         f.write_all(b"{\"actor\":3,\"epis").unwrap();
         drop(f);
+        let torn = std::fs::metadata(&path).unwrap().len();
+        assert_eq!(read_records(&path).unwrap().len(), 2);
+        assert_eq!(
+            std::fs::metadata(&path).unwrap().len(),
+            torn,
+            "a live reader never cuts"
+        );
         let recs = repair_and_read(&path).unwrap();
         assert_eq!(recs.len(), 2);
         assert!(recs[1].reached_goal);

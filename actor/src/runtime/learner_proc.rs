@@ -148,13 +148,16 @@ pub fn run_learner(spec: &RunSpec, resume: bool) -> Result<LearnerReport, ActorE
         .open(&mpath)
         .map_err(|e| ActorError::Io(format!("{}: {e}", mpath.display())))?;
     let with_bev = novelty;
+    // The drain below was left with batches still queued: do not wait before the next.
+    let mut backlog = false;
     loop {
         // After a stop request, one last pass drains what is queued (the actors were
         // stopped first), so every transition sent is received and acknowledged.
         let stopping = signals::stop_requested();
-        if !stopping {
+        if !stopping && !backlog {
             sub.wait(tick)?;
         }
+        backlog = false;
         loop {
             let mut failure = None;
             let mut acked = None;
@@ -200,6 +203,13 @@ pub fn run_learner(spec: &RunSpec, resume: bool) -> Result<LearnerReport, ActorE
             }
             fill_status(&mut status, &sub, trainer.as_ref());
             status_pub.publish(&status)?;
+            // Under sustained load the queue never runs dry: leave the drain on every tick
+            // so refreshes, metrics and checkpoints still happen (not while stopping, when
+            // the drain must finish).
+            if !stopping && last_tick.elapsed() >= tick {
+                backlog = true;
+                break;
+            }
         }
         if last_tick.elapsed() >= tick {
             last_tick = Instant::now();

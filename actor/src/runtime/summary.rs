@@ -6,7 +6,7 @@ use std::path::Path;
 use serde::Serialize;
 
 use crate::error::ActorError;
-use crate::runtime::episode_log::{EpisodeRecord, log_path, repair_and_read};
+use crate::runtime::episode_log::{EpisodeRecord, log_path, read_records, repair_and_read};
 use crate::runtime::spec::RunSpec;
 
 /// `DIR/summary.json`.
@@ -125,10 +125,17 @@ impl Tally {
     }
 }
 
-pub(crate) fn read_all_logs(dir: &Path, n: u16) -> Result<Tally, ActorError> {
+/// Tallies every actor's log; `repair` cuts torn last lines (only once every writer is gone).
+pub(crate) fn read_all_logs(dir: &Path, n: u16, repair: bool) -> Result<Tally, ActorError> {
     let mut t = Tally::default();
     for id in 0..n {
-        for r in repair_and_read(&log_path(dir, id))? {
+        let path = log_path(dir, id);
+        let records = if repair {
+            repair_and_read(&path)?
+        } else {
+            read_records(&path)?
+        };
+        for r in records {
             t.add(&r);
         }
     }

@@ -133,11 +133,19 @@ fn spawn(
         .stdout(f)
         .stderr(f2)
         .process_group(0);
+    let parent = std::process::id();
     // SAFETY: the closure runs in the forked child before exec and only calls `prctl`,
-    // which is async-signal-safe; it touches no memory of the parent.
+    // `sigprocmask`, `getppid` and `_exit`, which are async-signal-safe; it reads one
+    // copied integer and touches no other memory of the parent.
     unsafe {
-        cmd.pre_exec(|| {
+        cmd.pre_exec(move || {
+            // Stop requests wait (pending) until the child has its handlers.
+            signals::block_in_child();
             libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM);
+            // The supervisor died before the line above: nobody would ever stop us.
+            if u32::try_from(libc::getppid()).ok() != Some(parent) {
+                libc::_exit(1);
+            }
             Ok(())
         });
     }
@@ -364,7 +372,7 @@ pub fn spawn_actors(opts: &SpawnOptions, spec: &RunSpec) -> Result<Summary, Acto
             dir.join("logs").join("learner.log").display()
         )));
     }
-    let tally = read_all_logs(&dir, n)?;
+    let tally = read_all_logs(&dir, n, true)?;
     let mut s = tally.s;
     s.task = spec.task.name().to_owned();
     s.method = spec.method.name().to_owned();
@@ -548,7 +556,7 @@ fn supervise(
         }
         if last_line.elapsed() >= every {
             last_line = Instant::now();
-            let tally = read_all_logs(dir, spec.actors())?;
+            let tally = read_all_logs(dir, spec.actors(), false)?;
             let now = Instant::now();
             window.push_back((now, tally.s.env_steps, learner.updates));
             while window.len() > 2 && now.duration_since(window[0].0) > Duration::from_secs(10) {

@@ -237,3 +237,18 @@ fn old_checkpoints_are_pruned() -> Result<(), Error> {
     let _ = fs::remove_dir_all(&root);
     Ok(())
 }
+
+/// Guards the restart of a learner killed before any data arrived: a checkpoint of a fresh
+/// trainer (empty replay, no updates) resumes, and the resumed trainer then trains normally.
+#[test]
+fn a_checkpoint_before_any_data_resumes() -> Result<(), Error> {
+    let root = scratch("empty");
+    let a = Trainer::new(cfg(6, true))?;
+    a.save_checkpoint(&root)?;
+    let mut b = Trainer::resume(&root)?;
+    assert_eq!(b.agent().updates(), 0);
+    feed(&mut b, &mut Rng::new(5), 40)?;
+    assert!(b.agent().updates() > 0);
+    let _ = fs::remove_dir_all(&root);
+    Ok(())
+}
