@@ -22,6 +22,10 @@ pub struct RunRecord {
     pub seed: u64,
     /// Training profile.
     pub profile: String,
+    /// [`profile_digest`] of the configuration it was trained under (empty in files written
+    /// before digests were recorded: such runs are never reused).
+    #[serde(default)]
+    pub profile_digest: String,
     /// Training episodes.
     pub episodes: u64,
     /// Manual resets over the whole run.
@@ -34,8 +38,16 @@ pub struct RunRecord {
     pub env_steps: u64,
     /// Wall-clock seconds of the run.
     pub wall_s: f64,
+    /// Runs that were being trained at once (`reproduce --jobs`): wall-clock is comparable
+    /// only between runs with the same value.
+    #[serde(default = "one")]
+    pub jobs: usize,
     /// Everything else the run reported.
     pub detail: serde_json::Value,
+}
+
+fn one() -> usize {
+    1
 }
 
 /// The paper's episode budget: 600, 500 for the roundabout.
@@ -49,62 +61,198 @@ pub fn run_path(out: &Path, task: Task, method: Method, seed: u64) -> PathBuf {
         .join(format!("{}-{}-{seed}.json", task.name(), method.name()))
 }
 
-/// Runs whatever is missing; `clock` gives seconds since an arbitrary start (the library
-/// reads no clock). Returns the records of every requested run.
-#[allow(clippy::too_many_arguments)]
-pub fn run_missing(
-    out: &Path,
-    tasks: &[Task],
-    methods: &[Method],
-    seeds: u64,
-    profile: &str,
-    cfg: &LocalConfig,
-    episodes: Option<u64>,
-    clock: &dyn Fn() -> f64,
-    mut on_run: impl FnMut(&RunRecord, bool),
-) -> Result<Vec<RunRecord>, ActorError> {
-    let dir = out.join("runs");
-    std::fs::create_dir_all(&dir).map_err(|e| io(&dir, e))?;
-    let mut all = Vec::new();
-    for &task in tasks {
-        for &method in methods {
-            for seed in 0..seeds {
-                let path = run_path(out, task, method, seed);
-                if let Ok(text) = std::fs::read_to_string(&path)
-                    && let Ok(r) = serde_json::from_str::<RunRecord>(&text)
-                    && r.profile == profile
-                {
-                    on_run(&r, true);
-                    all.push(r);
-                    continue;
+/// A fingerprint of a training configuration (FNV-1a of its canonical JSON): a run is only
+/// reused by a later `reproduce` if it was trained under the same settings, not merely under
+/// a profile of the same name.
+pub fn profile_digest(cfg: &LocalConfig) -> String {
+    let json = serde_json::to_vec(cfg).unwrap_or_default();
+    format!("{:016x}", proto::layout_hash::fnv1a(&json))
+}
+
+/// One requested run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RunKey {
+    /// Task.
+    pub task: Task,
+    /// Method.
+    pub method: Method,
+    /// Seed.
+    pub seed: u64,
+}
+
+/// What [`run_missing`] is asked to do.
+#[derive(Clone, Debug)]
+pub struct Plan<'a> {
+    /// Output folder (`runs/` below it).
+    pub out: &'a Path,
+    /// Tasks.
+    pub tasks: &'a [Task],
+    /// Methods.
+    pub methods: &'a [Method],
+    /// Seeds `0..seeds` per (task, method).
+    pub seeds: u64,
+    /// Profile name.
+    pub profile: &'a str,
+    /// Its configuration.
+    pub cfg: &'a LocalConfig,
+    /// Episodes per run (`None`: the paper's budget).
+    pub episodes: Option<u64>,
+    /// Runs trained at once (each on its own thread; every run is single-threaded under
+    /// the shipped profiles).
+    pub jobs: usize,
+}
+
+impl Plan<'_> {
+    fn keys(&self) -> Vec<RunKey> {
+        let mut v = Vec::new();
+        for &task in self.tasks {
+            for &method in self.methods {
+                for seed in 0..self.seeds {
+                    v.push(RunKey { task, method, seed });
                 }
-                let n = episodes.unwrap_or_else(|| paper_episodes(task));
-                let t0 = clock();
-                let s: LocalSummary = train_local(task, method, n, seed, cfg, |_| {})?;
-                let r = RunRecord {
-                    task: task.name().into(),
-                    method: method.name().into(),
-                    seed,
-                    profile: profile.into(),
-                    episodes: s.counters.episodes,
-                    manual_resets: s.counters.manual_resets,
-                    success_rate: s.success_rate,
-                    avg_steps: s.avg_steps,
-                    env_steps: s.env_steps,
-                    wall_s: clock() - t0,
-                    detail: serde_json::to_value(&s).unwrap_or_default(),
-                };
-                let text = serde_json::to_string_pretty(&r).unwrap_or_default();
-                // Write then rename: an interrupted write never leaves a half file.
-                let tmp = path.with_extension("json.tmp");
-                std::fs::write(&tmp, text).map_err(|e| io(&tmp, e))?;
-                std::fs::rename(&tmp, &path).map_err(|e| io(&path, e))?;
-                on_run(&r, false);
-                all.push(r);
             }
         }
+        v
     }
-    Ok(all)
+
+    fn episodes_of(&self, task: Task) -> u64 {
+        self.episodes.unwrap_or_else(|| paper_episodes(task))
+    }
+
+    /// The stored run of `k` if it was trained under this plan's profile, settings and budget.
+    fn stored(&self, k: RunKey, digest: &str) -> Option<RunRecord> {
+        let text = std::fs::read_to_string(run_path(self.out, k.task, k.method, k.seed)).ok()?;
+        let r: RunRecord = serde_json::from_str(&text).ok()?;
+        (r.profile == self.profile
+            && r.profile_digest == digest
+            && r.episodes == self.episodes_of(k.task))
+        .then_some(r)
+    }
+}
+
+/// Runs whatever is missing (or was trained under other settings), `plan.jobs` at a time;
+/// each run's file is written as soon as it finishes. `clock` gives seconds since an
+/// arbitrary start (the library reads no clock); `on_run` hears of every run, kept or new.
+/// Returns the records of every requested run, in request order. After a failed run no new
+/// run starts; the runs in flight finish and are written, then the error is returned.
+pub fn run_missing(
+    plan: &Plan<'_>,
+    clock: &(dyn Fn() -> f64 + Sync),
+    on_run: &(dyn Fn(&RunRecord, bool) + Sync),
+) -> Result<Vec<RunRecord>, ActorError> {
+    let dir = plan.out.join("runs");
+    std::fs::create_dir_all(&dir).map_err(|e| io(&dir, e))?;
+    let digest = profile_digest(plan.cfg);
+    let keys = plan.keys();
+    let mut done: Vec<Option<RunRecord>> = Vec::with_capacity(keys.len());
+    let mut todo = Vec::new();
+    for (i, &k) in keys.iter().enumerate() {
+        let r = plan.stored(k, &digest);
+        if let Some(r) = &r {
+            on_run(r, true);
+        } else {
+            todo.push(i);
+        }
+        done.push(r);
+    }
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let results = std::sync::Mutex::new(Vec::new());
+    let failed = std::sync::atomic::AtomicBool::new(false);
+    std::thread::scope(|scope| {
+        for _ in 0..plan.jobs.clamp(1, todo.len().max(1)) {
+            scope.spawn(|| {
+                use std::sync::atomic::Ordering::SeqCst;
+                while !failed.load(SeqCst) {
+                    let Some(&i) = todo.get(next.fetch_add(1, SeqCst)) else {
+                        break;
+                    };
+                    let res = run_one(plan, keys[i], &digest, clock);
+                    match &res {
+                        Ok(r) => on_run(r, false),
+                        Err(_) => failed.store(true, SeqCst),
+                    }
+                    if let Ok(mut v) = results.lock() {
+                        v.push((i, res));
+                    }
+                }
+            });
+        }
+    });
+    let results = results
+        .into_inner()
+        .map_err(|_| ActorError::Config("a run panicked".into()))?;
+    for (i, res) in results {
+        done[i] = Some(res?);
+    }
+    Ok(done.into_iter().flatten().collect())
+}
+
+/// Trains one run and writes its file (write then rename: an interrupted write never leaves
+/// a half file).
+fn run_one(
+    plan: &Plan<'_>,
+    k: RunKey,
+    digest: &str,
+    clock: &(dyn Fn() -> f64 + Sync),
+) -> Result<RunRecord, ActorError> {
+    let t0 = clock();
+    let s: LocalSummary = train_local(
+        k.task,
+        k.method,
+        plan.episodes_of(k.task),
+        k.seed,
+        plan.cfg,
+        |_| {},
+    )?;
+    let r = RunRecord {
+        task: k.task.name().into(),
+        method: k.method.name().into(),
+        seed: k.seed,
+        profile: plan.profile.into(),
+        profile_digest: digest.into(),
+        episodes: s.counters.episodes,
+        manual_resets: s.counters.manual_resets,
+        success_rate: s.success_rate,
+        avg_steps: s.avg_steps,
+        env_steps: s.env_steps,
+        wall_s: clock() - t0,
+        jobs: plan.jobs.max(1),
+        detail: serde_json::to_value(&s).unwrap_or_default(),
+    };
+    let path = run_path(plan.out, k.task, k.method, k.seed);
+    let text = serde_json::to_string_pretty(&r).unwrap_or_default();
+    let tmp = path.with_extension("json.tmp");
+    std::fs::write(&tmp, text).map_err(|e| io(&tmp, e))?;
+    std::fs::rename(&tmp, &path).map_err(|e| io(&path, e))?;
+    Ok(r)
+}
+
+/// Every run on disk under `out/runs/` trained under `profile` with configuration `digest`,
+/// sorted by (task, method, seed), and how many other run files were passed over (another
+/// profile, older settings, or unreadable).
+pub fn stored_runs(
+    out: &Path,
+    profile: &str,
+    digest: &str,
+) -> Result<(Vec<RunRecord>, usize), ActorError> {
+    let dir = out.join("runs");
+    let mut all = Vec::new();
+    let mut other = 0;
+    for entry in std::fs::read_dir(&dir).map_err(|e| io(&dir, e))? {
+        let p = entry.map_err(|e| io(&dir, e))?.path();
+        if p.extension().is_none_or(|e| e != "json") {
+            continue;
+        }
+        match std::fs::read_to_string(&p)
+            .ok()
+            .and_then(|t| serde_json::from_str::<RunRecord>(&t).ok())
+        {
+            Some(r) if r.profile == profile && r.profile_digest == digest => all.push(r),
+            _ => other += 1,
+        }
+    }
+    all.sort_by(|a, b| (&a.task, &a.method, a.seed).cmp(&(&b.task, &b.method, b.seed)));
+    Ok((all, other))
 }
 
 fn io(p: &Path, e: std::io::Error) -> ActorError {
@@ -248,12 +396,14 @@ mod tests {
             method: method.into(),
             seed,
             profile: "cpu".into(),
+            profile_digest: String::new(),
             episodes: 600,
             manual_resets: mr,
             success_rate: sr,
             avg_steps: 100.0,
             env_steps: 1,
             wall_s: 1.0,
+            jobs: 1,
             detail: serde_json::Value::Null,
         }
     }
@@ -274,5 +424,52 @@ mod tests {
         assert!(t.contains("| lnt | – [150.0]"), "{t}");
         assert!(t.contains("– [570.0]"), "LNT's four-way MR: {t}");
         assert_eq!(paper_episodes(Task::Roundabout), 500);
+    }
+
+    /// Guards resumability and reuse: missing runs are trained (two at a time here) and
+    /// written, a second call keeps them, and a change of settings under the same profile
+    /// name trains them again.
+    #[test]
+    fn missing_runs_are_trained_kept_and_retrained_when_settings_change() {
+        let out = std::env::temp_dir().join(format!("reproduce-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&out);
+        let mut cfg = LocalConfig {
+            eval_episodes: 2,
+            ..LocalConfig::default()
+        };
+        cfg.env.max_steps = 50;
+        let plan = |cfg| Plan {
+            out: &out,
+            tasks: &[Task::ThreeWay],
+            methods: &[Method::Random],
+            seeds: 3,
+            profile: "t",
+            cfg,
+            episodes: Some(2),
+            jobs: 2,
+        };
+        let heard = std::sync::Mutex::new(Vec::new());
+        let on = |r: &RunRecord, kept: bool| heard.lock().unwrap().push((r.seed, kept));
+        let clock = || 0.0;
+        let cfg = &cfg;
+        let first = run_missing(&plan(cfg), &clock, &on).unwrap();
+        assert_eq!(first.iter().map(|r| r.seed).collect::<Vec<_>>(), [0, 1, 2]);
+        assert!(first.iter().all(|r| r.jobs == 2 && r.episodes == 2));
+        assert!(heard.lock().unwrap().iter().all(|&(_, kept)| !kept));
+        heard.lock().unwrap().clear();
+        let again = run_missing(&plan(cfg), &clock, &on).unwrap();
+        assert_eq!(again.len(), 3);
+        assert!(heard.lock().unwrap().iter().all(|&(_, kept)| kept));
+        let (stored, other) = stored_runs(&out, "t", &profile_digest(cfg)).unwrap();
+        assert_eq!((stored.len(), other), (3, 0));
+
+        let mut changed = cfg.clone();
+        changed.eval_episodes = 3;
+        heard.lock().unwrap().clear();
+        run_missing(&plan(&changed), &clock, &on).unwrap();
+        assert!(heard.lock().unwrap().iter().all(|&(_, kept)| !kept));
+        let (_, other) = stored_runs(&out, "t", &profile_digest(cfg)).unwrap();
+        assert_eq!(other, 3, "the old settings' runs were replaced");
+        std::fs::remove_dir_all(&out).unwrap();
     }
 }

@@ -31,6 +31,9 @@ struct Cli {
     /// Output folder (`runs/`, `table.md`, `figures/`).
     #[arg(long, default_value = "results")]
     out: PathBuf,
+    /// Runs trained at once (one thread each); wall-clock per run is recorded with it.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=64))]
+    jobs: u64,
 }
 
 fn list<T>(s: &str, all: &[T]) -> Result<Vec<T>>
@@ -65,38 +68,33 @@ fn run(cli: Cli) -> Result<()> {
     let cfg = actor::cli::load_config(&path)?;
     let t0 = std::time::Instant::now();
     let clock = || t0.elapsed().as_secs_f64();
-    let records = actor::reproduce::run_missing(
-        &cli.out,
-        &tasks,
-        &methods,
-        cli.seeds,
-        &cli.profile,
-        &cfg,
-        cli.episodes,
-        &clock,
-        |r, cached| {
-            let how = if cached { "kept" } else { "ran " };
-            eprintln!(
-                "{how} {:>10} {:>12} seed {}: MR {:>4}  SR {:.2}  AS {:>6.1}  {:>6.0} s",
-                r.task, r.method, r.seed, r.manual_resets, r.success_rate, r.avg_steps, r.wall_s
-            );
-        },
-    )?;
-    // The table covers every run on disk, not only those requested now.
-    let mut all = Vec::new();
-    let dir = cli.out.join("runs");
-    for entry in
-        std::fs::read_dir(&dir).with_context(|| format!("cannot read {}", dir.display()))?
-    {
-        let p = entry?.path();
-        if p.extension().is_some_and(|e| e == "json")
-            && let Ok(r) =
-                serde_json::from_str::<actor::reproduce::RunRecord>(&std::fs::read_to_string(&p)?)
-        {
-            all.push(r);
-        }
+    let plan = actor::reproduce::Plan {
+        out: &cli.out,
+        tasks: &tasks,
+        methods: &methods,
+        seeds: cli.seeds,
+        profile: &cli.profile,
+        cfg: &cfg,
+        episodes: cli.episodes,
+        jobs: usize::try_from(cli.jobs).unwrap_or(1),
+    };
+    let records = actor::reproduce::run_missing(&plan, &clock, &|r, cached| {
+        let how = if cached { "kept" } else { "ran " };
+        eprintln!(
+            "{how} {:>10} {:>12} seed {}: MR {:>4}  SR {:.2}  AS {:>6.1}  {:>6.0} s",
+            r.task, r.method, r.seed, r.manual_resets, r.success_rate, r.avg_steps, r.wall_s
+        );
+    })?;
+    // The table covers every run on disk trained under these settings, not only those
+    // requested now; runs of another profile or of older settings are left out.
+    let digest = actor::reproduce::profile_digest(&cfg);
+    let (all, other) = actor::reproduce::stored_runs(&cli.out, &cli.profile, &digest)?;
+    if other > 0 {
+        eprintln!(
+            "{other} run file(s) under {} are of another profile or older settings: not in the table",
+            cli.out.join("runs").display()
+        );
     }
-    all.sort_by(|a, b| (&a.task, &a.method, a.seed).cmp(&(&b.task, &b.method, b.seed)));
     let table = actor::reproduce::table(&all, &cli.profile);
     let tpath = cli.out.join("table.md");
     std::fs::write(&tpath, &table).with_context(|| format!("cannot write {}", tpath.display()))?;
