@@ -61,11 +61,28 @@ pub fn run_path(out: &Path, task: Task, method: Method, seed: u64) -> PathBuf {
         .join(format!("{}-{}-{seed}.json", task.name(), method.name()))
 }
 
-/// A fingerprint of a training configuration (FNV-1a of its canonical JSON): a run is only
-/// reused by a later `reproduce` if it was trained under the same settings, not merely under
-/// a profile of the same name.
-pub fn profile_digest(cfg: &LocalConfig) -> String {
-    let json = serde_json::to_vec(cfg).unwrap_or_default();
+/// A fingerprint of the settings a run of `method` is trained under (FNV-1a of the canonical
+/// JSON of the configuration, with the sections the method never reads set to their defaults):
+/// a run is only reused by a later `reproduce` if it was trained under the same settings, not
+/// merely under a profile of the same name — and retuning, say, the RND does not throw away
+/// the baselines, which never read it.
+pub fn profile_digest(cfg: &LocalConfig, method: Method) -> String {
+    use crate::method::{AbortRule, NextInitialState};
+    let s = method.strategies();
+    let mut c = cfg.clone();
+    c.runtime = Default::default();
+    if s.abort != AbortRule::Novelty {
+        c.rnd = Default::default();
+        c.rnd_train = Default::default();
+        c.learner.predictor = Default::default();
+    }
+    if s.abort != AbortRule::Novelty && s.next != NextInitialState::Informative {
+        c.curriculum = Default::default();
+    }
+    if s.abort != AbortRule::ResetQ {
+        c.lnt = Default::default();
+    }
+    let json = serde_json::to_vec(&c).unwrap_or_default();
     format!("{:016x}", proto::layout_hash::fnv1a(&json))
 }
 
@@ -120,11 +137,11 @@ impl Plan<'_> {
     }
 
     /// The stored run of `k` if it was trained under this plan's profile, settings and budget.
-    fn stored(&self, k: RunKey, digest: &str) -> Option<RunRecord> {
+    fn stored(&self, k: RunKey) -> Option<RunRecord> {
         let text = std::fs::read_to_string(run_path(self.out, k.task, k.method, k.seed)).ok()?;
         let r: RunRecord = serde_json::from_str(&text).ok()?;
         (r.profile == self.profile
-            && r.profile_digest == digest
+            && r.profile_digest == profile_digest(self.cfg, k.method)
             && r.episodes == self.episodes_of(k.task))
         .then_some(r)
     }
@@ -142,12 +159,11 @@ pub fn run_missing(
 ) -> Result<Vec<RunRecord>, ActorError> {
     let dir = plan.out.join("runs");
     std::fs::create_dir_all(&dir).map_err(|e| io(&dir, e))?;
-    let digest = profile_digest(plan.cfg);
     let keys = plan.keys();
     let mut done: Vec<Option<RunRecord>> = Vec::with_capacity(keys.len());
     let mut todo = Vec::new();
     for (i, &k) in keys.iter().enumerate() {
-        let r = plan.stored(k, &digest);
+        let r = plan.stored(k);
         if let Some(r) = &r {
             on_run(r, true);
         } else {
@@ -166,7 +182,7 @@ pub fn run_missing(
                     let Some(&i) = todo.get(next.fetch_add(1, SeqCst)) else {
                         break;
                     };
-                    let res = run_one(plan, keys[i], &digest, clock);
+                    let res = run_one(plan, keys[i], clock);
                     match &res {
                         Ok(r) => on_run(r, false),
                         Err(_) => failed.store(true, SeqCst),
@@ -192,7 +208,6 @@ pub fn run_missing(
 fn run_one(
     plan: &Plan<'_>,
     k: RunKey,
-    digest: &str,
     clock: &(dyn Fn() -> f64 + Sync),
 ) -> Result<RunRecord, ActorError> {
     let t0 = clock();
@@ -209,7 +224,7 @@ fn run_one(
         method: k.method.name().into(),
         seed: k.seed,
         profile: plan.profile.into(),
-        profile_digest: digest.into(),
+        profile_digest: profile_digest(plan.cfg, k.method),
         episodes: s.counters.episodes,
         manual_resets: s.counters.manual_resets,
         success_rate: s.success_rate,
@@ -227,13 +242,13 @@ fn run_one(
     Ok(r)
 }
 
-/// Every run on disk under `out/runs/` trained under `profile` with configuration `digest`,
-/// sorted by (task, method, seed), and how many other run files were passed over (another
-/// profile, older settings, or unreadable).
+/// Every run on disk under `out/runs/` trained under `profile` with the settings `cfg` gives
+/// its method, sorted by (task, method, seed), and how many other run files were passed over
+/// (another profile, older settings, or unreadable).
 pub fn stored_runs(
     out: &Path,
     profile: &str,
-    digest: &str,
+    cfg: &LocalConfig,
 ) -> Result<(Vec<RunRecord>, usize), ActorError> {
     let dir = out.join("runs");
     let mut all = Vec::new();
@@ -247,7 +262,14 @@ pub fn stored_runs(
             .ok()
             .and_then(|t| serde_json::from_str::<RunRecord>(&t).ok())
         {
-            Some(r) if r.profile == profile && r.profile_digest == digest => all.push(r),
+            Some(r)
+                if r.profile == profile
+                    && r.method
+                        .parse::<Method>()
+                        .is_ok_and(|m| r.profile_digest == profile_digest(cfg, m)) =>
+            {
+                all.push(r)
+            }
             _ => other += 1,
         }
     }
@@ -460,15 +482,26 @@ mod tests {
         let again = run_missing(&plan(cfg), &clock, &on).unwrap();
         assert_eq!(again.len(), 3);
         assert!(heard.lock().unwrap().iter().all(|&(_, kept)| kept));
-        let (stored, other) = stored_runs(&out, "t", &profile_digest(cfg)).unwrap();
+        let (stored, other) = stored_runs(&out, "t", cfg).unwrap();
         assert_eq!((stored.len(), other), (3, 0));
 
+        // Settings random never reads do not invalidate its runs; one it reads does.
+        let mut unused = cfg.clone();
+        unused.rnd.lambda0 = 2.0;
+        unused.lnt.q_min = -3.0;
+        heard.lock().unwrap().clear();
+        run_missing(&plan(&unused), &clock, &on).unwrap();
+        assert!(heard.lock().unwrap().iter().all(|&(_, kept)| kept));
+        assert_ne!(
+            profile_digest(cfg, Method::Ours),
+            profile_digest(&unused, Method::Ours)
+        );
         let mut changed = cfg.clone();
         changed.eval_episodes = 3;
         heard.lock().unwrap().clear();
         run_missing(&plan(&changed), &clock, &on).unwrap();
         assert!(heard.lock().unwrap().iter().all(|&(_, kept)| !kept));
-        let (_, other) = stored_runs(&out, "t", &profile_digest(cfg)).unwrap();
+        let (_, other) = stored_runs(&out, "t", cfg).unwrap();
         assert_eq!(other, 3, "the old settings' runs were replaced");
         std::fs::remove_dir_all(&out).unwrap();
     }

@@ -87,8 +87,7 @@ fn run(cli: Cli) -> Result<()> {
     })?;
     // The table covers every run on disk trained under these settings, not only those
     // requested now; runs of another profile or of older settings are left out.
-    let digest = actor::reproduce::profile_digest(&cfg);
-    let (all, other) = actor::reproduce::stored_runs(&cli.out, &cli.profile, &digest)?;
+    let (all, other) = actor::reproduce::stored_runs(&cli.out, &cli.profile, &cfg)?;
     if other > 0 {
         eprintln!(
             "{other} run file(s) under {} are of another profile or older settings: not in the table",
