@@ -337,7 +337,9 @@ impl EpisodeRunner {
         // Rule-based: on to the goal (after an abort or a time-out), collecting reset states.
         if !out.reached_goal {
             self.env.continue_to_goal();
-            let collect = s.next == NextInitialState::Informative;
+            // Reset states feed e_i and, for every method that aborts on novelty, the
+            // calibration anchor (ours-uniform included).
+            let collect = s.next == NextInitialState::Informative || novelty;
             loop {
                 if collect {
                     self.env.write_bev(brain.reset_bev()?)?;

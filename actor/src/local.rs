@@ -308,18 +308,26 @@ impl Brain for LocalBrain {
     }
 
     fn next_initial_state(&mut self, n: usize) -> Result<usize, ActorError> {
-        if let (Some(sampler), Some(rnd)) = (self.sampler.as_ref(), self.rnd.as_ref()) {
-            let resets = match self.resets.as_mut() {
-                Some(r) => r,
-                None => {
-                    return Err(ActorError::Config(
-                        "informative sampler without reset buffers".into(),
-                    ));
-                }
-            };
+        if let (Some(rnd), Some(resets)) = (self.rnd.as_mut(), self.resets.as_mut()) {
             let rng = &mut self.rng;
             let e = resets.refresh_sampled(rnd, self.e_samples, &mut || rng.next_u64())?;
-            return Ok(sampler.next_initial_state(e, &mut self.set, &mut || rng.next_u64())?);
+            let next = match self.sampler.as_ref() {
+                Some(sampler) => {
+                    Some(sampler.next_initial_state(e, &mut self.set, &mut || rng.next_u64())?)
+                }
+                None => None,
+            };
+            // The abort check shares e_i's scale (ignored under training-state units).
+            if let Some(a) = resets.anchor() {
+                rnd.set_reset_anchor(a);
+            }
+            if let Some(next) = next {
+                return Ok(next);
+            }
+        } else if self.sampler.is_some() {
+            return Err(ActorError::Config(
+                "informative sampler without reset buffers".into(),
+            ));
         }
         Ok(self.rng.below(n))
     }

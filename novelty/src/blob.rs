@@ -14,7 +14,7 @@
 //! Import checks magic, format version, layout hash and exact length before touching
 //! anything, and refuses non-finite values; export → import reproduces novelty bit for bit.
 
-use crate::calibration::Calibration;
+use crate::calibration::{Calibration, Source};
 use crate::error::BlobError;
 use crate::normaliser::Normaliser;
 use crate::rnd::Rnd;
@@ -60,7 +60,9 @@ impl Rnd {
     }
 
     /// Replaces target, predictor, normaliser, calibration and version with the blob's, after
-    /// checking it; on error nothing changes.
+    /// checking it; on error nothing changes. Under [`crate::Source::ResetStates`] the
+    /// calibration scale is not the predictor owner's to give (it comes from whoever holds the
+    /// reset buffers, [`Rnd::set_reset_anchor`]), so the local scale is kept.
     pub fn import(&mut self, blob: &[u8]) -> Result<(), BlobError> {
         let header = parse_header(blob)?;
         let expected_hash = self.layout.hash();
@@ -101,9 +103,12 @@ impl Rnd {
         let mean: Vec<f32> = floats.by_ref().take(l).collect();
         let var: Vec<f32> = floats.by_ref().take(l).collect();
         self.normaliser = Normaliser::from_snapshot(count, &mean, &var);
-        let mut calibration = Calibration::new(self.cfg.calibration_rate);
-        calibration.scale = floats.next().unwrap_or(0.0);
-        self.calibration = calibration;
+        let scale = floats.next().unwrap_or(0.0);
+        if self.cfg.calibration_source == Source::TrainingStates {
+            let mut calibration = Calibration::new(self.cfg.calibration_rate);
+            calibration.scale = scale;
+            self.calibration = calibration;
+        }
         self.version = header.version;
         Ok(())
     }

@@ -16,6 +16,26 @@
 
 use serde::{Deserialize, Serialize};
 
+/// What the calibration scale is anchored to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Source {
+    /// The mean raw novelty of the reset-buffer states (the states beyond the abort points
+    /// that `e_i` averages), set by every `e_i` refresh: calibrated 1.0 is "as novel as the
+    /// average state past the frontier", so the band λ₁..λ₂ = 1.0..1.7 keeps the initial
+    /// states whose reset states are at least average and at most 1.7× it, and λ₀ = 1.4
+    /// aborts only where the car is clearly further out than that. Before the first reset
+    /// state the scale is unknown and nothing is aborted. The crate README has the
+    /// measurement behind this default.
+    #[default]
+    ResetStates,
+    /// An EMA of a quantile of each training batch's raw novelty (the first design). The
+    /// predictor fits its own training states far better than anything else — on FOUR-WAY the
+    /// scale fell 15× while reset-state novelty stayed put — so the threshold closes in on the
+    /// states the car already visits.
+    TrainingStates,
+}
+
 /// Which units a threshold is compared in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -58,6 +78,11 @@ pub(crate) struct Calibration {
 impl Calibration {
     pub(crate) fn new(rate: f32) -> Self {
         Self { scale: 0.0, rate }
+    }
+
+    /// A calibration with a given scale.
+    pub(crate) fn with_scale(scale: f32) -> Self {
+        Self { scale, rate: 1.0 }
     }
 
     /// Folds in the raw-novelty quantile of one training batch.

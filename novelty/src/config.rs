@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::adam::AdamConfig;
-use crate::calibration::Units;
+use crate::calibration::{Source, Units};
 use crate::error::{Error, Result};
 
 /// Everything the crate can be configured with, as one TOML/JSON table.
@@ -37,7 +37,9 @@ pub struct RndConfig {
     /// freezing makes every cache entry written afterwards exact; default 50 000, one forward
     /// buffer's worth.
     pub normaliser_freeze_after: u64,
-    /// EMA weight of each training batch in the calibration scale.
+    /// What the calibration scale is anchored to (default the reset-buffer states).
+    pub calibration_source: Source,
+    /// EMA weight of each training batch in the calibration scale (`training-states` only).
     pub calibration_rate: f32,
     /// Quantile of each training batch's raw novelty that the calibration scale tracks
     /// (default 0.9: calibrated novelty 1.0 is the 90th percentile of familiar states).
@@ -59,6 +61,7 @@ impl Default for RndConfig {
             threads: 2,
             infer_chunk: 8,
             normaliser_freeze_after: 50_000,
+            calibration_source: Source::ResetStates,
             calibration_rate: 0.05,
             calibration_quantile: 0.9,
             calibration_freeze_after: 0,

@@ -67,7 +67,7 @@ mod trainer;
 
 pub use adam::AdamConfig;
 pub use blob::{BLOB_FORMAT_VERSION, BLOB_HEADER_LEN, BLOB_MAGIC, BlobHeader, parse_header};
-pub use calibration::{Novelty, Units};
+pub use calibration::{Novelty, Source, Units};
 pub use config::{CurriculumConfig, NoveltyConfig, RndConfig, SamplerKind, TrainConfig};
 pub use curriculum::{Informative, InitialStateSampler, InitialStateSet, Uniform, sampler};
 pub use error::{BlobError, CheckpointError, Error, Result};

@@ -8,7 +8,7 @@
 
 use rayon::prelude::*;
 
-use crate::calibration::Novelty;
+use crate::calibration::{Calibration, Novelty, Source};
 use crate::error::{Error, Result};
 use crate::rnd::layout::FEATURES;
 use crate::rnd::{Rnd, lock};
@@ -29,6 +29,8 @@ pub struct ResetBuffers {
     capacity: usize,
     rings: Vec<Ring>,
     e: Vec<Option<Novelty>>,
+    /// mean raw `e_i` over the non-empty buffers at the last refresh
+    anchor: Option<f32>,
     /// per-shard partial sums of raw novelty per buffer, preallocated
     partial: Vec<Vec<f64>>,
     /// gathered samples for [`ResetBuffers::refresh_sampled`] (grown on first use)
@@ -62,6 +64,7 @@ impl ResetBuffers {
             capacity,
             rings,
             e: vec![None; num_initial_states],
+            anchor: None,
             partial: vec![vec![0.0; num_initial_states]; rnd.shards.len()],
             sample_bevs: Vec::new(),
             sample_targets: Vec::new(),
@@ -157,6 +160,7 @@ impl ResetBuffers {
                 rnd.calibrate((sum / ring.len as f64) as f32)
             });
         }
+        self.finish(rnd);
         Ok(&self.e)
     }
 
@@ -214,7 +218,29 @@ impl ResetBuffers {
             }
             self.e[i] = Some(rnd.calibrate((sum / n as f64) as f32));
         }
+        self.finish(rnd);
         Ok(&self.e)
+    }
+
+    /// After a refresh: the anchor (mean raw `e_i` over the non-empty buffers) and, under
+    /// `calibration-source = "reset-states"`, every `e_i` calibrated against it — so `e_i`
+    /// and the abort check of an [`Rnd`] given [`ResetBuffers::anchor`] share one scale.
+    fn finish(&mut self, rnd: &Rnd) {
+        let raws = self.e.iter().flatten().map(|n| f64::from(n.raw));
+        let (sum, n) = raws.fold((0.0, 0usize), |(s, n), r| (s + r, n + 1));
+        self.anchor = (n > 0 && sum > 0.0).then(|| (sum / n as f64) as f32);
+        if rnd.cfg.calibration_source == Source::ResetStates {
+            let c = Calibration::with_scale(self.anchor.unwrap_or(0.0));
+            for e in self.e.iter_mut().flatten() {
+                *e = c.novelty(e.raw);
+            }
+        }
+    }
+
+    /// The mean raw `e_i` over the non-empty buffers at the last refresh (`None` before any
+    /// reset state): the scale to give [`Rnd::set_reset_anchor`].
+    pub fn anchor(&self) -> Option<f32> {
+        self.anchor
     }
 
     /// The `e_i` of the last [`ResetBuffers::refresh`] (`None` for an empty buffer, and for

@@ -9,6 +9,7 @@
 use rayon::prelude::*;
 
 use crate::adam::{Adam, MAX_SHARDS};
+use crate::calibration::Source;
 use crate::config::TrainConfig;
 use crate::error::{Error, Result};
 use crate::forward_buffer::ForwardBuffer;
@@ -122,7 +123,9 @@ impl Trainer {
         }
         self.adam.step(&mut rnd.predictor, &grads[..used]);
         let freeze = rnd.cfg.calibration_freeze_after;
-        if freeze == 0 || rnd.version < freeze {
+        if rnd.cfg.calibration_source == Source::TrainingStates
+            && (freeze == 0 || rnd.version < freeze)
+        {
             rnd.calibration.observe(report.novelty_quantile);
         }
         rnd.version += 1;
@@ -301,12 +304,17 @@ mod tests {
         assert!(last.loss < 0.5 * first.loss, "{first:?} -> {last:?}");
         assert_eq!(rnd.version(), 61);
         assert_eq!(t.updates(), 61);
-        assert!(rnd.calibration_scale() > 0.0);
+        assert_eq!(
+            rnd.calibration_scale(),
+            0.0,
+            "training never moves a reset-state anchor"
+        );
     }
 
     #[test]
     fn calibration_freezes_after_the_configured_updates() {
         let (mut rnd, mut t, buf) = setup(1, 16);
+        rnd.cfg.calibration_source = Source::TrainingStates;
         rnd.cfg.calibration_freeze_after = 5;
         let mut rng = SplitMix64::new(2);
         for _ in 0..5 {
@@ -324,6 +332,7 @@ mod tests {
         );
         // without a freeze the scale follows the falling training novelty
         let (mut moving, mut t2, buf2) = setup(1, 16);
+        moving.cfg.calibration_source = Source::TrainingStates;
         for _ in 0..25 {
             t2.step(&mut moving, &buf2, &mut rng).unwrap();
         }

@@ -6,7 +6,7 @@
 
 use novelty::{
     BLOB_HEADER_LEN, BlobError, Error, ForwardBuffer, Informative, InitialStateSampler,
-    InitialStateSet, Novelty, ResetBuffers, Rnd, RndConfig, Rng64, SplitMix64, TrainConfig,
+    InitialStateSet, Novelty, ResetBuffers, Rnd, RndConfig, Rng64, Source, SplitMix64, TrainConfig,
     Trainer, Uniform, Units,
 };
 
@@ -87,7 +87,17 @@ fn small_rnd(threads: usize, channels: usize, seed: u64) -> Rnd {
 
 /// Trains on `train` states; returns the network (and how often it updated).
 fn trained(channels: usize, train: &[Vec<u8>], updates: usize) -> Rnd {
-    let mut rnd = small_rnd(2, channels, 1);
+    let mut rnd = Rnd::new(
+        RndConfig {
+            threads: 2,
+            seed: 1,
+            // the units these properties are stated in: a scale from the training batches
+            calibration_source: Source::TrainingStates,
+            ..RndConfig::default()
+        },
+        channels,
+    )
+    .unwrap();
     let cfg = TrainConfig {
         batch_size: 32,
         ..TrainConfig::default()
@@ -147,7 +157,18 @@ fn export_import_gives_bit_identical_novelty() {
     let mut blob = Vec::new();
     rnd.export(&mut blob);
     assert_eq!(blob.len(), rnd.blob_len());
-    let mut other = small_rnd(1, 4, 999); // different seed, different thread count
+    // different seed, different thread count; the same calibration source (under
+    // `reset-states` a blob's scale is not taken: reset_state_anchor_* below)
+    let mut other = Rnd::new(
+        RndConfig {
+            threads: 1,
+            seed: 999,
+            calibration_source: Source::TrainingStates,
+            ..RndConfig::default()
+        },
+        4,
+    )
+    .unwrap();
     other.import(&blob).unwrap();
     assert_eq!(other.version(), rnd.version());
     let probe: Vec<Vec<u8>> = (0..5)
@@ -376,6 +397,61 @@ fn batched_paths_agree_with_single_state_paths() {
     r1.export(&mut b1);
     r2.export(&mut b2);
     assert_eq!(b1, b2, "normaliser differs between push and push_batch");
+}
+
+/// Guards the default calibration: `e_i` is calibrated against the mean raw `e_i` of the
+/// non-empty reset buffers (so they average 1), an `Rnd` given that anchor calibrates its
+/// abort check on the same scale, a predictor blob does not overwrite it, and under
+/// `training-states` the anchor is ignored.
+#[test]
+fn reset_state_anchor_sets_the_scale_of_e_i_and_of_the_abort_check() {
+    let mut rng = SplitMix64::new(33);
+    let train: Vec<Vec<u8>> = (0..64).map(|_| crossing(1, &mut rng)).collect();
+    let learner = trained(1, &train, 60);
+    let mut blob = Vec::new();
+    learner.export(&mut blob);
+    let mut rnd = small_rnd(2, 1, 1);
+    rnd.import(&blob).unwrap();
+    assert_eq!(rnd.config().calibration_source, Source::ResetStates);
+    assert_eq!(
+        rnd.calibration_scale(),
+        0.0,
+        "no anchor before reset states"
+    );
+    assert!(!rnd.should_abort(&ring(1, &mut rng)).unwrap());
+    let mut resets = ResetBuffers::new(&rnd, 3, 16).unwrap();
+    assert_eq!(resets.anchor(), None);
+    for s in train.iter().take(16) {
+        resets.push(&rnd, 0, s).unwrap();
+        resets.push(&rnd, 1, &ring(1, &mut rng)).unwrap();
+    }
+    let e: Vec<Novelty> = resets.refresh(&rnd).unwrap()[..2]
+        .iter()
+        .map(|x| x.unwrap())
+        .collect();
+    let anchor = resets.anchor().unwrap();
+    assert!((anchor - (e[0].raw + e[1].raw) / 2.0).abs() <= 1e-6 * anchor);
+    assert!(
+        (e[0].calibrated + e[1].calibrated - 2.0).abs() < 1e-4,
+        "{e:?}"
+    );
+    assert!(e[0].calibrated < 1.0 && e[1].calibrated > 1.0, "{e:?}");
+    rnd.set_reset_anchor(anchor);
+    assert_eq!(rnd.calibration_scale(), anchor);
+    let probe = resets.states(1).unwrap()[..rnd.bev_len()].to_vec();
+    let n = rnd.novelty(&probe).unwrap();
+    assert!((n.calibrated - n.raw / anchor).abs() <= 1e-6 * n.calibrated);
+    rnd.import(&blob).unwrap();
+    assert_eq!(rnd.calibration_scale(), anchor, "a blob keeps the anchor");
+    rnd.set_reset_anchor(f32::NAN);
+    rnd.set_reset_anchor(0.0);
+    assert_eq!(rnd.calibration_scale(), anchor, "nonsense is ignored");
+    // training-state units: the anchor is not theirs
+    let mut old = trained(1, &train, 60);
+    let scale = old.calibration_scale();
+    assert!(scale > 0.0);
+    old.set_reset_anchor(3.0 * scale);
+    assert_eq!(old.calibration_scale(), scale);
 }
 
 /// e_i is the mean novelty over each reset buffer, recomputed in parallel; the informative
@@ -607,6 +683,9 @@ fn simulator_states_of_unseen_tasks_are_more_novel_than_trained_ones() {
     let mut rnd = Rnd::new(
         RndConfig {
             threads: 2,
+            // the abort shares below are in training-state units (the reset-state anchor
+            // needs reset buffers: `reset_state_anchor_*` in the crate's unit tests)
+            calibration_source: Source::TrainingStates,
             ..RndConfig::default()
         },
         sim::BEV_CHANNELS,

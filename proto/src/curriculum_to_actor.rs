@@ -1,4 +1,5 @@
-//! The informative initial-state set `I_k` (curriculum daemon → actors).
+//! The informative initial-state set `I_k` (curriculum daemon → actors), with the novelty
+//! scale the daemon measured on the reset buffers (the actors' abort check uses it).
 
 use iceoryx2::prelude::ZeroCopySend;
 
@@ -14,8 +15,9 @@ pub struct InitialStateSet {
     pub version: u64,
     /// Valid ids at the front of `ids`.
     pub count: u32,
-    /// Explicit padding, zero.
-    pub _reserved: u32,
+    /// `f32::to_bits` of the novelty calibration scale: the mean raw novelty of the
+    /// reset-buffer states when the set was computed; 0 = not known yet.
+    pub scale_bits: u32,
     /// The ids; entries past `count` are zero.
     pub ids: [u16; MAX_INITIAL_STATES],
 }
@@ -38,6 +40,22 @@ impl InitialStateSet {
         Ok(set)
     }
 
+    /// The same set carrying novelty scale `scale` (0 or not finite: unknown).
+    pub fn with_scale(mut self, scale: f32) -> Self {
+        self.scale_bits = if scale.is_finite() && scale > 0.0 {
+            scale.to_bits()
+        } else {
+            0
+        };
+        self
+    }
+
+    /// The novelty scale, if the daemon knew one.
+    pub fn scale(&self) -> Option<f32> {
+        let s = f32::from_bits(self.scale_bits);
+        (s.is_finite() && s > 0.0).then_some(s)
+    }
+
     /// The valid ids (a corrupt count is clamped, never read past the array).
     pub fn ids(&self) -> &[u16] {
         &self.ids[..(self.count as usize).min(MAX_INITIAL_STATES)]
@@ -49,7 +67,7 @@ impl Default for InitialStateSet {
         InitialStateSet {
             version: 0,
             count: 0,
-            _reserved: 0,
+            scale_bits: 0,
             ids: [0; MAX_INITIAL_STATES],
         }
     }
@@ -67,5 +85,9 @@ mod tests {
         assert!(InitialStateSet::new(0, &[0; MAX_INITIAL_STATES + 1]).is_err());
         let corrupt = InitialStateSet { count: 1000, ..s };
         assert_eq!(corrupt.ids().len(), MAX_INITIAL_STATES);
+        assert_eq!(s.scale(), None);
+        assert_eq!(s.with_scale(0.25).scale(), Some(0.25));
+        assert_eq!(s.with_scale(f32::NAN).scale(), None);
+        assert_eq!(s.with_scale(-1.0).scale(), None);
     }
 }

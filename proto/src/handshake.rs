@@ -7,7 +7,7 @@ use crate::layout_hash::LAYOUT_HASH;
 
 /// Version of the wire protocol. Bump it with any change to a payload, a header or a
 /// service's semantics; the layout hash catches the layout changes one forgets to bump for.
-pub const PROTOCOL_VERSION: u32 = 3;
+pub const PROTOCOL_VERSION: u32 = 4;
 
 /// Who wrote a sample: protocol version and payload layout hash of the writer's build.
 #[repr(C)]

@@ -89,7 +89,7 @@ const LAYOUTS: &[TypeLayout] = &[
     layout!(
         InitialStateSet,
         "InitialStateSet",
-        [version, count, _reserved, ids]
+        [version, count, scale_bits, ids]
     ),
 ];
 
@@ -198,7 +198,7 @@ mod tests {
     /// Bump `PROTOCOL_VERSION`, then update both pinned values here.
     #[test]
     fn layout_hash_is_pinned() {
-        assert_eq!(crate::PROTOCOL_VERSION, 3);
+        assert_eq!(crate::PROTOCOL_VERSION, 4);
         let expected = "Transition size=29288 align=8 obs@0 next_obs@512 reward@1024 step@1028 \
 episode_id@1032 policy_version@1040 stamp_ns@1048 actor_id@1056 initial_state@1058 action@1060 \
 flags@1061 _reserved@1062 bev@1064\n";
@@ -215,5 +215,5 @@ flags@1061 _reserved@1062 bev@1064\n";
         );
     }
 
-    const PINNED: u64 = 0x63b8_7f07_d1e1_4a35;
+    const PINNED: u64 = 0x2f7b_c58a_92d0_cef7;
 }

@@ -120,6 +120,9 @@ impl RemoteBrain {
         let strategies = method.strategies();
         let novelty = strategies.abort == AbortRule::Novelty;
         let informative = strategies.next == NextInitialState::Informative;
+        // Reset states go to the curriculum daemon for e_i and, for every method that aborts
+        // on novelty, for the calibration scale it sends back with each set.
+        let daemon = informative || novelty;
         let forward = TransitionPublisher::open_stream(
             node,
             names,
@@ -128,7 +131,7 @@ impl RemoteBrain {
             id,
             incarnation,
         )?;
-        let resets = informative
+        let resets = daemon
             .then(|| {
                 TransitionPublisher::open_stream(
                     node,
@@ -144,7 +147,7 @@ impl RemoteBrain {
         let predictor_weights = novelty
             .then(|| WeightsSubscriber::open(node, names, sizing, Weights::Predictor))
             .transpose()?;
-        let sets = informative
+        let sets = daemon
             .then(|| InitialStatesSubscriber::open(node, names, sizing))
             .transpose()?;
         let status = LearnerStatusSubscriber::open(node, names, sizing)?;
@@ -256,6 +259,9 @@ impl RemoteBrain {
             self.set.clear();
             self.set.extend_from_slice(set.ids());
             self.have_set = true;
+            if let (Some(rnd), Some(scale)) = (self.rnd.as_mut(), set.scale()) {
+                rnd.set_reset_anchor(scale);
+            }
         }
         if let Some(st) = self.status.take_latest()? {
             self.apply_status(&st);

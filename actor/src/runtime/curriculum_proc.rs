@@ -42,6 +42,8 @@ struct SetLine<'a> {
     states: u64,
     members: &'a [usize],
     e: Vec<Option<f32>>,
+    /// the novelty scale sent with the set (mean raw e_i)
+    scale: Option<f32>,
 }
 
 /// Runs the daemon until SIGTERM/SIGINT.
@@ -105,13 +107,14 @@ pub fn run_curriculum(spec: &RunSpec) -> Result<CurriculumReport, ActorError> {
             dirty = true;
         }
         if dirty && last_publish.is_none_or(|t| t.elapsed() >= min_gap) {
-            let e =
-                resets.refresh_sampled(&rnd, cfg.curriculum.e_samples, &mut || draws.next_u64())?;
+            resets.refresh_sampled(&rnd, cfg.curriculum.e_samples, &mut || draws.next_u64())?;
+            let e = resets.informativeness();
             sampler.select(e, &mut members)?;
             report.sets += 1;
             let ids: Vec<u16> = members.members().iter().map(|&i| i as u16).collect();
             let set = proto::InitialStateSet::new(report.sets, &ids)
-                .map_err(|e| ActorError::Config(e.to_string()))?;
+                .map_err(|e| ActorError::Config(e.to_string()))?
+                .with_scale(resets.anchor().unwrap_or(0.0));
             publ.publish(&set)?;
             let line = SetLine {
                 t_s: t0.elapsed().as_secs_f64(),
@@ -120,6 +123,7 @@ pub fn run_curriculum(spec: &RunSpec) -> Result<CurriculumReport, ActorError> {
                 states: report.states,
                 members: members.members(),
                 e: e.iter().map(|x| x.map(|n| n.calibrated)).collect(),
+                scale: resets.anchor(),
             };
             let text = serde_json::to_string(&line).map_err(|e| ActorError::Io(e.to_string()))?;
             writeln!(lines, "{text}")

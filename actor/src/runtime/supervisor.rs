@@ -1,4 +1,4 @@
-//! `spawn-actors`: starts the learner, the curriculum daemon (for methods with informative
+//! `spawn-actors`: starts the learner, the curriculum daemon (for methods with novelty aborts or informative
 //! initial states) and N actors as child processes of this executable, restarts any that
 //! die, shows live progress, stops everything on Ctrl-C or when the budget is done, then
 //! evaluates the final policy and writes `DIR/summary.json` and `DIR/metrics.jsonl`.
@@ -305,8 +305,12 @@ pub fn spawn_actors(opts: &SpawnOptions, spec: &RunSpec) -> Result<Summary, Acto
     remove_dead_nodes::<ipc::Service>();
     let node = spec.node("supervisor")?;
     let status = LearnerStatusSubscriber::open(&node, &spec.names, &spec.sizing)?;
+    // The daemon scores e_i (informative initial states) and measures the novelty scale
+    // (every method that aborts on novelty).
+    let st = spec.method.strategies();
     let informative = !spec.ingest_only()
-        && spec.method.strategies().next == crate::method::NextInitialState::Informative;
+        && (st.next == crate::method::NextInitialState::Informative
+            || st.abort == crate::method::AbortRule::Novelty);
     // Incarnations continue over a resumed run.
     let mut first_inc = vec![1u16; usize::from(n)];
     for id in 0..n {

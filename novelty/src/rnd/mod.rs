@@ -114,10 +114,24 @@ impl Rnd {
         self.normaliser.count()
     }
 
-    /// The current calibration scale (running 90th percentile of the raw novelty of training
-    /// states; 0 before the first training step).
+    /// The current calibration scale (by `calibration-source`: the mean raw novelty of the
+    /// reset-buffer states at the last anchoring, or the running quantile of training-state
+    /// novelty; 0 while unknown, when every calibrated novelty is 0).
     pub fn calibration_scale(&self) -> f32 {
         self.calibration.scale
+    }
+
+    /// Anchors the calibration to reset-buffer states: `scale` is their mean raw novelty
+    /// ([`crate::ResetBuffers::anchor`]), measured by whoever holds the buffers. Ignored under
+    /// `calibration-source = "training-states"`, and for a scale that is not a positive
+    /// finite number (the old one is kept).
+    pub fn set_reset_anchor(&mut self, scale: f32) {
+        if self.cfg.calibration_source == crate::calibration::Source::ResetStates
+            && scale.is_finite()
+            && scale > 0.0
+        {
+            self.calibration.scale = scale;
+        }
     }
 
     /// Expresses a raw novelty in both units.
