@@ -38,6 +38,11 @@ pub struct RunRecord {
     pub env_steps: u64,
     /// Wall-clock seconds of the run.
     pub wall_s: f64,
+    /// Seconds from the start of the run to the end of the training episodes behind each
+    /// periodic evaluation in `detail.curves.evals` (same order; earlier evaluations' own time
+    /// included).
+    #[serde(default)]
+    pub eval_wall_s: Vec<f64>,
     /// Runs that were being trained at once (`reproduce --jobs`): wall-clock is comparable
     /// only between runs with the same value.
     #[serde(default = "one")]
@@ -211,14 +216,28 @@ fn run_one(
     clock: &(dyn Fn() -> f64 + Sync),
 ) -> Result<RunRecord, ActorError> {
     let t0 = clock();
+    let mut at = Vec::new();
     let s: LocalSummary = train_local(
         k.task,
         k.method,
         plan.episodes_of(k.task),
         k.seed,
         plan.cfg,
-        |_| {},
+        |_| at.push(clock() - t0),
     )?;
+    // Wall-clock when each periodic evaluation's training episodes were done.
+    let eval_wall_s = s
+        .curves
+        .evals
+        .iter()
+        .map(|e| {
+            usize::try_from(e.episode)
+                .ok()
+                .and_then(|k| at.get(k.wrapping_sub(1)))
+                .copied()
+                .unwrap_or(f64::NAN)
+        })
+        .collect();
     let r = RunRecord {
         task: k.task.name().into(),
         method: k.method.name().into(),
@@ -231,6 +250,7 @@ fn run_one(
         avg_steps: s.avg_steps,
         env_steps: s.env_steps,
         wall_s: clock() - t0,
+        eval_wall_s,
         jobs: plan.jobs.max(1),
         detail: serde_json::to_value(&s).unwrap_or_default(),
     };
@@ -408,6 +428,55 @@ pub fn table(records: &[RunRecord], profile: &str) -> String {
     s
 }
 
+/// Training wall-clock until the first evaluation with success rate ≥ `sr` (a periodic one,
+/// or the final one at `wall_s`); `None` if no evaluation reached it.
+pub fn time_to_success(r: &RunRecord, sr: f64) -> Option<f64> {
+    let evals = r.detail["curves"]["evals"].as_array()?;
+    for (e, t) in evals.iter().zip(&r.eval_wall_s) {
+        if e["success_rate"].as_f64().is_some_and(|x| x >= sr) && t.is_finite() {
+            return Some(*t);
+        }
+    }
+    (r.success_rate >= sr).then_some(r.wall_s)
+}
+
+/// Markdown: per (task, method), the median over seeds of [`time_to_success`] and how many
+/// seeds reached `sr` at all.
+pub fn time_table(records: &[RunRecord], sr: f64) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "Training wall-clock to the first evaluation with SR ≥ {sr:.2} (median over the seeds that reached it; reached / seeds). Periodic evaluations every `curves.eval-every` episodes, plus the final one.\n"
+    );
+    let _ = write!(s, "| method |");
+    for t in Task::ALL {
+        let _ = write!(s, " {} |", t.name());
+    }
+    let _ = writeln!(s);
+    let _ = writeln!(s, "|---|{}", "---|".repeat(Task::ALL.len()));
+    for m in Method::ALL.iter().chain(Method::ABLATIONS.iter()) {
+        let _ = write!(s, "| {} |", m.name());
+        for t in Task::ALL {
+            let rs: Vec<&RunRecord> = records
+                .iter()
+                .filter(|r| r.task == t.name() && r.method == m.name())
+                .collect();
+            let mut times: Vec<f64> = rs.iter().filter_map(|r| time_to_success(r, sr)).collect();
+            times.sort_by(f64::total_cmp);
+            if rs.is_empty() {
+                let _ = write!(s, " – |");
+            } else if times.is_empty() {
+                let _ = write!(s, " not reached (0/{}) |", rs.len());
+            } else {
+                let med = times[times.len() / 2];
+                let _ = write!(s, " {:.1} min ({}/{}) |", med / 60.0, times.len(), rs.len());
+            }
+        }
+        let _ = writeln!(s);
+    }
+    s
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -425,6 +494,7 @@ mod tests {
             avg_steps: 100.0,
             env_steps: 1,
             wall_s: 1.0,
+            eval_wall_s: Vec::new(),
             jobs: 1,
             detail: serde_json::Value::Null,
         }
@@ -446,6 +516,29 @@ mod tests {
         assert!(t.contains("| lnt | – [150.0]"), "{t}");
         assert!(t.contains("– [570.0]"), "LNT's four-way MR: {t}");
         assert_eq!(paper_episodes(Task::Roundabout), 500);
+    }
+
+    #[test]
+    fn time_to_success_is_the_first_evaluation_that_reaches_it() {
+        let mut r = rec("four-way", "ours", 0, 100, 0.96);
+        r.wall_s = 30.0;
+        r.detail = serde_json::json!({"curves": {"evals": [
+            {"episode": 50, "success_rate": 0.5, "avg_steps": 1.0},
+            {"episode": 100, "success_rate": 0.9, "avg_steps": 1.0},
+        ]}});
+        r.eval_wall_s = vec![10.0, 20.0];
+        assert_eq!(time_to_success(&r, 0.85), Some(20.0));
+        assert_eq!(
+            time_to_success(&r, 0.95),
+            Some(30.0),
+            "the final evaluation"
+        );
+        assert_eq!(time_to_success(&r, 0.99), None);
+        let t = time_table(&[r.clone()], 0.85);
+        assert!(t.contains("| ours |"), "{t}");
+        assert!(t.contains(" 0.3 min (1/1) |"), "{t}");
+        r.success_rate = 0.5;
+        assert!(time_table(&[r], 0.95).contains("not reached (0/1)"));
     }
 
     /// Guards resumability and reuse: missing runs are trained (two at a time here) and

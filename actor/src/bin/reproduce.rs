@@ -94,7 +94,9 @@ fn run(cli: Cli) -> Result<()> {
             cli.out.join("runs").display()
         );
     }
-    let table = actor::reproduce::table(&all, &cli.profile);
+    let mut table = actor::reproduce::table(&all, &cli.profile);
+    table.push('\n');
+    table.push_str(&actor::reproduce::time_table(&all, 0.85));
     let tpath = cli.out.join("table.md");
     std::fs::write(&tpath, &table).with_context(|| format!("cannot write {}", tpath.display()))?;
     let figs = actor::figures::write_all(&all, &cli.out.join("figures"))?;
