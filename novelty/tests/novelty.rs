@@ -85,19 +85,21 @@ fn small_rnd(threads: usize, channels: usize, seed: u64) -> Rnd {
     Rnd::new(cfg, channels).unwrap()
 }
 
-/// Trains on `train` states; returns the network (and how often it updated).
+/// `small_rnd` with the calibration scale taken from the training batches.
+fn training_scaled_rnd(threads: usize, channels: usize, seed: u64) -> Rnd {
+    let cfg = RndConfig {
+        threads,
+        seed,
+        calibration_source: Source::TrainingStates,
+        ..RndConfig::default()
+    };
+    Rnd::new(cfg, channels).unwrap()
+}
+
+/// Trains on `train` states; returns the network (and how often it updated). Its calibration
+/// follows the training batches: the units the properties below are stated in.
 fn trained(channels: usize, train: &[Vec<u8>], updates: usize) -> Rnd {
-    let mut rnd = Rnd::new(
-        RndConfig {
-            threads: 2,
-            seed: 1,
-            // the units these properties are stated in: a scale from the training batches
-            calibration_source: Source::TrainingStates,
-            ..RndConfig::default()
-        },
-        channels,
-    )
-    .unwrap();
+    let mut rnd = training_scaled_rnd(2, channels, 1);
     let cfg = TrainConfig {
         batch_size: 32,
         ..TrainConfig::default()
@@ -159,16 +161,7 @@ fn export_import_gives_bit_identical_novelty() {
     assert_eq!(blob.len(), rnd.blob_len());
     // different seed, different thread count; the same calibration source (under
     // `reset-states` a blob's scale is not taken: reset_state_anchor_* below)
-    let mut other = Rnd::new(
-        RndConfig {
-            threads: 1,
-            seed: 999,
-            calibration_source: Source::TrainingStates,
-            ..RndConfig::default()
-        },
-        4,
-    )
-    .unwrap();
+    let mut other = training_scaled_rnd(1, 4, 999);
     other.import(&blob).unwrap();
     assert_eq!(other.version(), rnd.version());
     let probe: Vec<Vec<u8>> = (0..5)
