@@ -74,20 +74,28 @@ pub fn run_path(out: &Path, task: Task, method: Method, seed: u64) -> PathBuf {
 pub fn profile_digest(cfg: &LocalConfig, method: Method) -> String {
     use crate::method::{AbortRule, NextInitialState};
     let s = method.strategies();
-    let mut c = cfg.clone();
-    c.runtime = Default::default();
+    let mut v = serde_json::to_value(cfg).unwrap_or_default();
+    // Sections the method never reads are left out of the hash altogether (not set to their
+    // defaults), so a field added to one of them leaves the other methods' runs valid.
+    let mut unused = vec!["runtime"];
     if s.abort != AbortRule::Novelty {
-        c.rnd = Default::default();
-        c.rnd_train = Default::default();
-        c.learner.predictor = Default::default();
+        unused.extend(["rnd", "rnd-train"]);
+        if let Some(l) = v.get_mut("learner").and_then(|l| l.as_object_mut()) {
+            l.remove("predictor");
+        }
     }
     if s.abort != AbortRule::Novelty && s.next != NextInitialState::Informative {
-        c.curriculum = Default::default();
+        unused.push("curriculum");
     }
     if s.abort != AbortRule::ResetQ {
-        c.lnt = Default::default();
+        unused.push("lnt");
     }
-    let json = serde_json::to_vec(&c).unwrap_or_default();
+    if let Some(o) = v.as_object_mut() {
+        for k in unused {
+            o.remove(k);
+        }
+    }
+    let json = serde_json::to_vec(&v).unwrap_or_default();
     format!("{:016x}", proto::layout_hash::fnv1a(&json))
 }
 
@@ -387,7 +395,7 @@ pub fn table(records: &[RunRecord], profile: &str) -> String {
     }
     let _ = writeln!(s);
     let _ = writeln!(s, "|---|{}", "---|".repeat(3 * Task::ALL.len()));
-    for m in Method::ALL {
+    for &m in Method::ALL.iter().chain(Method::ABLATIONS.iter()) {
         let _ = write!(s, "| {} |", m.name());
         for t in Task::ALL {
             let rs: Vec<&RunRecord> = records
@@ -432,6 +440,9 @@ pub fn table(records: &[RunRecord], profile: &str) -> String {
 /// or the final one at `wall_s`); `None` if no evaluation reached it.
 pub fn time_to_success(r: &RunRecord, sr: f64) -> Option<f64> {
     let evals = r.detail["curves"]["evals"].as_array()?;
+    if r.eval_wall_s.len() != evals.len() {
+        return None; // a run from before the timings were recorded: unknown
+    }
     for (e, t) in evals.iter().zip(&r.eval_wall_s) {
         if e["success_rate"].as_f64().is_some_and(|x| x >= sr) && t.is_finite() {
             return Some(*t);
@@ -461,10 +472,20 @@ pub fn time_table(records: &[RunRecord], sr: f64) -> String {
                 .iter()
                 .filter(|r| r.task == t.name() && r.method == m.name())
                 .collect();
+            let timed = rs
+                .iter()
+                .filter(|r| {
+                    r.detail["curves"]["evals"]
+                        .as_array()
+                        .is_some_and(|e| e.len() == r.eval_wall_s.len())
+                })
+                .count();
             let mut times: Vec<f64> = rs.iter().filter_map(|r| time_to_success(r, sr)).collect();
             times.sort_by(f64::total_cmp);
             if rs.is_empty() {
                 let _ = write!(s, " – |");
+            } else if timed == 0 {
+                let _ = write!(s, " untimed |");
             } else if times.is_empty() {
                 let _ = write!(s, " not reached (0/{}) |", rs.len());
             } else {
@@ -538,7 +559,10 @@ mod tests {
         assert!(t.contains("| ours |"), "{t}");
         assert!(t.contains(" 0.3 min (1/1) |"), "{t}");
         r.success_rate = 0.5;
-        assert!(time_table(&[r], 0.95).contains("not reached (0/1)"));
+        assert!(time_table(&[r.clone()], 0.95).contains("not reached (0/1)"));
+        r.eval_wall_s.clear();
+        assert_eq!(time_to_success(&r, 0.85), None, "no timings: unknown");
+        assert!(time_table(&[r], 0.85).contains(" untimed |"));
     }
 
     /// Guards resumability and reuse: missing runs are trained (two at a time here) and

@@ -31,6 +31,9 @@ struct Cli {
     /// Output folder (`runs/`, `table.md`, `figures/`).
     #[arg(long, default_value = "results")]
     out: PathBuf,
+    /// Only rebuild `table.md` and the figures from the runs on disk; train nothing.
+    #[arg(long)]
+    table_only: bool,
     /// Runs trained at once (one thread each); wall-clock per run is recorded with it.
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=64))]
     jobs: u64,
@@ -78,13 +81,17 @@ fn run(cli: Cli) -> Result<()> {
         episodes: cli.episodes,
         jobs: usize::try_from(cli.jobs).unwrap_or(1),
     };
-    let records = actor::reproduce::run_missing(&plan, &clock, &|r, cached| {
-        let how = if cached { "kept" } else { "ran " };
-        eprintln!(
-            "{how} {:>10} {:>12} seed {}: MR {:>4}  SR {:.2}  AS {:>6.1}  {:>6.0} s",
-            r.task, r.method, r.seed, r.manual_resets, r.success_rate, r.avg_steps, r.wall_s
-        );
-    })?;
+    let records = if cli.table_only {
+        Vec::new()
+    } else {
+        actor::reproduce::run_missing(&plan, &clock, &|r, cached| {
+            let how = if cached { "kept" } else { "ran " };
+            eprintln!(
+                "{how} {:>10} {:>12} seed {}: MR {:>4}  SR {:.2}  AS {:>6.1}  {:>6.0} s",
+                r.task, r.method, r.seed, r.manual_resets, r.success_rate, r.avg_steps, r.wall_s
+            );
+        })?
+    };
     // The table covers every run on disk trained under these settings, not only those
     // requested now; runs of another profile or of older settings are left out.
     let (all, other) = actor::reproduce::stored_runs(&cli.out, &cli.profile, &cfg)?;
