@@ -439,16 +439,23 @@ pub fn table(records: &[RunRecord], profile: &str) -> String {
 /// Training wall-clock until the first evaluation with success rate ≥ `sr` (a periodic one,
 /// or the final one at `wall_s`); `None` if no evaluation reached it.
 pub fn time_to_success(r: &RunRecord, sr: f64) -> Option<f64> {
-    let evals = r.detail["curves"]["evals"].as_array()?;
-    if r.eval_wall_s.len() != evals.len() {
+    if !timed(r) {
         return None; // a run from before the timings were recorded: unknown
     }
+    let evals = r.detail["curves"]["evals"].as_array()?;
     for (e, t) in evals.iter().zip(&r.eval_wall_s) {
         if e["success_rate"].as_f64().is_some_and(|x| x >= sr) && t.is_finite() {
             return Some(*t);
         }
     }
     (r.success_rate >= sr).then_some(r.wall_s)
+}
+
+/// Whether the run recorded the wall-clock of each of its periodic evaluations.
+fn timed(r: &RunRecord) -> bool {
+    r.detail["curves"]["evals"]
+        .as_array()
+        .is_some_and(|e| e.len() == r.eval_wall_s.len())
 }
 
 /// Markdown: per (task, method), the median over seeds of [`time_to_success`] and how many
@@ -472,19 +479,12 @@ pub fn time_table(records: &[RunRecord], sr: f64) -> String {
                 .iter()
                 .filter(|r| r.task == t.name() && r.method == m.name())
                 .collect();
-            let timed = rs
-                .iter()
-                .filter(|r| {
-                    r.detail["curves"]["evals"]
-                        .as_array()
-                        .is_some_and(|e| e.len() == r.eval_wall_s.len())
-                })
-                .count();
+            let n_timed = rs.iter().filter(|r| timed(r)).count();
             let mut times: Vec<f64> = rs.iter().filter_map(|r| time_to_success(r, sr)).collect();
             times.sort_by(f64::total_cmp);
             if rs.is_empty() {
                 let _ = write!(s, " – |");
-            } else if timed == 0 {
+            } else if n_timed == 0 {
                 let _ = write!(s, " untimed |");
             } else if times.is_empty() {
                 let _ = write!(s, " not reached (0/{}) |", rs.len());
