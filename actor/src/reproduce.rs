@@ -67,10 +67,10 @@ pub fn run_path(out: &Path, task: Task, method: Method, seed: u64) -> PathBuf {
 }
 
 /// A fingerprint of the settings a run of `method` is trained under (FNV-1a of the canonical
-/// JSON of the configuration, with the sections the method never reads set to their defaults):
-/// a run is only reused by a later `reproduce` if it was trained under the same settings, not
-/// merely under a profile of the same name — and retuning, say, the RND does not throw away
-/// the baselines, which never read it.
+/// JSON of the configuration without the sections the method never reads, plus
+/// [`sim::DYNAMICS_VERSION`]): a run is only reused by a later `reproduce` if it was trained
+/// under the same settings and simulator dynamics, not merely under a profile of the same
+/// name — and retuning, say, the RND does not throw away the baselines, which never read it.
 pub fn profile_digest(cfg: &LocalConfig, method: Method) -> String {
     use crate::method::{AbortRule, NextInitialState};
     let s = method.strategies();
@@ -94,6 +94,8 @@ pub fn profile_digest(cfg: &LocalConfig, method: Method) -> String {
         for k in unused {
             o.remove(k);
         }
+        // Runs trained under other simulator dynamics are not comparable either.
+        o.insert("sim-dynamics".into(), sim::DYNAMICS_VERSION.into());
     }
     let json = serde_json::to_vec(&v).unwrap_or_default();
     format!("{:016x}", proto::layout_hash::fnv1a(&json))

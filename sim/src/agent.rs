@@ -6,7 +6,7 @@
 //! and never stops once its nose is in a cluster. Safe first, slow if it must.
 
 use crate::conflict::{Conflict, ConflictKind};
-use crate::env::{Env, Phase};
+use crate::env::{Env, Held, Phase};
 use crate::events::Action;
 use crate::math::Real;
 
@@ -110,6 +110,7 @@ impl Env {
         // Gap acceptance over the static conflict clusters of the ego's route.
         let v_go = self.cfg.v_go;
         let mut cluster_start = Real::INFINITY;
+        let held = self.npcs_held_by_ego();
         let mut blocked = false;
         for &(a0, a1) in &self.ego_clusters[self.ego_path] {
             if s - len / 2.0 > a1 {
@@ -127,40 +128,61 @@ impl Env {
             let t_in = time_to_cover(a0 - len / 2.0 - s, v, p.go_accel, vmax);
             let t_out = time_to_cover(a1 + len / 2.0 - s, v, p.go_accel, vmax);
             let mut conflict = false;
-            self.for_each_zone(p, |c, sj, vj, v0j| {
-                let (b0, _) = zone_on_ego(c, p);
-                if b0 < a0 - 0.01 || b0 > a1 + 0.01 {
+            self.for_each_zone(p, &held, |c, sj, vj, v0j, release_s| {
+                let (b0, b1) = zone_on_ego(c, p);
+                // Zones of other clusters, and zones the ego has already driven through.
+                if b0 < a0 - 0.01 || b0 > a1 + 0.01 || s - len / 2.0 > b1 {
                     return;
                 }
                 let (z0, z1) = zone_on_other(c, p);
                 if sj - len / 2.0 > z1 {
                     return;
                 }
-                let (tj_in, tj_out) = if sj + len / 2.0 > z0 {
-                    (
-                        0.0,
-                        if vj > 0.3 {
-                            (z1 + len / 2.0 - sj) / vj
-                        } else {
-                            Real::INFINITY
-                        },
-                    )
-                } else {
-                    let d_in = z0 - (sj + len / 2.0);
-                    if inside
-                        && c.kind != ConflictKind::Follow
-                        && d_in > vj * vj / (2.0 * 6.0) + vj * self.cfg.dt + 1.0
-                    {
-                        // The ego occupies the zone: this vehicle can still stop for it.
+                // Times the other vehicle is in the zone, and the ego's times to compare
+                // them with (by default entering and clearing the whole cluster).
+                let (tj_in, tj_out, e_in, e_out) = if let Some(release_s) = release_s
+                    && (sj + len / 2.0 <= z0 || s + len / 2.0 > b1)
+                {
+                    // A vehicle waiting for the ego stays where it is until the ego has
+                    // cleared the zone that holds the first of them, and only then may pull
+                    // away (if it is already in this zone, the ego is driving away from it):
+                    // its times are bounded by the ego's own, zone by zone.
+                    if sj + len / 2.0 > z0 {
+                        return;
+                    }
+                    let release = time_to_cover(release_s + len / 2.0 - s, v, p.go_accel, vmax);
+                    let tj_in =
+                        release + time_to_cover(z0 - (sj + len / 2.0), 0.0, p.npc_accel, v0j);
+                    let e_in = time_to_cover(b0 - len / 2.0 - s, v, p.go_accel, vmax);
+                    if c.kind == ConflictKind::Follow && tj_in > e_in + p.time_margin {
+                        // A merge the ego enters first: the other vehicle follows it.
                         return;
                     }
                     let d_out = z1 + len / 2.0 - sj;
                     (
+                        tj_in,
+                        release + time_to_cover(d_out, 0.0, p.npc_accel, v0j.max(0.5)),
+                        e_in,
+                        time_to_cover(b1 + len / 2.0 - s, v, p.go_accel, vmax),
+                    )
+                } else if sj + len / 2.0 > z0 {
+                    let tj_out = if vj > 0.3 {
+                        (z1 + len / 2.0 - sj) / vj
+                    } else {
+                        Real::INFINITY
+                    };
+                    (0.0, tj_out, t_in, t_out)
+                } else {
+                    let d_in = z0 - (sj + len / 2.0);
+                    let d_out = z1 + len / 2.0 - sj;
+                    (
                         time_to_cover(d_in, vj, p.npc_accel, v0j),
                         time_to_cover(d_out, vj, 0.0, vj.max(0.5)),
+                        t_in,
+                        t_out,
                     )
                 };
-                if tj_in < t_out + p.time_margin && tj_out + p.time_margin > t_in {
+                if tj_in < e_out + p.time_margin && tj_out + p.time_margin > e_in {
                     conflict = true;
                 }
             });
@@ -193,21 +215,33 @@ impl Env {
         (action, commit)
     }
 
-    /// Calls `f(zone, s_other, v_other, v0_other)` for every crossing, oncoming or merge
-    /// zone between the ego's route and an active vehicle's route.
-    fn for_each_zone(&self, p: &AgentParams, mut f: impl FnMut(&Conflict, Real, Real, Real)) {
+    /// Calls `f(zone, s_other, v_other, v0_other, release_s)` for every crossing, oncoming
+    /// or merge zone between the ego's route and an active vehicle's route; `release_s`, for
+    /// a vehicle that waits for the ego ([`Env::npcs_held_by_ego`]): the arc length on the
+    /// ego's route whose passing by the ego's rear may release it (its own, when it waits
+    /// for the ego itself; the earliest of any, when it waits for another held vehicle).
+    fn for_each_zone(
+        &self,
+        p: &AgentParams,
+        held: &Held,
+        mut f: impl FnMut(&Conflict, Real, Real, Real, Option<Real>),
+    ) {
         let len = self.cfg.car.length;
-        for n in self.npcs.iter().filter(|n| n.active) {
+        for (i, n) in self.npcs.iter().enumerate().filter(|(_, n)| n.active) {
+            let held = held.contains(i).then(|| {
+                self.npc_waits_for_ego(n)
+                    .map_or(held.release_s, |own| own.max(held.release_s))
+            });
             for c in self.conflicts.get(self.ego_path, n.path) {
                 match c.kind {
-                    ConflictKind::Cross | ConflictKind::Opposite => f(c, n.s, n.v, n.v0),
+                    ConflictKind::Cross | ConflictKind::Opposite => f(c, n.s, n.v, n.v0, held),
                     ConflictKind::Follow => {
                         // A merge: the other vehicle has not reached the shared lane yet and
                         // the shared lane starts ahead of the ego.
                         if n.s + len / 2.0 < c.b0 + p.merge_len * 0.5
                             && c.a0 > self.ego_s + len / 2.0
                         {
-                            f(c, n.s, n.v, n.v0)
+                            f(c, n.s, n.v, n.v0, held)
                         }
                     }
                 }
@@ -226,9 +260,30 @@ pub(crate) fn static_clusters(
     car_len: Real,
 ) -> Vec<(Real, Real)> {
     let p = AgentParams::default();
-    let mut zones: Vec<(Real, Real)> = traffic
+    let zones = traffic
         .flat_map(|t| table.get(ego, t).iter().map(|c| zone_on_ego(c, &p)))
         .collect();
+    merge_zones(zones, car_len)
+}
+
+/// The crossing and oncoming zones of path `path` against every other path, merged into
+/// boxes a surrounding vehicle cannot stop inside without blocking a crossing route (zones
+/// closer than a car length plus 2 m), in order along `path`.
+pub(crate) fn crossing_boxes(
+    table: &crate::conflict::ConflictTable,
+    path: usize,
+    car_len: Real,
+) -> Vec<(Real, Real)> {
+    let zones = (0..table.len())
+        .filter(|&other| other != path)
+        .flat_map(|other| table.get(path, other).iter())
+        .filter(|c| c.kind != ConflictKind::Follow)
+        .map(|c| (c.a0, c.a1));
+    merge_zones(zones.collect(), car_len)
+}
+
+/// Sorts zones by start and merges those closer than `car_len + 2` m.
+fn merge_zones(mut zones: Vec<(Real, Real)>, car_len: Real) -> Vec<(Real, Real)> {
     zones.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut out: Vec<(Real, Real)> = Vec::new();
     for (a0, a1) in zones {

@@ -3,9 +3,9 @@
 //! high-level action, switch the ego between its forward and return routes, and read
 //! events, rewards and observations.
 
-use crate::agent::static_clusters;
+use crate::agent::{crossing_boxes, static_clusters};
 use crate::config::EnvConfig;
-use crate::conflict::{ConflictKind, ConflictTable};
+use crate::conflict::{Conflict, ConflictKind, ConflictTable};
 use crate::error::SimError;
 use crate::events::{Action, Events, StepResult};
 use crate::math::{Iso2, Point2, Real, Rng, cross, mix_seed, unit};
@@ -76,6 +76,9 @@ pub struct Env {
     pub(crate) agent_commit: Real,
     /// Static conflict clusters of the forward and return routes.
     pub(crate) ego_clusters: [Vec<(Real, Real)>; 2],
+    /// Per path: its crossing/oncoming zones against every other path, merged into the
+    /// stretches a surrounding vehicle must clear in one go (the "box" of a junction).
+    pub(crate) npc_boxes: Vec<Vec<(Real, Real)>>,
 }
 
 impl Env {
@@ -119,6 +122,9 @@ impl Env {
         let n_paths = paths.len();
         let ego_clusters = [FORWARD, RETURN]
             .map(|e| static_clusters(&conflicts, e, TRAFFIC0..n_paths, cfg.car.length));
+        let npc_boxes = (0..n_paths)
+            .map(|p| crossing_boxes(&conflicts, p, cfg.car.length))
+            .collect();
         let raster = MapRaster::new(&spec.map, 0.25);
         let max_npcs = spec
             .initial_states
@@ -150,6 +156,7 @@ impl Env {
             npc_half,
             agent_commit: Real::NEG_INFINITY,
             ego_clusters,
+            npc_boxes,
         };
         // A valid state from the start; index 0 always exists.
         let _ = env.reset(0, 0);
@@ -497,28 +504,26 @@ impl Env {
         let v_des = me.v0.min(path.vmax_at(me.s + me.v));
         let mut gap = Real::INFINITY;
         let mut dv = 0.0;
-        let mut consider = |pj: usize, sj: Real, vj: Real| {
+        let boxes = &self.npc_boxes[me.path];
+        let front = me.s + len / 2.0;
+        let mut consider = |pj: usize, sj: Real, vj: Real, ego: bool| {
             for c in self.conflicts.get(me.path, pj) {
                 match c.kind {
                     ConflictKind::Follow => {
-                        // A leader once its nose is inside the shared stretch (the same
-                        // rule by which the rule-based agent considers itself committed).
-                        if sj + len / 2.0 > c.b0 + 0.5 && sj - len / 2.0 <= c.b1 {
-                            let m = c.map_b_to_a(sj);
-                            if m > me.s + 0.01 {
-                                let g = m - me.s - len;
-                                if g < gap {
-                                    gap = g;
-                                    dv = me.v - vj;
-                                }
+                        if let Some(m) = leader_position(c, sj, me.s, len) {
+                            let g = m - me.s - len;
+                            if g < gap {
+                                gap = g;
+                                dv = me.v - vj;
                             }
                         }
                     }
                     ConflictKind::Cross | ConflictKind::Opposite => {
-                        let occupied = sj + len / 2.0 > c.b0 && sj - len / 2.0 < c.b1;
-                        let before = me.s + len / 2.0 < c.a0 + 0.5;
-                        if occupied && before {
-                            let g = c.a0 - (me.s + len / 2.0) - 1.0;
+                        if !occupies(c, sj, len) {
+                            continue;
+                        }
+                        if let Some(stop_at) = stop_for(boxes, c, front, ego) {
+                            let g = stop_at - front - 1.0;
                             if g < gap {
                                 gap = g;
                                 dv = me.v;
@@ -530,11 +535,104 @@ impl Env {
         };
         for (j, o) in self.npcs.iter().enumerate() {
             if j != i && o.active {
-                consider(o.path, o.s, o.v);
+                consider(o.path, o.s, o.v, false);
             }
         }
-        consider(self.ego_path, self.ego_s, self.ego.v);
+        consider(self.ego_path, self.ego_s, self.ego.v, true);
         self.cfg.idm.accel(me.v, v_des, gap, dv)
+    }
+
+    /// The surrounding vehicles that cannot move on before the ego does: those waiting for
+    /// a zone the ego occupies (as [`Env::npc_accel`] has them stop), and those waiting for
+    /// a held vehicle — queued behind one (the nearest leader is held) or at the box of a
+    /// zone one occupies.
+    pub(crate) fn npcs_held_by_ego(&self) -> Held {
+        let n = self.npcs.len().min(128);
+        let mut held = Held {
+            mask: 0,
+            release_s: Real::INFINITY,
+        };
+        for (i, me) in self.npcs[..n].iter().enumerate() {
+            if let Some(b1) = self.npc_waits_for_ego(me) {
+                held.mask |= 1 << i;
+                held.release_s = held.release_s.min(b1);
+            }
+        }
+        if held.mask == 0 {
+            return held;
+        }
+        // Each pass adds the vehicles waiting for one held so far.
+        loop {
+            let before = held.mask;
+            for (i, me) in self.npcs[..n].iter().enumerate() {
+                if held.contains(i) {
+                    continue;
+                }
+                let behind_held = self.npc_leader(i).is_some_and(|l| held.contains(l));
+                let at_held = self.npcs[..n].iter().enumerate().any(|(k, o)| {
+                    held.contains(k) && self.waits_for(me, o.path, o.s, false).is_some()
+                });
+                if me.active && (behind_held || at_held) {
+                    held.mask |= 1 << i;
+                }
+            }
+            if held.mask == before {
+                return held;
+            }
+        }
+    }
+
+    /// For a surrounding vehicle that waits for a zone the ego occupies: the earliest end
+    /// on the ego's route of such a zone.
+    pub(crate) fn npc_waits_for_ego(&self, me: &Npc) -> Option<Real> {
+        self.waits_for(me, self.ego_path, self.ego_s, true)
+    }
+
+    /// Whether surrounding vehicle `me` stops, and can still stop, for a crossing or
+    /// oncoming zone occupied by a vehicle at `sj` on path `pj` (`ego`: that vehicle is the
+    /// ego) — the rule of [`Env::npc_accel`]: the earliest end on `pj` of such a zone.
+    fn waits_for(&self, me: &Npc, pj: usize, sj: Real, ego: bool) -> Option<Real> {
+        if !me.active {
+            return None;
+        }
+        let len = self.cfg.car.length;
+        let front = me.s + len / 2.0;
+        let braking = me.v * me.v / (2.0 * 6.0) + me.v * self.cfg.dt;
+        self.conflicts
+            .get(me.path, pj)
+            .iter()
+            .filter(|c| {
+                c.kind != ConflictKind::Follow
+                    && occupies(c, sj, len)
+                    && stop_for(&self.npc_boxes[me.path], c, front, ego)
+                        .is_some_and(|stop_at| me.v < 0.1 || stop_at - front - 1.0 > braking)
+            })
+            .map(|c| c.b1)
+            .min_by(Real::total_cmp)
+    }
+
+    /// The nearest surrounding vehicle ahead of vehicle `i` on a shared stretch (the leader
+    /// its IDM follows).
+    fn npc_leader(&self, i: usize) -> Option<usize> {
+        let me = &self.npcs[i];
+        let len = self.cfg.car.length;
+        let mut best: Option<(usize, Real)> = None;
+        for (j, o) in self.npcs.iter().enumerate() {
+            if j == i || !o.active {
+                continue;
+            }
+            for c in self.conflicts.get(me.path, o.path) {
+                if c.kind != ConflictKind::Follow {
+                    continue;
+                }
+                if let Some(m) = leader_position(c, o.s, me.s, len)
+                    && best.is_none_or(|(_, b)| m < b)
+                {
+                    best = Some((j, m));
+                }
+            }
+        }
+        best.map(|(j, _)| j)
     }
 
     fn detect_events(&self) -> Events {
@@ -678,4 +776,63 @@ impl Env {
 
 fn scaled(n: usize, scale: Real) -> usize {
     (n as Real * scale).round().max(0.0) as usize
+}
+
+/// Surrounding vehicles waiting for the ego ([`Env::npcs_held_by_ego`]).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Held {
+    /// Bit `i`: vehicle slot `i` is held (slots past 128 never are).
+    pub mask: u128,
+    /// Arc length on the ego's path whose passing by the ego's rear may release the first of
+    /// them (the earliest end of a zone that holds one; infinite when none is held).
+    pub release_s: Real,
+}
+
+impl Held {
+    /// Whether vehicle slot `i` is held.
+    #[inline]
+    pub fn contains(&self, i: usize) -> bool {
+        i < 128 && self.mask & (1 << i) != 0
+    }
+}
+
+/// Whether a vehicle at `sj` on the zone's other path is inside crossing/oncoming zone `c`.
+#[inline]
+fn occupies(c: &Conflict, sj: Real, len: Real) -> bool {
+    sj + len / 2.0 > c.b0 && sj - len / 2.0 < c.b1
+}
+
+/// Where a surrounding vehicle with its nose at `front` stops for occupied zone `c`, or
+/// `None` if it drives on. Keep the box clear: before a junction's box (see
+/// [`Env::npc_boxes`]) it stops short of the box while anything occupies a zone in it;
+/// inside the box it yields only to the ego (`ego`), so vehicles that entered a clear box
+/// never wait for each other in it and traffic cannot lock itself up in a cycle.
+#[inline]
+fn stop_for(boxes: &[(Real, Real)], c: &Conflict, front: Real, ego: bool) -> Option<Real> {
+    if front >= c.a0 + 0.5 {
+        return None;
+    }
+    let start = boxes
+        .iter()
+        .find(|b| c.a0 >= b.0 - 0.01 && c.a0 <= b.1 + 0.01)
+        .map_or(c.a0, |b| b.0);
+    if front < start + 0.5 {
+        Some(start)
+    } else {
+        ego.then_some(c.a0)
+    }
+}
+
+/// For a `Follow` zone `c` between a vehicle at `s` and another at `sj` on the zone's other
+/// path: the other's arc length mapped onto the first path, if it is a leader — its nose
+/// inside the shared stretch (the rule by which the rule-based agent considers itself
+/// committed) and ahead.
+#[inline]
+fn leader_position(c: &Conflict, sj: Real, s: Real, len: Real) -> Option<Real> {
+    if sj + len / 2.0 > c.b0 + 0.5 && sj - len / 2.0 <= c.b1 {
+        let m = c.map_b_to_a(sj);
+        (m > s + 0.01).then_some(m)
+    } else {
+        None
+    }
 }

@@ -2,8 +2,8 @@
 //!
 //! Lanes are centre lines of straight and arc segments joined in a lane graph; the ego is a
 //! kinematic bicycle driven by a high-level action (go, crawl, stop) through pure pursuit
-//! and a speed controller; surrounding vehicles follow their routes with IDM and ignore
-//! right of way at conflict points; collisions are parry2d footprint intersections. The
+//! and a speed controller; surrounding vehicles follow their routes with IDM, ignore right
+//! of way at conflict points but keep a junction's box clear; collisions are parry2d footprint intersections. The
 //! policy reads a fixed-length vector, RND reads a bird's-eye-view mask; both are written
 //! into caller buffers. No wall clock, no global randomness: seed in, same trajectory out.
 //!
@@ -48,6 +48,12 @@ pub mod tasks;
 pub mod traffic;
 /// The ego vehicle and its controllers.
 pub mod vehicle;
+
+/// Version of the simulated dynamics (traffic and rule-based agent behaviour, rewards'
+/// meaning): raised whenever a change makes the same seed and actions give another
+/// trajectory, so that stored training results made under older dynamics are recognised
+/// as stale. 2: surrounding vehicles keep the box clear, the agent knows who waits for it.
+pub const DYNAMICS_VERSION: u32 = 2;
 
 pub use agent::AgentParams;
 pub use config::{EnvConfig, RewardConfig};

@@ -328,3 +328,51 @@ fn collision_and_unsafe_distance_are_weighted_separately() {
     assert!(hit);
     assert!(unsafe_steps > 0);
 }
+
+/// A forward policy that drives into the junction and stops there for the rest of its
+/// episode, then the rule-based agent takes over (the way back after a time-out): traffic
+/// queued around the stopped ego must not lock itself or the ego up. Before surrounding
+/// vehicles kept the junction's box clear, and before the agent knew which of them wait
+/// for it, 11–15 of 80 such drives per junction task never reached the goal.
+#[test]
+fn traffic_does_not_lock_up_around_an_ego_stopped_in_the_junction() {
+    for task in [Task::ThreeWay, Task::FourWay, Task::FiveWay] {
+        let mut env = Env::new(task, EnvConfig::default());
+        let n = env.num_initial_states();
+        let (mut reached, mut stuck, mut collided) = (0, 0, 0);
+        for ep in 0..80u64 {
+            env.reset(ep as usize % n, ep).unwrap();
+            let mut crashed = false;
+            for t in 0..300 {
+                let r = env.step(if t < 40 { Action::Go } else { Action::Stop });
+                if r.events.contains(Events::COLLISION) || r.events.contains(Events::GOAL) {
+                    crashed = true;
+                    break;
+                }
+            }
+            if crashed {
+                continue;
+            }
+            env.continue_to_goal();
+            loop {
+                let a = env.rule_based_action();
+                let r = env.step(a);
+                if r.events.contains(Events::COLLISION) {
+                    collided += 1;
+                    break;
+                }
+                if r.events.contains(Events::GOAL) {
+                    reached += 1;
+                    break;
+                }
+                if r.truncated {
+                    stuck += 1;
+                    break;
+                }
+            }
+        }
+        assert!(reached >= 60, "{task}: reached {reached}");
+        assert!(stuck <= 2, "{task}: {stuck} drives to the goal timed out");
+        assert_eq!(collided, 0, "{task}: collisions on the way");
+    }
+}
