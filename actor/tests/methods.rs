@@ -64,21 +64,14 @@ fn rule_based_methods_drive_back_and_reset_only_on_failures() {
 }
 
 /// Guards the novelty abort of both methods that use it (ours-uniform once never aborted: its
-/// scale comes from reset states it did not collect): nothing aborts before the first reset
-/// states exist (the scale is unknown), and with a low λ₀ later episodes do.
+/// scale came from reset states it did not collect; and a policy that never timed out was
+/// never aborted, for want of reset states): with a low λ₀ both abort.
 #[test]
-fn novelty_methods_abort_once_reset_states_set_the_scale() {
+fn novelty_methods_abort() {
     let mut cfg = small();
     cfg.rnd.lambda0 = 0.05;
     for m in [Method::Ours, Method::OursUniform] {
-        let mut first = None;
-        let s = train_local(Task::ThreeWay, m, 8, 3, &cfg, |c| {
-            if c.episodes == 1 {
-                first = Some(c.aborts);
-            }
-        })
-        .unwrap();
-        assert_eq!(first, Some(0), "{m}: the first episode cannot abort");
+        let s = train_local(Task::ThreeWay, m, 8, 3, &cfg, |_| {}).unwrap();
         assert!(s.counters.aborts > 0, "{m}: {:?}", s.counters);
     }
 }

@@ -14,7 +14,7 @@
 //! Import checks magic, format version, layout hash and exact length before touching
 //! anything, and refuses non-finite values; export → import reproduces novelty bit for bit.
 
-use crate::calibration::{Calibration, Source};
+use crate::calibration::Calibration;
 use crate::error::BlobError;
 use crate::normaliser::Normaliser;
 use crate::rnd::Rnd;
@@ -104,7 +104,10 @@ impl Rnd {
         let var: Vec<f32> = floats.by_ref().take(l).collect();
         self.normaliser = Normaliser::from_snapshot(count, &mean, &var);
         let scale = floats.next().unwrap_or(0.0);
-        if self.cfg.calibration_source == Source::TrainingStates {
+        if self
+            .calibration
+            .follows_training(self.cfg.calibration_source)
+        {
             let mut calibration = Calibration::new(self.cfg.calibration_rate);
             calibration.scale = scale;
             self.calibration = calibration;

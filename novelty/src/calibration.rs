@@ -1,19 +1,18 @@
-//! Calibrated novelty: raw RND error expressed in units of "the upper edge of the novelty of
-//! states the predictor is trained on", so the paper's thresholds λ₀ = 1.4, λ₁ = 1.0,
-//! λ₂ = 1.7 keep a meaning that does not depend on network initialisation, input statistics
-//! or training progress.
+//! Calibrated novelty: raw RND error divided by a scale, so that the paper's thresholds
+//! λ₀ = 1.4, λ₁ = 1.0, λ₂ = 1.7 keep a meaning that does not depend on network
+//! initialisation, input statistics or training progress.
 //!
-//! `calibrated(s) = raw(s) / scale`, where `scale` is an exponential moving average of the
-//! 90th percentile (configurable) of the raw novelty in each forward-phase training batch
-//! (measured in the training forward pass, before the update, so it costs nothing). So 1.0
-//! is "as novel as the most novel tenth of training states", λ₀ = 1.4 aborts at 40 % above
-//! that, and the band λ₁..λ₂ = 1.0..1.7 selects initial states whose reset-phase states are
-//! on average just beyond what the predictor knows. Before the first training step the scale
-//! is unknown and every calibrated novelty is 0: nothing is aborted and every initial state
-//! looks alike (the curriculum then keeps all of them). The crate README has the measurement
-//! on simulator states behind this choice (raw units, and a mean-based scale, do not
-//! separate familiar from unseen states at the paper's thresholds).
-
+//! `calibrated(s) = raw(s) / scale`. What the scale is anchored to is [`Source`]: by default
+//! the mean raw novelty of the reset-buffer states (1.0 = "as novel as the average state past
+//! the frontier"), and until the first reset state exists, as under
+//! [`Source::TrainingStates`], an exponential moving average of the 90th percentile
+//! (configurable) of the raw novelty in each forward-phase training batch (measured in the
+//! training forward pass, before the update, so it costs nothing). Before the predictor's
+//! first update the scale is unknown and every calibrated novelty is 0: nothing is aborted
+//! and every initial state looks alike (the curriculum then keeps all of them). The crate
+//! README has the measurements on simulator states behind these choices (raw units, a
+//! mean-based training scale, and a training scale alone do not separate familiar from
+//! unseen states at the paper's thresholds for a whole run).
 use serde::{Deserialize, Serialize};
 
 /// What the calibration scale is anchored to.
@@ -24,9 +23,11 @@ pub enum Source {
     /// that `e_i` averages), set by every `e_i` refresh: calibrated 1.0 is "as novel as the
     /// average state past the frontier", so the band λ₁..λ₂ = 1.0..1.7 keeps the initial
     /// states whose reset states are at least average and at most 1.7× it, and λ₀ = 1.4
-    /// aborts only where the car is clearly further out than that. Before the first reset
-    /// state the scale is unknown and nothing is aborted. The crate README has the
-    /// measurement behind this default.
+    /// aborts only where the car is clearly further out than that. Until the first anchoring
+    /// (no reset state yet: nothing has been aborted and no episode has timed out) the scale
+    /// is the training-state quantile of `TrainingStates`, so that a policy that never times
+    /// out can still be aborted — and so produce the reset states that anchor it. The crate
+    /// README has the measurement behind this default.
     #[default]
     ResetStates,
     /// An EMA of a quantile of each training batch's raw novelty (the first design). The
@@ -73,16 +74,32 @@ pub(crate) struct Calibration {
     pub(crate) scale: f32,
     /// EMA weight of each new batch
     pub(crate) rate: f32,
+    /// the scale was set from reset states ([`Source::ResetStates`]); training batches and
+    /// imported blobs no longer move it
+    pub(crate) anchored: bool,
 }
 
 impl Calibration {
     pub(crate) fn new(rate: f32) -> Self {
-        Self { scale: 0.0, rate }
+        Self {
+            scale: 0.0,
+            rate,
+            anchored: false,
+        }
     }
 
     /// A calibration with a given scale.
     pub(crate) fn with_scale(scale: f32) -> Self {
-        Self { scale, rate: 1.0 }
+        Self {
+            scale,
+            rate: 1.0,
+            anchored: false,
+        }
+    }
+
+    /// Whether training batches and imported blobs set the scale under `source`.
+    pub(crate) fn follows_training(&self, source: Source) -> bool {
+        source == Source::TrainingStates || !self.anchored
     }
 
     /// Folds in the raw-novelty quantile of one training batch.

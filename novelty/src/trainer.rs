@@ -9,7 +9,6 @@
 use rayon::prelude::*;
 
 use crate::adam::{Adam, MAX_SHARDS};
-use crate::calibration::Source;
 use crate::config::TrainConfig;
 use crate::error::{Error, Result};
 use crate::forward_buffer::ForwardBuffer;
@@ -123,7 +122,7 @@ impl Trainer {
         }
         self.adam.step(&mut rnd.predictor, &grads[..used]);
         let freeze = rnd.cfg.calibration_freeze_after;
-        if rnd.cfg.calibration_source == Source::TrainingStates
+        if rnd.calibration.follows_training(rnd.cfg.calibration_source)
             && (freeze == 0 || rnd.version < freeze)
         {
             rnd.calibration.observe(report.novelty_quantile);
@@ -304,17 +303,42 @@ mod tests {
         assert!(last.loss < 0.5 * first.loss, "{first:?} -> {last:?}");
         assert_eq!(rnd.version(), 61);
         assert_eq!(t.updates(), 61);
+    }
+
+    #[test]
+    fn training_sets_the_scale_only_until_reset_states_anchor_it() {
+        let (mut rnd, mut t, buf) = setup(1, 16);
+        let mut rng = SplitMix64::new(3);
+        assert_eq!(rnd.calibration_scale(), 0.0);
+        t.step(&mut rnd, &buf, &mut rng).unwrap();
+        let cold = rnd.calibration_scale();
+        assert!(
+            cold > 0.0,
+            "before any reset state, training batches set the scale"
+        );
+        assert!(!rnd.calibration_anchored());
+        rnd.set_reset_anchor(0.25);
+        assert!(rnd.calibration_anchored());
+        for _ in 0..20 {
+            t.step(&mut rnd, &buf, &mut rng).unwrap();
+        }
         assert_eq!(
             rnd.calibration_scale(),
-            0.0,
+            0.25,
             "training never moves a reset-state anchor"
         );
+        // and a blob from a learner that was never anchored does not either
+        let (other, _, _) = setup(1, 16);
+        let mut blob = Vec::new();
+        other.export(&mut blob);
+        rnd.import(&blob).unwrap();
+        assert_eq!(rnd.calibration_scale(), 0.25);
     }
 
     #[test]
     fn calibration_freezes_after_the_configured_updates() {
         let (mut rnd, mut t, buf) = setup(1, 16);
-        rnd.cfg.calibration_source = Source::TrainingStates;
+        rnd.cfg.calibration_source = crate::calibration::Source::TrainingStates;
         rnd.cfg.calibration_freeze_after = 5;
         let mut rng = SplitMix64::new(2);
         for _ in 0..5 {
@@ -332,7 +356,7 @@ mod tests {
         );
         // without a freeze the scale follows the falling training novelty
         let (mut moving, mut t2, buf2) = setup(1, 16);
-        moving.cfg.calibration_source = Source::TrainingStates;
+        moving.cfg.calibration_source = crate::calibration::Source::TrainingStates;
         for _ in 0..25 {
             t2.step(&mut moving, &buf2, &mut rng).unwrap();
         }

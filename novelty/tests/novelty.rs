@@ -392,9 +392,10 @@ fn batched_paths_agree_with_single_state_paths() {
     assert_eq!(b1, b2, "normaliser differs between push and push_batch");
 }
 
-/// Guards the default calibration: `e_i` is calibrated against the mean raw `e_i` of the
+/// Guards the default calibration: before any reset state the scale is the learner's
+/// training-state scale (from its blob); `e_i` is calibrated against the mean raw `e_i` of the
 /// non-empty reset buffers (so they average 1), an `Rnd` given that anchor calibrates its
-/// abort check on the same scale, a predictor blob does not overwrite it, and under
+/// abort check on the same scale, a predictor blob no longer overwrites it, and under
 /// `training-states` the anchor is ignored.
 #[test]
 fn reset_state_anchor_sets_the_scale_of_e_i_and_of_the_abort_check() {
@@ -408,10 +409,11 @@ fn reset_state_anchor_sets_the_scale_of_e_i_and_of_the_abort_check() {
     assert_eq!(rnd.config().calibration_source, Source::ResetStates);
     assert_eq!(
         rnd.calibration_scale(),
-        0.0,
-        "no anchor before reset states"
+        learner.calibration_scale(),
+        "before reset states, the learner's training-state scale"
     );
-    assert!(!rnd.should_abort(&ring(1, &mut rng)).unwrap());
+    assert!(rnd.calibration_scale() > 0.0);
+    assert!(!rnd.calibration_anchored());
     let mut resets = ResetBuffers::new(&rnd, 3, 16).unwrap();
     assert_eq!(resets.anchor(), None);
     for s in train.iter().take(16) {

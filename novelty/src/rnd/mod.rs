@@ -115,14 +115,16 @@ impl Rnd {
     }
 
     /// The current calibration scale (by `calibration-source`: the mean raw novelty of the
-    /// reset-buffer states at the last anchoring, or the running quantile of training-state
-    /// novelty; 0 while unknown, when every calibrated novelty is 0).
+    /// reset-buffer states at the last anchoring — before any, the running quantile of
+    /// training-state novelty — or always that quantile; 0 while unknown, when every
+    /// calibrated novelty is 0).
     pub fn calibration_scale(&self) -> f32 {
         self.calibration.scale
     }
 
     /// Anchors the calibration to reset-buffer states: `scale` is their mean raw novelty
-    /// ([`crate::ResetBuffers::anchor`]), measured by whoever holds the buffers. Ignored under
+    /// ([`crate::ResetBuffers::anchor`]), measured by whoever holds the buffers; from then on
+    /// training batches and imported blobs leave the scale alone. Ignored under
     /// `calibration-source = "training-states"`, and for a scale that is not a positive
     /// finite number (the old one is kept).
     pub fn set_reset_anchor(&mut self, scale: f32) {
@@ -131,7 +133,14 @@ impl Rnd {
             && scale > 0.0
         {
             self.calibration.scale = scale;
+            self.calibration.anchored = true;
         }
+    }
+
+    /// Whether the calibration scale has been anchored to reset states (always false under
+    /// `calibration-source = "training-states"`).
+    pub fn calibration_anchored(&self) -> bool {
+        self.calibration.anchored
     }
 
     /// Expresses a raw novelty in both units.
