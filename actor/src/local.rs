@@ -146,6 +146,8 @@ pub struct LocalBrain {
     set: InitialStateSet,
     rng: SplitMix64,
     e_samples: usize,
+    /// `curriculum.uniform-mix`
+    uniform_mix: f32,
     bev: Vec<u8>,
     sync_every: u64,
     synced_at: u64,
@@ -199,6 +201,7 @@ impl LocalBrain {
             set: InitialStateSet::new(),
             rng: SplitMix64::new(mix_seed(&[seed, 5])),
             e_samples: cfg.curriculum.e_samples,
+            uniform_mix: cfg.curriculum.uniform_mix,
             bev: vec![0; sim::BEV_LEN],
             sync_every: cfg.sync_every.max(1),
             synced_at: 0,
@@ -313,7 +316,13 @@ impl Brain for LocalBrain {
             let e = resets.refresh_sampled(rnd, self.e_samples, &mut || rng.next_u64())?;
             let next = match self.sampler.as_ref() {
                 Some(sampler) => {
-                    Some(sampler.next_initial_state(e, &mut self.set, &mut || rng.next_u64())?)
+                    sampler.select(e, &mut self.set)?;
+                    Some(novelty::draw_initial_state(
+                        self.set.members(),
+                        n,
+                        self.uniform_mix,
+                        &mut || rng.next_u64(),
+                    ))
                 }
                 None => None,
             };

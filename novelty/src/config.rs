@@ -186,6 +186,10 @@ pub struct CurriculumConfig {
     /// States sampled per buffer to estimate `e_i` (eq. 2 is an expectation over `s ~ D_r^i`);
     /// 0 evaluates every state. Each estimate is the mean of this many uniform draws.
     pub e_samples: usize,
+    /// Probability that the next initial state is drawn from all of them instead of from the
+    /// informative set (0: the paper's rule, eq. 1; a deviation some profiles make, see
+    /// [`crate::draw_initial_state`]).
+    pub uniform_mix: f32,
 }
 
 impl Default for CurriculumConfig {
@@ -197,6 +201,7 @@ impl Default for CurriculumConfig {
             units: Units::Calibrated,
             reset_buffer_capacity: 1000,
             e_samples: 128,
+            uniform_mix: 0.0,
         }
     }
 }
@@ -213,6 +218,12 @@ impl CurriculumConfig {
             return Err(Error::Config(
                 "reset-buffer-capacity must be at least 1".into(),
             ));
+        }
+        if !(0.0..=1.0).contains(&self.uniform_mix) {
+            return Err(Error::Config(format!(
+                "uniform-mix must be a probability in [0, 1], got {}",
+                self.uniform_mix
+            )));
         }
         Ok(())
     }

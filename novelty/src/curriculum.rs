@@ -166,6 +166,32 @@ impl InitialStateSampler for Uniform {
     }
 }
 
+/// The next initial state out of `n`: with probability `uniform_mix` a uniform draw from all
+/// of them, otherwise a uniform draw from the members of `set` below `n` (from all of them if
+/// there is none). `uniform_mix = 0` is the paper's `i_{k+1} ~ Unif(I_{k+1})` exactly and
+/// draws one word per call; a positive mix keeps every start in the training distribution
+/// when the informative set is small (`curriculum.uniform-mix`, a documented deviation).
+pub fn draw_initial_state<I: Copy + Into<usize>>(
+    set: &[I],
+    n: usize,
+    uniform_mix: f32,
+    rng: &mut impl Rng64,
+) -> usize {
+    if uniform_mix > 0.0 && rng.next_f32() < uniform_mix {
+        return rng.below(n);
+    }
+    let valid = set.iter().filter(|&&i| i.into() < n).count();
+    if valid == 0 {
+        return rng.below(n);
+    }
+    let k = rng.below(valid);
+    set.iter()
+        .map(|&i| i.into())
+        .filter(|&i| i < n)
+        .nth(k)
+        .unwrap_or(0)
+}
+
 /// The sampler a [`CurriculumConfig`] names.
 pub fn sampler(cfg: &CurriculumConfig) -> Result<Box<dyn InitialStateSampler>> {
     cfg.validate()?;
@@ -274,6 +300,40 @@ mod tests {
         let xs: Vec<usize> = (0..20).map(|_| set.sample(&mut a).unwrap()).collect();
         let ys: Vec<usize> = (0..20).map(|_| set.sample(&mut b).unwrap()).collect();
         assert_eq!(xs, ys);
+    }
+
+    #[test]
+    fn draws_mix_the_informative_set_with_every_state() {
+        let set: [usize; 2] = [1, 6];
+        let mut rng = SplitMix64::new(7);
+        let mut counts = [0u32; 8];
+        for _ in 0..20_000 {
+            counts[draw_initial_state(&set, 8, 0.0, &mut rng)] += 1;
+        }
+        assert_eq!(counts[1] + counts[6], 20_000, "no mix: only members");
+        let mut counts = [0u32; 8];
+        for _ in 0..40_000 {
+            counts[draw_initial_state(&set, 8, 0.5, &mut rng)] += 1;
+        }
+        // half the draws from {1, 6}, half from all 8: members 10 000 + 2 500 each, others 2 500
+        for (i, &c) in counts.iter().enumerate() {
+            let expect = if set.contains(&i) { 12_500.0 } else { 2_500.0 };
+            assert!((f64::from(c) - expect).abs() < 0.06 * expect, "{i}: {c}");
+        }
+        // members out of range are ignored, and an empty set means every state
+        assert!(draw_initial_state(&[9u16, 12], 8, 0.0, &mut rng) < 8);
+        assert!(draw_initial_state::<usize>(&[], 8, 0.0, &mut rng) < 8);
+    }
+
+    #[test]
+    fn a_mix_outside_zero_to_one_is_a_config_error() {
+        for mix in [-0.1, 1.5, f32::NAN] {
+            let cfg = CurriculumConfig {
+                uniform_mix: mix,
+                ..CurriculumConfig::default()
+            };
+            assert!(sampler(&cfg).is_err(), "{mix}");
+        }
     }
 
     #[test]

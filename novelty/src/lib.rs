@@ -69,7 +69,9 @@ pub use adam::AdamConfig;
 pub use blob::{BLOB_FORMAT_VERSION, BLOB_HEADER_LEN, BLOB_MAGIC, BlobHeader, parse_header};
 pub use calibration::{Novelty, Source, Units};
 pub use config::{CurriculumConfig, NoveltyConfig, RndConfig, SamplerKind, TrainConfig};
-pub use curriculum::{Informative, InitialStateSampler, InitialStateSet, Uniform, sampler};
+pub use curriculum::{
+    Informative, InitialStateSampler, InitialStateSet, Uniform, draw_initial_state, sampler,
+};
 pub use error::{BlobError, CheckpointError, Error, Result};
 pub use forward_buffer::ForwardBuffer;
 pub use reset_buffer::ResetBuffers;

@@ -86,6 +86,8 @@ pub struct RemoteBrain {
     have_predictor: bool,
     set: Vec<u16>,
     have_set: bool,
+    /// `curriculum.uniform-mix`
+    uniform_mix: f32,
     rng: SplitMix64,
     lossless: bool,
     window: u64,
@@ -174,6 +176,7 @@ impl RemoteBrain {
             have_predictor: !novelty,
             set: Vec::new(),
             have_set: !informative,
+            uniform_mix: spec.training.curriculum.uniform_mix,
             rng: SplitMix64::new(spec.actor_seed(id, incarnation) ^ 0x5eed),
             lossless: spec.lossless(),
             window: u64::from(spec.manifest.config.window_batches.max(1)),
@@ -476,13 +479,12 @@ impl Brain for RemoteBrain {
         }
         self.sync()?;
         if self.strategies.next == NextInitialState::Informative {
-            let valid = self.set.iter().filter(|&&i| usize::from(i) < n).count();
-            if valid > 0 {
-                let k = self.rng.below(valid);
-                if let Some(&i) = self.set.iter().filter(|&&i| usize::from(i) < n).nth(k) {
-                    return Ok(usize::from(i));
-                }
-            }
+            return Ok(novelty::draw_initial_state(
+                &self.set,
+                n,
+                self.uniform_mix,
+                &mut self.rng,
+            ));
         }
         Ok(self.rng.below(n))
     }
