@@ -51,6 +51,35 @@ pub struct EpisodePoint {
     pub mr: bool,
     /// The forward policy reached the goal.
     pub goal: bool,
+    /// RND methods: the novelty calibration scale after the episode (0 while unknown).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub scale: f32,
+    /// RND methods: whether that scale is anchored to reset states (else it follows the
+    /// training batches).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub anchored: bool,
+    /// Informative curriculum: size of the set the next initial state was drawn from.
+    #[serde(default, skip_serializing_if = "is_zero_u16")]
+    pub set: u16,
+}
+
+fn is_zero(x: &f32) -> bool {
+    *x == 0.0
+}
+
+fn is_zero_u16(x: &u16) -> bool {
+    *x == 0
+}
+
+/// The novelty state a training episode ends with (see [`EpisodePoint`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct NoveltyState {
+    /// Calibration scale (0 while unknown).
+    pub scale: f32,
+    /// Anchored to reset states.
+    pub anchored: bool,
+    /// Informative-set size (0 without an informative curriculum).
+    pub set: u16,
 }
 
 /// One periodic evaluation.
@@ -85,8 +114,8 @@ pub struct Curves {
 }
 
 impl Curves {
-    /// Records a finished episode.
-    pub fn episode(&mut self, o: &EpisodeOutcome) {
+    /// Records a finished episode and the novelty state it left.
+    pub fn episode(&mut self, o: &EpisodeOutcome, n: NoveltyState) {
         self.episodes.push(EpisodePoint {
             i: o.initial_state as u16,
             fwd: o.forward_steps,
@@ -94,6 +123,9 @@ impl Curves {
             abort: o.aborted,
             mr: o.manual_reset.is_some(),
             goal: o.reached_goal,
+            scale: n.scale,
+            anchored: n.anchored,
+            set: n.set,
         });
     }
 }

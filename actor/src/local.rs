@@ -4,7 +4,7 @@
 //! them from the learner's weight blobs every `sync-every` updates — the same data flow as
 //! the distributed runtime, without the transport.
 
-use crate::curves::{CurveConfig, Curves, EvalPoint, NoveltyMap, novelty_map};
+use crate::curves::{CurveConfig, Curves, EvalPoint, NoveltyMap, NoveltyState, novelty_map};
 use crate::episode::{Brain, EpisodeRunner, ResetStep, RunCounters, Step, evaluate};
 use crate::error::ActorError;
 use crate::lnt::{LntConfig, LntStats, ResetAgent};
@@ -156,6 +156,19 @@ pub struct LocalBrain {
 }
 
 impl LocalBrain {
+    /// The calibration scale, whether it is anchored, and the informative-set size now.
+    pub fn novelty_state(&self) -> NoveltyState {
+        NoveltyState {
+            scale: self.rnd.as_ref().map_or(0.0, Rnd::calibration_scale),
+            anchored: self.rnd.as_ref().is_some_and(Rnd::calibration_anchored),
+            set: if self.sampler.is_some() {
+                u16::try_from(self.set.len()).unwrap_or(u16::MAX)
+            } else {
+                0
+            },
+        }
+    }
+
     /// Builds learner, RND (for methods that abort on novelty) and curriculum for a task
     /// with `num_initial_states` initial states.
     pub fn new(
@@ -400,7 +413,7 @@ pub fn train_local(
     let cc = &cfg.curves;
     for _ in 0..episodes {
         let o = runner.run_episode(&mut brain)?;
-        curves.episode(&o);
+        curves.episode(&o, brain.novelty_state());
         progress(runner.counters());
         let done = runner.counters().episodes;
         if cc.eval_every > 0 && done % cc.eval_every == 0 && done < episodes {
