@@ -6,6 +6,7 @@
 //! around a car stopped in a junction must not lock itself or that car up.
 //!
 //! `cargo run --release -p sim --example stall_probe -- 80` (episodes per task and K)
+use sim::eval::{Outcome, drive_phase};
 use sim::{Action, Env, EnvConfig, Events, Task};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -50,21 +51,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     continue;
                 }
                 env.continue_to_goal();
-                loop {
-                    let a = env.rule_based_action();
-                    let r = env.step(a);
-                    if r.events.contains(Events::COLLISION) {
-                        r_coll += 1;
-                        break;
-                    }
-                    if r.events.contains(Events::GOAL) {
-                        r_ok += 1;
-                        break;
-                    }
-                    if r.truncated {
-                        r_stuck += 1;
-                        break;
-                    }
+                match drive_phase(&mut env, &mut 0) {
+                    Outcome::Done => r_ok += 1,
+                    Outcome::Collision => r_coll += 1,
+                    Outcome::Timeout => r_stuck += 1,
                 }
             }
             println!(

@@ -189,14 +189,19 @@ pub fn roundtrip(
     Ok(rep)
 }
 
+/// How a phase driven by the rule-based agent ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Outcome {
+pub enum Outcome {
+    /// It reached the phase's target (the goal, or the initial state of a return drive).
     Done,
+    /// It collided.
     Collision,
+    /// The phase's step budget ran out.
     Timeout,
 }
 
-fn drive_phase(env: &mut Env, steps: &mut u64) -> Outcome {
+/// Lets the rule-based agent drive the current phase to its end; adds the steps to `steps`.
+pub fn drive_phase(env: &mut Env, steps: &mut u64) -> Outcome {
     loop {
         let a = env.rule_based_action();
         let r = env.step(a);

@@ -1,6 +1,6 @@
 //! Integration tests of the simulator through its public API.
 
-use sim::eval::{AgentKind, drive, roundtrip};
+use sim::eval::{AgentKind, Outcome, drive, drive_phase, roundtrip};
 use sim::math::Point2;
 use sim::{Action, BEV_LEN, Env, EnvConfig, Events, POLICY_OBS_LEN, Task};
 
@@ -354,21 +354,10 @@ fn traffic_does_not_lock_up_around_an_ego_stopped_in_the_junction() {
                 continue;
             }
             env.continue_to_goal();
-            loop {
-                let a = env.rule_based_action();
-                let r = env.step(a);
-                if r.events.contains(Events::COLLISION) {
-                    collided += 1;
-                    break;
-                }
-                if r.events.contains(Events::GOAL) {
-                    reached += 1;
-                    break;
-                }
-                if r.truncated {
-                    stuck += 1;
-                    break;
-                }
+            match drive_phase(&mut env, &mut 0) {
+                Outcome::Done => reached += 1,
+                Outcome::Collision => collided += 1,
+                Outcome::Timeout => stuck += 1,
             }
         }
         assert!(reached >= 60, "{task}: reached {reached}");
