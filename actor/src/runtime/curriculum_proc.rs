@@ -64,11 +64,7 @@ pub fn run_curriculum(spec: &RunSpec) -> Result<CurriculumReport, ActorError> {
     let mut draws = SplitMix64::new(mix_seed(&[spec.seed(), 0xe5]));
     let mut report = CurriculumReport::default();
     let path = spec.dir.join("curriculum.jsonl");
-    let mut lines = std::fs::OpenOptions::new()
-        .create(true)
-        .append(true)
-        .open(&path)
-        .map_err(|e| ActorError::Io(format!("{}: {e}", path.display())))?;
+    let mut lines = crate::runtime::episode_log::open_append(&path)?;
     let mut predictor_version = 0;
     let mut dirty = true;
     let mut last_publish: Option<Instant> = None;

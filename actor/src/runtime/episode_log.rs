@@ -53,6 +53,16 @@ fn io(path: &Path) -> impl Fn(std::io::Error) -> ActorError + '_ {
     move |e| ActorError::Io(format!("{}: {e}", path.display()))
 }
 
+/// Opens `path` for appending, creating it (the run's JSONL logs and process logs); an error
+/// names the file.
+pub fn open_append(path: &Path) -> Result<File, ActorError> {
+    OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(path)
+        .map_err(io(path))
+}
+
 /// Cuts an unfinished last line (a write interrupted by a kill) and returns the complete
 /// records. Only for a log whose writer is gone or not yet started: a live writer's line
 /// may be in flight (use [`read_records`]).
@@ -105,11 +115,7 @@ impl EpisodeLog {
         if let Some(parent) = path.parent() {
             std::fs::create_dir_all(parent).map_err(io(parent))?;
         }
-        let file = OpenOptions::new()
-            .create(true)
-            .append(true)
-            .open(path)
-            .map_err(io(path))?;
+        let file = open_append(path)?;
         Ok(EpisodeLog {
             file,
             path: path.to_owned(),

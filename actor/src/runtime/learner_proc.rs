@@ -142,11 +142,7 @@ pub fn run_learner(spec: &RunSpec, resume: bool) -> Result<LearnerReport, ActorE
     let metrics_every = Duration::from_secs_f64(spec.training.runtime.progress_every_s.max(0.1));
     let mut last_metrics = Instant::now();
     let mpath = spec.dir.join("learner-metrics.jsonl");
-    let mut metrics = std::fs::OpenOptions::new()
-        .create(true)
-        .append(true)
-        .open(&mpath)
-        .map_err(|e| ActorError::Io(format!("{}: {e}", mpath.display())))?;
+    let mut metrics = crate::runtime::episode_log::open_append(&mpath)?;
     let with_bev = novelty;
     // The drain below was left with batches still queued: do not wait before the next.
     let mut backlog = false;

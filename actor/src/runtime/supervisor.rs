@@ -8,7 +8,6 @@
 //! (a manual reset: a person has to put the car back), and its restart runs the rest of
 //! its quota.
 
-use std::fs::OpenOptions;
 use std::io::{IsTerminal, Write};
 use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
@@ -26,7 +25,9 @@ use crate::error::ActorError;
 use crate::local::LocalConfig;
 use crate::local::evaluate_policy;
 use crate::method::Method;
-use crate::runtime::episode_log::{EpisodeLog, EpisodeRecord, log_path, repair_and_read};
+use crate::runtime::episode_log::{
+    EpisodeLog, EpisodeRecord, log_path, open_append, repair_and_read,
+};
 use crate::runtime::signals;
 use crate::runtime::spec::{MANIFEST, RunSpec};
 use crate::runtime::summary::{Accounting, Summary, read_all_logs, read_json};
@@ -121,11 +122,7 @@ fn spawn(
     std::fs::create_dir_all(&logs)
         .map_err(|e| ActorError::Io(format!("{}: {e}", logs.display())))?;
     let log = logs.join(format!("{}.log", role.name()));
-    let f = OpenOptions::new()
-        .create(true)
-        .append(true)
-        .open(&log)
-        .map_err(|e| ActorError::Io(format!("{}: {e}", log.display())))?;
+    let f = open_append(&log)?;
     let f2 = f
         .try_clone()
         .map_err(|e| ActorError::Io(format!("{}: {e}", log.display())))?;
@@ -475,13 +472,7 @@ fn supervise(
 ) -> Result<(bool, std::io::BufWriter<std::fs::File>), ActorError> {
     let dir = &spec.dir;
     let mpath = dir.join("metrics.jsonl");
-    let mut metrics = std::io::BufWriter::new(
-        OpenOptions::new()
-            .create(true)
-            .append(true)
-            .open(&mpath)
-            .map_err(|e| ActorError::Io(format!("{}: {e}", mpath.display())))?,
-    );
+    let mut metrics = std::io::BufWriter::new(open_append(&mpath)?);
     let every = Duration::from_secs_f64(spec.training.runtime.progress_every_s.max(0.1));
     let tty = std::io::stderr().is_terminal();
     let mut last_line = Instant::now();
