@@ -9,6 +9,7 @@
 //! business, so the same machine runs in-process or over a transport.
 
 use crate::error::ActorError;
+use crate::method::MethodStrategies;
 use crate::method::{AbortRule, Driver, Method, NextInitialState, Strategies, WayBack};
 use serde::Serialize;
 use sim::math::{Rng, mix_seed};

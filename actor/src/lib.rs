@@ -58,4 +58,4 @@ pub use episode::{
 pub use error::{ActorError, TransportError};
 pub use lnt::{LntConfig, LntStats, ResetAgent, ResetRewardConfig};
 pub use local::{LocalBrain, LocalConfig, LocalSummary, RuntimeConfig, train_local};
-pub use method::{Method, Strategies};
+pub use method::{Method, MethodStrategies, Strategies};

@@ -8,6 +8,7 @@ use crate::curves::{CurveConfig, Curves, EvalPoint, NoveltyMap, NoveltyState, no
 use crate::episode::{Brain, EpisodeRunner, ResetStep, RunCounters, Step, evaluate};
 use crate::error::ActorError;
 use crate::lnt::{LntConfig, LntStats, ResetAgent};
+use crate::method::MethodStrategies;
 use crate::method::{AbortRule, Method, NextInitialState};
 use learner::{InferencePolicy, RndPredictor, Trainer, TrainerConfig, Transition};
 use novelty::{

@@ -1,29 +1,7 @@
 //! Methods as combinations of three strategies (DESIGN's method table): when to abort, how
 //! the car gets back, and where the next episode starts. Baselines are configuration.
 
-use serde::{Deserialize, Serialize};
-use std::fmt;
-use std::str::FromStr;
-
-/// A training method of the paper's Table II.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Method {
-    /// Random actions, teleport after every episode.
-    Random,
-    /// SAC with a teleport after every episode.
-    Oracle,
-    /// Leave No Trace (Eysenbach et al. 2018): aborts when a learned reset agent's Q of the
-    /// forward action falls below `q-min`; the reset policy drives back; uniform initial states.
-    Lnt,
-    /// No aborts, rule-based way back, uniform initial states.
-    OursWoCurr,
-    /// Novelty aborts, rule-based way back, informative initial states.
-    Ours,
-    /// Ablation of `ours` (Figs. 6–7): novelty aborts and the rule-based way back, but
-    /// uniform initial states instead of the informative set.
-    OursUniform,
-}
+pub use proto::{Method, UnknownMethod};
 
 /// When a forward episode is cut short.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -79,21 +57,14 @@ pub struct Strategies {
     pub driver: Driver,
 }
 
-impl Method {
-    /// Every method implemented, in Table II's order.
-    pub const ALL: [Method; 5] = [
-        Method::Random,
-        Method::Oracle,
-        Method::Lnt,
-        Method::OursWoCurr,
-        Method::Ours,
-    ];
-
-    /// Ablations: runnable by name, not rows of Table II.
-    pub const ABLATIONS: [Method; 1] = [Method::OursUniform];
-
+/// The method table: which strategies each [`Method`] combines.
+pub trait MethodStrategies {
     /// The method's strategies.
-    pub fn strategies(self) -> Strategies {
+    fn strategies(self) -> Strategies;
+}
+
+impl MethodStrategies for Method {
+    fn strategies(self) -> Strategies {
         use AbortRule as A;
         use NextInitialState as N;
         use WayBack as W;
@@ -110,69 +81,6 @@ impl Method {
             way_back,
             next,
             driver,
-        }
-    }
-
-    /// Command-line name.
-    pub fn name(self) -> &'static str {
-        match self {
-            Method::Random => "random",
-            Method::Oracle => "oracle",
-            Method::Lnt => "lnt",
-            Method::OursWoCurr => "ours-wo-curr",
-            Method::Ours => "ours",
-            Method::OursUniform => "ours-uniform",
-        }
-    }
-}
-
-impl fmt::Display for Method {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-/// Error for an unknown method name.
-#[derive(Debug, thiserror::Error)]
-#[error(
-    "unknown method '{0}' (expected one of: random, oracle, lnt, ours-wo-curr, ours, ours-uniform)"
-)]
-pub struct UnknownMethod(pub String);
-
-impl FromStr for Method {
-    type Err = UnknownMethod;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Method::ALL
-            .into_iter()
-            .chain(Method::ABLATIONS)
-            .find(|m| m.name() == s)
-            .ok_or_else(|| UnknownMethod(s.to_owned()))
-    }
-}
-
-impl From<Method> for proto::Method {
-    fn from(m: Method) -> proto::Method {
-        match m {
-            Method::Random => proto::Method::Random,
-            Method::Oracle => proto::Method::Oracle,
-            Method::Lnt => proto::Method::Lnt,
-            Method::OursWoCurr => proto::Method::OursWoCurr,
-            Method::Ours => proto::Method::Ours,
-            Method::OursUniform => proto::Method::OursUniform,
-        }
-    }
-}
-
-impl TryFrom<proto::Method> for Method {
-    type Error = UnknownMethod;
-    fn try_from(m: proto::Method) -> Result<Method, UnknownMethod> {
-        match m {
-            proto::Method::Random => Ok(Method::Random),
-            proto::Method::Oracle => Ok(Method::Oracle),
-            proto::Method::OursWoCurr => Ok(Method::OursWoCurr),
-            proto::Method::Ours => Ok(Method::Ours),
-            proto::Method::OursUniform => Ok(Method::OursUniform),
-            proto::Method::Lnt => Ok(Method::Lnt),
         }
     }
 }
@@ -204,7 +112,6 @@ mod tests {
         assert_eq!(lnt.driver, Driver::Sac);
         assert_eq!("lnt".parse::<Method>().ok(), Some(Method::Lnt));
         for m in Method::ALL.into_iter().chain(Method::ABLATIONS) {
-            assert_eq!(Method::try_from(proto::Method::from(m)).ok(), Some(m));
             assert_eq!(m.name().parse::<Method>().ok(), Some(m));
         }
         let ab = Method::OursUniform.strategies();

@@ -6,6 +6,7 @@
 use crate::error::ActorError;
 use crate::local::{LocalConfig, LocalSummary, train_local};
 use crate::method::Method;
+use crate::method::MethodStrategies;
 use serde::{Deserialize, Serialize};
 use sim::Task;
 use std::fmt::Write as _;

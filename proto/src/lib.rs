@@ -56,6 +56,6 @@ pub use layout::{BEV_CHANNELS, BEV_LEN, BEV_SIZE, MAX_INITIAL_STATES, POLICY_OBS
 pub use layout_hash::{LAYOUT_HASH, layout_description, layout_hash};
 pub use learner_status::{LearnerStatus, MAX_ACTORS};
 pub use learner_to_actor::WeightBlobHeader;
-pub use run_config::{ActorEntry, LearnerMode, Method, RunConfig, RunManifest};
+pub use run_config::{ActorEntry, LearnerMode, Method, RunConfig, RunManifest, UnknownMethod};
 pub use service_names::{MAX_RUN_ID_LEN, RunId, ServiceNames};
 pub use transition::{Phase, Transition, TransitionFlags};

@@ -3,23 +3,76 @@
 
 use serde::{Deserialize, Serialize};
 
-/// A training method: a combination of abort rule, way back and next-initial-state rule.
+/// A training method of the paper's Table II (the strategies each combines — abort rule,
+/// way back, next initial state — are the actor's method table).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Method {
-    /// No abort, teleport, uniform initial states.
+    /// Random actions, teleport after every episode.
     Random,
-    /// No abort, teleport, uniform initial states (the oracle's environment resets).
+    /// SAC with a teleport after every episode.
     Oracle,
-    /// Leave-no-trace: learned reset Q and reset policy.
+    /// Leave No Trace (Eysenbach et al. 2018): aborts when a learned reset agent's Q of the
+    /// forward action falls below `q-min`; the reset policy drives back; uniform initial states.
     Lnt,
-    /// Rule-based way back, uniform initial states.
+    /// No aborts, rule-based way back, uniform initial states.
     OursWoCurr,
-    /// Novelty abort, rule-based way back, informative initial-state set.
+    /// Novelty aborts, rule-based way back, informative initial states.
     #[default]
     Ours,
-    /// Ablation: novelty abort, rule-based way back, uniform initial states.
+    /// Ablation of `ours` (Figs. 6–7): novelty aborts and the rule-based way back, but
+    /// uniform initial states instead of the informative set.
     OursUniform,
+}
+
+impl Method {
+    /// Every method of Table II, in its order.
+    pub const ALL: [Method; 5] = [
+        Method::Random,
+        Method::Oracle,
+        Method::Lnt,
+        Method::OursWoCurr,
+        Method::Ours,
+    ];
+
+    /// Ablations: runnable by name, not rows of Table II.
+    pub const ABLATIONS: [Method; 1] = [Method::OursUniform];
+
+    /// Command-line (and serde) name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Random => "random",
+            Method::Oracle => "oracle",
+            Method::Lnt => "lnt",
+            Method::OursWoCurr => "ours-wo-curr",
+            Method::Ours => "ours",
+            Method::OursUniform => "ours-uniform",
+        }
+    }
+}
+
+impl std::fmt::Display for Method {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Error for an unknown method name.
+#[derive(Debug, thiserror::Error)]
+#[error(
+    "unknown method '{0}' (expected one of: random, oracle, lnt, ours-wo-curr, ours, ours-uniform)"
+)]
+pub struct UnknownMethod(pub String);
+
+impl std::str::FromStr for Method {
+    type Err = UnknownMethod;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Method::ALL
+            .into_iter()
+            .chain(Method::ABLATIONS)
+            .find(|m| m.name() == s)
+            .ok_or_else(|| UnknownMethod(s.to_owned()))
+    }
 }
 
 /// What the learner does with the transitions it receives.

@@ -22,6 +22,7 @@ use crate::clock::monotonic_ns;
 use crate::episode::{Brain, EpisodeRunner, Step};
 use crate::error::ActorError;
 use crate::local::build_rnd;
+use crate::method::MethodStrategies;
 use crate::method::{AbortRule, Method, NextInitialState, Strategies};
 use crate::runtime::episode_log::{EpisodeLog, log_path, record_of, repair_and_read};
 use crate::runtime::signals;

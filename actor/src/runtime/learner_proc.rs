@@ -22,6 +22,7 @@ use crate::clock::monotonic_ns;
 use crate::error::ActorError;
 use crate::local::{build_predictor, build_trainer};
 use crate::method::AbortRule;
+use crate::method::MethodStrategies;
 use crate::runtime::signals;
 use crate::runtime::spec::RunSpec;
 use crate::transport::{

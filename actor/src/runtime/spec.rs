@@ -47,7 +47,7 @@ impl RunSpec {
             .task
             .parse()
             .map_err(|e| ActorError::Config(format!("{e}")))?;
-        let method = Method::try_from(c.method).map_err(|e| ActorError::Config(format!("{e}")))?;
+        let method = c.method;
         if method == Method::Lnt {
             return Err(ActorError::Config(
                 "the distributed runtime does not run lnt: use `actor local` or `reproduce`".into(),

@@ -25,6 +25,7 @@ use crate::error::ActorError;
 use crate::local::LocalConfig;
 use crate::local::evaluate_policy;
 use crate::method::Method;
+use crate::method::MethodStrategies;
 use crate::runtime::episode_log::{
     EpisodeLog, EpisodeRecord, log_path, open_append, repair_and_read,
 };
@@ -247,7 +248,7 @@ pub fn prepare(opts: &SpawnOptions) -> Result<RunSpec, ActorError> {
     let config = RunConfig {
         run_id: fresh_run_id(),
         task: opts.task.name().to_owned(),
-        method: opts.method.into(),
+        method: opts.method,
         actors: opts.actors,
         seed: opts.seed,
         episodes: if opts.ingest_only { 0 } else { opts.episodes },
