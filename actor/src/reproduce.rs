@@ -501,6 +501,51 @@ pub fn time_table(records: &[RunRecord], sr: f64) -> String {
     s
 }
 
+/// Markdown: per (task, method), means over seeds of the training wall-clock per run, the
+/// novelty or reset-Q aborts, and the manual resets by cause (collision / goal failure /
+/// return failure; the baselines' teleports are the rest of their MR).
+pub fn run_table(records: &[RunRecord]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "Per run, mean over seeds: training wall-clock · aborts · manual resets by cause (collision / goal failure / return failure; the rest of random's and oracle's MR are teleports).\n"
+    );
+    let _ = write!(s, "| method |");
+    for t in Task::ALL {
+        let _ = write!(s, " {} |", t.name());
+    }
+    let _ = writeln!(s);
+    let _ = writeln!(s, "|---|{}", "---|".repeat(Task::ALL.len()));
+    let count = |r: &RunRecord, k: &str| r.detail[k].as_f64().unwrap_or(0.0);
+    for m in Method::ALL.iter().chain(Method::ABLATIONS.iter()) {
+        let _ = write!(s, "| {} |", m.name());
+        for t in Task::ALL {
+            let rs: Vec<&RunRecord> = records
+                .iter()
+                .filter(|r| r.task == t.name() && r.method == m.name())
+                .collect();
+            if rs.is_empty() {
+                let _ = write!(s, " – |");
+                continue;
+            }
+            let mean = |f: &dyn Fn(&RunRecord) -> f64| {
+                rs.iter().map(|r| f(r)).sum::<f64>() / rs.len() as f64
+            };
+            let _ = write!(
+                s,
+                " {:.0} s · {:.0} · {:.0} / {:.0} / {:.0} |",
+                mean(&|r| r.wall_s),
+                mean(&|r| count(r, "aborts")),
+                mean(&|r| count(r, "mr_collisions")),
+                mean(&|r| count(r, "mr_goal_failures")),
+                mean(&|r| count(r, "mr_return_failures")),
+            );
+        }
+        let _ = writeln!(s);
+    }
+    s
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -522,6 +567,22 @@ mod tests {
             jobs: 1,
             detail: serde_json::Value::Null,
         }
+    }
+
+    #[test]
+    fn run_table_averages_wall_clock_aborts_and_causes() {
+        let mut a = rec("four-way", "ours", 0, 10, 0.8);
+        a.wall_s = 100.0;
+        a.detail = serde_json::json!({"aborts": 40, "mr_collisions": 8, "mr_goal_failures": 2});
+        let mut b = rec("four-way", "ours", 1, 20, 0.9);
+        b.wall_s = 300.0;
+        b.detail = serde_json::json!({"aborts": 60, "mr_collisions": 12, "mr_return_failures": 6});
+        let t = run_table(&[a, b]);
+        assert!(
+            t.contains("| ours | – | – | 200 s · 50 · 10 / 1 / 3 | – | – |"),
+            "{t}"
+        );
+        assert!(t.contains("| oracle | – | – | – | – | – |"), "{t}");
     }
 
     #[test]

@@ -104,6 +104,8 @@ fn run(cli: Cli) -> Result<()> {
     let mut table = actor::reproduce::table(&all, &cli.profile);
     table.push('\n');
     table.push_str(&actor::reproduce::time_table(&all, 0.85));
+    table.push('\n');
+    table.push_str(&actor::reproduce::run_table(&all));
     let tpath = cli.out.join("table.md");
     std::fs::write(&tpath, &table).with_context(|| format!("cannot write {}", tpath.display()))?;
     let figs = actor::figures::write_all(&all, &cli.out.join("figures"))?;
