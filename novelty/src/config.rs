@@ -45,8 +45,10 @@ pub struct RndConfig {
     /// (default 0.9: calibrated novelty 1.0 is the 90th percentile of familiar states).
     pub calibration_quantile: f32,
     /// Predictor updates after which the calibration scale stops moving (0 = never): from
-    /// then on the thresholds act on the raw error in fixed units, as the paper's absolute
-    /// λ₀ does, so the novelty of the frontier can fall as the predictor generalises.
+    /// then on λ₀ acts on the raw error in fixed units, as the paper's absolute λ₀ does, so
+    /// the novelty of the frontier can fall as the predictor generalises. Under
+    /// `reset-states` the abort check keeps the anchor it has then (`e_i` stays relative to
+    /// the reset states' current mean).
     pub calibration_freeze_after: u64,
     /// Abort threshold λ₀ (paper: 1.4), compared in `units`.
     pub lambda0: f32,

@@ -333,6 +333,13 @@ mod tests {
         other.export(&mut blob);
         rnd.import(&blob).unwrap();
         assert_eq!(rnd.calibration_scale(), 0.25);
+        // anchors follow the reset states until the freeze, then stay
+        rnd.set_reset_anchor(0.5);
+        assert_eq!(rnd.calibration_scale(), 0.5);
+        t.step(&mut rnd, &buf, &mut rng).unwrap();
+        rnd.cfg.calibration_freeze_after = rnd.version();
+        rnd.set_reset_anchor(0.75);
+        assert_eq!(rnd.calibration_scale(), 0.5, "frozen");
     }
 
     #[test]

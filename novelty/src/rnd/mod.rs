@@ -125,9 +125,14 @@ impl Rnd {
     /// Anchors the calibration to reset-buffer states: `scale` is their mean raw novelty
     /// ([`crate::ResetBuffers::anchor`]), measured by whoever holds the buffers; from then on
     /// training batches and imported blobs leave the scale alone. Ignored under
-    /// `calibration-source = "training-states"`, and for a scale that is not a positive
-    /// finite number (the old one is kept).
+    /// `calibration-source = "training-states"`, for a scale that is not a positive finite
+    /// number (the old one is kept), and once anchored after `calibration-freeze-after`
+    /// predictor updates (0: never frozen).
     pub fn set_reset_anchor(&mut self, scale: f32) {
+        let freeze = self.cfg.calibration_freeze_after;
+        if self.calibration.anchored && freeze > 0 && self.version >= freeze {
+            return; // frozen: the abort check keeps the anchor it had at `freeze` updates
+        }
         if self.cfg.calibration_source == crate::calibration::Source::ResetStates
             && scale.is_finite()
             && scale > 0.0
