@@ -1,7 +1,9 @@
 //! A surrounding vehicle: follows its route's centre line exactly (perfect tracking), with
 //! IDM for speed. It brakes for whatever is *in* its path ahead — a leader on a shared
 //! lane, or a vehicle already inside a conflict zone it has not entered yet — but it never
-//! yields to a vehicle that is only about to enter: right of way is ignored.
+//! yields to a vehicle that is only about to enter: right of way is ignored. It keeps a
+//! junction's box clear: before the box it stops short of it while any zone in it is
+//! occupied; inside, it yields only to the ego (so traffic cannot lock itself up).
 
 use crate::math::Real;
 
