@@ -3,7 +3,11 @@
 //! other action, keeps a time gap to leaders, and accepts gaps at conflict points
 //! defensively — surrounding vehicles do not yield, so it assumes they will not brake,
 //! stops before a conflict cluster if any vehicle could reach it while the ego is inside,
-//! and never stops once its nose is in a cluster. Safe first, slow if it must.
+//! and never stops once its nose is in a cluster. Safe first, slow if it must. The one
+//! vehicle behaviour it counts on: a vehicle held by the ego (waiting at the box of a zone
+//! the ego occupies, or queued behind or at such a vehicle; `Env::npcs_held_by_ego`) stays
+//! put until the ego has cleared the zone that holds it — without that, a car stopped in a
+//! junction and the queue it caused waited for each other for ever.
 
 use crate::conflict::{Conflict, ConflictKind};
 use crate::env::{Env, Held, Phase};
