@@ -461,14 +461,15 @@ fn timed(r: &RunRecord) -> bool {
         .is_some_and(|e| e.len() == r.eval_wall_s.len())
 }
 
-/// Markdown: per (task, method), the median over seeds of [`time_to_success`] and how many
-/// seeds reached `sr` at all.
-pub fn time_table(records: &[RunRecord], sr: f64) -> String {
+/// Markdown: `caption`, then one row per method and one cell per task, `cell` given the
+/// runs of that (task, method) (never called without runs: such cells are `–`).
+fn per_task_table(
+    records: &[RunRecord],
+    caption: &str,
+    mut cell: impl FnMut(&[&RunRecord]) -> String,
+) -> String {
     let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "Training wall-clock to the first evaluation with SR ≥ {sr:.2} (median over the seeds that reached it; reached / seeds). Periodic evaluations every `curves.eval-every` episodes, plus the final one.\n"
-    );
+    let _ = writeln!(s, "{caption}\n");
     let _ = write!(s, "| method |");
     for t in Task::ALL {
         let _ = write!(s, " {} |", t.name());
@@ -482,68 +483,61 @@ pub fn time_table(records: &[RunRecord], sr: f64) -> String {
                 .iter()
                 .filter(|r| r.task == t.name() && r.method == m.name())
                 .collect();
-            let n_timed = rs.iter().filter(|r| timed(r)).count();
-            let mut times: Vec<f64> = rs.iter().filter_map(|r| time_to_success(r, sr)).collect();
-            times.sort_by(f64::total_cmp);
-            if rs.is_empty() {
-                let _ = write!(s, " – |");
-            } else if n_timed == 0 {
-                let _ = write!(s, " untimed |");
-            } else if times.is_empty() {
-                let _ = write!(s, " not reached (0/{}) |", rs.len());
+            let c = if rs.is_empty() {
+                "–".into()
             } else {
-                let med = times[times.len() / 2];
-                let _ = write!(s, " {:.1} min ({}/{}) |", med / 60.0, times.len(), rs.len());
-            }
+                cell(&rs)
+            };
+            let _ = write!(s, " {c} |");
         }
         let _ = writeln!(s);
     }
     s
 }
 
+/// Markdown: per (task, method), the median over seeds of [`time_to_success`] and how many
+/// seeds reached `sr` at all.
+pub fn time_table(records: &[RunRecord], sr: f64) -> String {
+    let caption = format!(
+        "Training wall-clock to the first evaluation with SR ≥ {sr:.2} (median over the seeds that reached it; reached / seeds). Periodic evaluations every `curves.eval-every` episodes, plus the final one."
+    );
+    per_task_table(records, &caption, |rs| {
+        let n_timed = rs.iter().filter(|r| timed(r)).count();
+        let mut times: Vec<f64> = rs.iter().filter_map(|r| time_to_success(r, sr)).collect();
+        times.sort_by(f64::total_cmp);
+        if n_timed == 0 {
+            "untimed".into()
+        } else if times.is_empty() {
+            format!("not reached (0/{})", rs.len())
+        } else {
+            let med = times[times.len() / 2];
+            format!("{:.1} min ({}/{})", med / 60.0, times.len(), rs.len())
+        }
+    })
+}
+
 /// Markdown: per (task, method), means over seeds of the training wall-clock per run, the
 /// novelty or reset-Q aborts, and the manual resets by cause (collision / goal failure /
 /// return failure; the baselines' teleports are the rest of their MR).
 pub fn run_table(records: &[RunRecord]) -> String {
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "Per run, mean over seeds: training wall-clock · aborts · manual resets by cause (collision / goal failure / return failure; the rest of random's and oracle's MR are teleports).\n"
-    );
-    let _ = write!(s, "| method |");
-    for t in Task::ALL {
-        let _ = write!(s, " {} |", t.name());
-    }
-    let _ = writeln!(s);
-    let _ = writeln!(s, "|---|{}", "---|".repeat(Task::ALL.len()));
     let count = |r: &RunRecord, k: &str| r.detail[k].as_f64().unwrap_or(0.0);
-    for m in Method::ALL.iter().chain(Method::ABLATIONS.iter()) {
-        let _ = write!(s, "| {} |", m.name());
-        for t in Task::ALL {
-            let rs: Vec<&RunRecord> = records
-                .iter()
-                .filter(|r| r.task == t.name() && r.method == m.name())
-                .collect();
-            if rs.is_empty() {
-                let _ = write!(s, " – |");
-                continue;
-            }
+    per_task_table(
+        records,
+        "Per run, mean over seeds: training wall-clock · aborts · manual resets by cause (collision / goal failure / return failure; the rest of random's and oracle's MR are teleports).",
+        |rs| {
             let mean = |f: &dyn Fn(&RunRecord) -> f64| {
                 rs.iter().map(|r| f(r)).sum::<f64>() / rs.len() as f64
             };
-            let _ = write!(
-                s,
-                " {:.0} s · {:.0} · {:.0} / {:.0} / {:.0} |",
+            format!(
+                "{:.0} s · {:.0} · {:.0} / {:.0} / {:.0}",
                 mean(&|r| r.wall_s),
                 mean(&|r| count(r, "aborts")),
                 mean(&|r| count(r, "mr_collisions")),
                 mean(&|r| count(r, "mr_goal_failures")),
                 mean(&|r| count(r, "mr_return_failures")),
-            );
-        }
-        let _ = writeln!(s);
-    }
-    s
+            )
+        },
+    )
 }
 
 #[cfg(test)]
