@@ -95,8 +95,12 @@ pub fn profile_digest(cfg: &LocalConfig, method: Method) -> String {
         for k in unused {
             o.remove(k);
         }
-        // Runs trained under other simulator dynamics are not comparable either.
+        // Runs trained under other simulator dynamics, or (for a method using RND) another
+        // novelty computation, are not comparable either.
         o.insert("sim-dynamics".into(), sim::DYNAMICS_VERSION.into());
+        if o.contains_key("rnd") {
+            o.insert("novelty".into(), novelty::NOVELTY_VERSION.into());
+        }
     }
     let json = serde_json::to_vec(&v).unwrap_or_default();
     format!("{:016x}", proto::layout_hash::fnv1a(&json))

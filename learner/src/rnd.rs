@@ -75,7 +75,7 @@ impl ForwardStateTrainer for RndPredictor {
     fn step(&mut self) -> Result<f32, PredictorError> {
         Ok(self
             .trainer
-            .step(&mut self.rnd, &self.buffer, &mut self.rng)?
+            .step(&mut self.rnd, &mut self.buffer, &mut self.rng)?
             .loss)
     }
 

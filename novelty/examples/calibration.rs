@@ -83,7 +83,7 @@ fn main() -> anyhow::Result<()> {
     let updates = 600;
     let t0 = std::time::Instant::now();
     for k in 0..updates {
-        let r = trainer.step(&mut rnd, &buf, &mut rng)?;
+        let r = trainer.step(&mut rnd, &mut buf, &mut rng)?;
         if k % 100 == 0 || k + 1 == updates {
             println!(
                 "update {k:4}: loss {:.6}, batch mean novelty {:.4}, p90 {:.4}, scale {:.4}",

@@ -135,13 +135,13 @@ fn measure(opts: &BenchOptions, channels: usize) -> Result<BenchResult> {
 
     // warm-up, then timed updates
     for _ in 0..2 {
-        trainer.step(&mut rnd, &buf, &mut rng)?;
+        trainer.step(&mut rnd, &mut buf, &mut rng)?;
     }
     let mut t = Vec::with_capacity(opts.updates.max(1));
     let before = allocations();
     for _ in 0..opts.updates.max(1) {
         let start = Instant::now();
-        trainer.step(&mut rnd, &buf, &mut rng)?;
+        trainer.step(&mut rnd, &mut buf, &mut rng)?;
         t.push(start.elapsed().as_secs_f64());
     }
     let allocs_per_update = per_call(before, t.len());

@@ -1,6 +1,9 @@
 //! The predictor's training buffer: a ring of forward-phase BEV states, each stored with its
-//! target features `f(s)` computed once on insertion (the target never changes), so training
-//! runs only the predictor.
+//! target features `f(s)` and the normaliser epoch they were computed under. The target
+//! network never changes but its input, the normalised state, does until the normaliser
+//! freezes: a cached `f(s)` is used only while its epoch is current, otherwise recomputed
+//! (and cached again) by [`crate::Trainer::step`]. After the freeze training runs only the
+//! predictor.
 //!
 //! Inserting here is the only way a state reaches the input normaliser or a training batch;
 //! reset-phase states go to [`crate::ResetBuffers`], which takes the network by shared
@@ -21,6 +24,8 @@ pub struct ForwardBuffer {
     inserted: u64,
     bevs: Vec<u8>,
     targets: Vec<f32>,
+    /// normaliser epoch ([`Rnd::normaliser_epoch`]) each cached target was computed under
+    epochs: Vec<u64>,
 }
 
 impl ForwardBuffer {
@@ -40,6 +45,7 @@ impl ForwardBuffer {
             inserted: 0,
             bevs: vec![0; capacity * rnd.bev_len()],
             targets: vec![0.0; capacity * FEATURES],
+            epochs: vec![0; capacity],
         })
     }
 
@@ -55,6 +61,7 @@ impl ForwardBuffer {
             &mut self.targets[slot * FEATURES..(slot + 1) * FEATURES],
         )?;
         self.bevs[slot * self.bev_len..(slot + 1) * self.bev_len].copy_from_slice(bev);
+        self.epochs[slot] = rnd.normaliser_epoch();
         self.advance(1);
         Ok(())
     }
@@ -87,6 +94,7 @@ impl ForwardBuffer {
                 &mut self.targets[slot * FEATURES..(slot + run) * FEATURES],
             )?;
             self.bevs[slot * self.bev_len..(slot + run) * self.bev_len].copy_from_slice(now);
+            self.epochs[slot..slot + run].fill(rnd.normaliser_epoch());
             self.advance(run);
             rest = later;
         }
@@ -134,11 +142,19 @@ impl ForwardBuffer {
         self.channels
     }
 
-    /// State `i` (`i < len`) and its cached target features.
-    pub(crate) fn entry(&self, i: usize) -> (&[u8], &[f32]) {
+    /// State `i` (`i < len`), its cached target features and the normaliser epoch they were
+    /// computed under.
+    pub(crate) fn entry(&self, i: usize) -> (&[u8], &[f32], u64) {
         (
             &self.bevs[i * self.bev_len..(i + 1) * self.bev_len],
             &self.targets[i * FEATURES..(i + 1) * FEATURES],
+            self.epochs[i],
         )
+    }
+
+    /// Replaces state `i`'s cached target features with ones computed under `epoch`.
+    pub(crate) fn recache(&mut self, i: usize, target: &[f32], epoch: u64) {
+        self.targets[i * FEATURES..(i + 1) * FEATURES].copy_from_slice(target);
+        self.epochs[i] = epoch;
     }
 }

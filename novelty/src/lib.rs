@@ -21,7 +21,7 @@
 //! let mut rng = SplitMix64::new(1);
 //! let bev = vec![0u8; rnd.bev_len()];
 //! forward.push(&mut rnd, &bev)?;                  // forward phase: train on it
-//! trainer.step(&mut rnd, &forward, &mut rng)?;
+//! trainer.step(&mut rnd, &mut forward, &mut rng)?;
 //! resets.push(&rnd, 2, &bev)?;                    // reset phase from initial state 2
 //! let novelty = rnd.novelty(&bev)?;               // raw and calibrated
 //! assert!(novelty.raw >= 0.0);
@@ -64,6 +64,12 @@ mod rnd;
 mod rng;
 /// Predictor training loop.
 mod trainer;
+
+/// Version of what the crate computes for given states and seeds (novelty, `e_i`, training):
+/// raised whenever a change makes the same inputs give other numbers, so that stored
+/// training results made under an older version are recognised as stale. 2: cached targets
+/// `f(s)` are recomputed when the input normaliser has moved since they were cached.
+pub const NOVELTY_VERSION: u32 = 2;
 
 pub use adam::AdamConfig;
 pub use blob::{BLOB_FORMAT_VERSION, BLOB_HEADER_LEN, BLOB_MAGIC, BlobHeader, parse_header};

@@ -1,6 +1,7 @@
 //! Reset buffers `D_r^i`: one preallocated ring per initial state holding the BEV states the
 //! rule-based agent drove through between an abort and the goal in episodes from that initial
-//! state, each with its cached `f(s)`; and `e_i`, the mean novelty over buffer `i` under the
+//! state, each with its cached `f(s)` and the normaliser epoch it was computed under (a stale
+//! one is recomputed when next used); and `e_i`, the mean novelty over buffer `i` under the
 //! current predictor (paper, eq. 2).
 //!
 //! Pushing takes the network by shared reference: a reset-phase state can update neither the
@@ -19,6 +20,8 @@ struct Ring {
     next: usize,
     bevs: Vec<u8>,
     targets: Vec<f32>,
+    /// normaliser epoch ([`Rnd::normaliser_epoch`]) each cached target was computed under
+    epochs: Vec<u64>,
 }
 
 /// One reset buffer per initial state, and the last computed `e_i`.
@@ -33,9 +36,11 @@ pub struct ResetBuffers {
     anchor: Option<f32>,
     /// per-shard partial sums of raw novelty per buffer, preallocated
     partial: Vec<Vec<f64>>,
-    /// gathered samples for [`ResetBuffers::refresh_sampled`] (grown on first use)
+    /// gathered samples for [`ResetBuffers::refresh_sampled`] (grown on first use): states,
+    /// cached targets, and the slot each came from when its target is stale
     sample_bevs: Vec<u8>,
     sample_targets: Vec<f32>,
+    sample_stale: Vec<Option<usize>>,
 }
 
 impl ResetBuffers {
@@ -56,6 +61,7 @@ impl ResetBuffers {
                 next: 0,
                 bevs: vec![0; capacity * bev_len],
                 targets: vec![0.0; capacity * FEATURES],
+                epochs: vec![0; capacity],
             })
             .collect();
         Ok(Self {
@@ -68,6 +74,7 @@ impl ResetBuffers {
             partial: vec![vec![0.0; num_initial_states]; rnd.shards.len()],
             sample_bevs: Vec::new(),
             sample_targets: Vec::new(),
+            sample_stale: Vec::new(),
         })
     }
 
@@ -100,6 +107,7 @@ impl ResetBuffers {
             &mut ring.targets[slot * FEATURES..(slot + 1) * FEATURES],
         )?;
         ring.bevs[slot * bev_len..(slot + 1) * bev_len].copy_from_slice(bev);
+        ring.epochs[slot] = rnd.normaliser_epoch();
         ring.next = (slot + 1) % capacity;
         ring.len = (ring.len + 1).min(capacity);
         Ok(())
@@ -115,9 +123,21 @@ impl ResetBuffers {
 
     /// Recomputes every `e_i` under `rnd`'s current predictor (batched predictor inference on
     /// the cached targets, all buffers split evenly across the threads) and returns them:
-    /// `None` for an empty buffer.
+    /// `None` for an empty buffer. Targets cached under an older normaliser epoch are
+    /// recomputed first (batched, and cached again).
     pub fn refresh(&mut self, rnd: &Rnd) -> Result<&[Option<Novelty>]> {
         self.check(rnd)?;
+        let epoch = rnd.normaliser_epoch();
+        for ring in &mut self.rings {
+            let len = ring.len;
+            if ring.epochs[..len].iter().any(|&e| e != epoch) {
+                rnd.target_features_batch(
+                    &ring.bevs[..len * self.bev_len],
+                    &mut ring.targets[..len * FEATURES],
+                )?;
+                ring.epochs[..len].fill(epoch);
+            }
+        }
         let total: usize = self.rings.iter().map(|r| r.len).sum();
         let k = rnd.shards.len();
         let rings = &self.rings;
@@ -182,9 +202,11 @@ impl ResetBuffers {
         let bev_len = self.bev_len;
         self.sample_bevs.resize(samples * bev_len, 0);
         self.sample_targets.resize(samples * FEATURES, 0.0);
+        self.sample_stale.resize(samples, None);
+        let epoch = rnd.normaliser_epoch();
         let mut ws = lock(&rnd.shards[0]);
         let cap = ws.cap;
-        for (i, ring) in self.rings.iter().enumerate() {
+        for (i, ring) in self.rings.iter_mut().enumerate() {
             if ring.len == 0 {
                 self.e[i] = None;
                 continue;
@@ -202,17 +224,27 @@ impl ResetBuffers {
                     .copy_from_slice(&ring.bevs[j * bev_len..(j + 1) * bev_len]);
                 self.sample_targets[k * FEATURES..(k + 1) * FEATURES]
                     .copy_from_slice(&ring.targets[j * FEATURES..(j + 1) * FEATURES]);
+                self.sample_stale[k] = (ring.epochs[j] != epoch).then_some(j);
             }
             let mut sum = 0.0f64;
             let mut at = 0;
             while at < n {
                 let count = (n - at).min(cap);
-                rnd.cached_errors(
-                    &mut ws,
-                    &self.sample_bevs[at * bev_len..(at + count) * bev_len],
-                    &self.sample_targets[at * FEATURES..(at + count) * FEATURES],
-                    count,
-                );
+                let bevs = &self.sample_bevs[at * bev_len..(at + count) * bev_len];
+                let stale = &self.sample_stale[at..at + count];
+                if stale.iter().any(Option::is_some) {
+                    rnd.fresh_errors(&mut ws, bevs, count);
+                    for (r, j) in stale.iter().enumerate() {
+                        if let Some(j) = *j {
+                            ring.targets[j * FEATURES..(j + 1) * FEATURES]
+                                .copy_from_slice(&ws.yt[r * FEATURES..(r + 1) * FEATURES]);
+                            ring.epochs[j] = epoch;
+                        }
+                    }
+                } else {
+                    let targets = &self.sample_targets[at * FEATURES..(at + count) * FEATURES];
+                    rnd.cached_errors(&mut ws, bevs, targets, count);
+                }
                 sum += ws.err[..count].iter().map(|&e| f64::from(e)).sum::<f64>();
                 at += count;
             }

@@ -14,7 +14,7 @@ use crate::error::{Error, Result};
 use crate::forward_buffer::ForwardBuffer;
 use crate::rnd::Rnd;
 use crate::rnd::backward::backward;
-use crate::rnd::forward::{Net, forward, novelty};
+use crate::rnd::forward::{Net, forward_from_patches, novelty, patches};
 use crate::rnd::layout::FEATURES;
 use crate::rnd::workspace::Workspace;
 use crate::rng::Rng64;
@@ -84,7 +84,7 @@ impl Trainer {
     pub fn train_due(
         &mut self,
         rnd: &mut Rnd,
-        buf: &ForwardBuffer,
+        buf: &mut ForwardBuffer,
         rng: &mut impl Rng64,
     ) -> Result<u64> {
         let due = self.updates_due(buf);
@@ -102,17 +102,20 @@ impl Trainer {
     /// # use novelty::*;
     /// # let mut rnd = Rnd::new(RndConfig::default(), 1).unwrap();
     /// # let mut trainer = Trainer::new(&rnd, TrainConfig::default()).unwrap();
-    /// let resets = ResetBuffers::new(&rnd, 2, 10).unwrap();
-    /// trainer.step(&mut rnd, &resets, &mut SplitMix64::new(0)); // expected `&ForwardBuffer`
+    /// let mut resets = ResetBuffers::new(&rnd, 2, 10).unwrap();
+    /// trainer.step(&mut rnd, &mut resets, &mut SplitMix64::new(0)); // expected `&mut ForwardBuffer`
     /// ```
+    /// Targets cached under an older normaliser epoch are recomputed in the batch and cached
+    /// again.
     pub fn step(
         &mut self,
         rnd: &mut Rnd,
-        buf: &ForwardBuffer,
+        buf: &mut ForwardBuffer,
         rng: &mut impl Rng64,
     ) -> Result<StepReport> {
         self.sample(buf, rng)?;
         let report = self.gradients(rnd, buf);
+        self.recache_stale(rnd, buf);
         let mut grads: [&[f32]; MAX_SHARDS] = [&[]; MAX_SHARDS];
         let used = self.used_shards();
         for (g, ws) in grads.iter_mut().zip(&self.shards[..used]) {
@@ -171,14 +174,33 @@ impl Trainer {
             let idx = &indices[s * per..((s + 1) * per).min(total)];
             let n = idx.len();
             let len = rnd.bev_len();
+            let epoch = rnd.normaliser_epoch();
+            let mut stale = false;
             for (k, &i) in idx.iter().enumerate() {
-                let (bev, target) = buf.entry(i);
+                let (bev, target, at) = buf.entry(i);
                 rnd.normaliser
                     .normalise(bev, &mut ws.xn[k * len..(k + 1) * len]);
-                ws.yt[k * FEATURES..(k + 1) * FEATURES].copy_from_slice(target);
+                if at == epoch {
+                    ws.yt[k * FEATURES..(k + 1) * FEATURES].copy_from_slice(target);
+                } else {
+                    stale = true;
+                }
             }
             let layout = rnd.layout;
-            forward(&layout, layout.split(&rnd.predictor), ws, n, Net::Predictor);
+            patches(&layout, ws, n);
+            if stale {
+                // f(s) of the inputs as normalised now (the whole shard: one batched pass);
+                // a current cached target stays what it is (batched and single-state passes
+                // may differ in the last bit)
+                forward_from_patches(&layout, layout.split(&rnd.target), ws, n, Net::Target);
+                for (k, &i) in idx.iter().enumerate() {
+                    let (_, target, at) = buf.entry(i);
+                    if at == epoch {
+                        ws.yt[k * FEATURES..(k + 1) * FEATURES].copy_from_slice(target);
+                    }
+                }
+            }
+            forward_from_patches(&layout, layout.split(&rnd.predictor), ws, n, Net::Predictor);
             novelty(ws, n);
             let err_sum: f64 = ws.err[..n].iter().map(|&e| f64::from(e)).sum();
             let sse = backward(&layout, layout.split(&rnd.predictor), ws, n, total);
@@ -210,6 +232,20 @@ impl Trainer {
             loss: (sse / (total * FEATURES) as f64) as f32,
             mean_novelty: (err / total as f64) as f32,
             novelty_quantile,
+        }
+    }
+
+    /// After [`Trainer::gradients`]: caches the targets it recomputed for stale entries (the
+    /// shards' `yt` rows; `backward` only reads them) under the current epoch.
+    fn recache_stale(&self, rnd: &Rnd, buf: &mut ForwardBuffer) {
+        let epoch = rnd.normaliser_epoch();
+        let per = self.shards[0].cap;
+        for (k, &i) in self.indices.iter().enumerate() {
+            if buf.entry(i).2 != epoch {
+                let ws = &self.shards[k / per];
+                let r = k % per;
+                buf.recache(i, &ws.yt[r * FEATURES..(r + 1) * FEATURES], epoch);
+            }
         }
     }
 
@@ -293,12 +329,12 @@ mod tests {
 
     #[test]
     fn training_lowers_the_loss() {
-        let (mut rnd, mut t, buf) = setup(2, 16);
+        let (mut rnd, mut t, mut buf) = setup(2, 16);
         let mut rng = SplitMix64::new(1);
-        let first = t.step(&mut rnd, &buf, &mut rng).unwrap();
+        let first = t.step(&mut rnd, &mut buf, &mut rng).unwrap();
         let mut last = first;
         for _ in 0..60 {
-            last = t.step(&mut rnd, &buf, &mut rng).unwrap();
+            last = t.step(&mut rnd, &mut buf, &mut rng).unwrap();
         }
         assert!(last.loss < 0.5 * first.loss, "{first:?} -> {last:?}");
         assert_eq!(rnd.version(), 61);
@@ -307,10 +343,10 @@ mod tests {
 
     #[test]
     fn training_sets_the_scale_only_until_reset_states_anchor_it() {
-        let (mut rnd, mut t, buf) = setup(1, 16);
+        let (mut rnd, mut t, mut buf) = setup(1, 16);
         let mut rng = SplitMix64::new(3);
         assert_eq!(rnd.calibration_scale(), 0.0);
-        t.step(&mut rnd, &buf, &mut rng).unwrap();
+        t.step(&mut rnd, &mut buf, &mut rng).unwrap();
         let cold = rnd.calibration_scale();
         assert!(
             cold > 0.0,
@@ -320,7 +356,7 @@ mod tests {
         rnd.set_reset_anchor(0.25);
         assert!(rnd.calibration_anchored());
         for _ in 0..20 {
-            t.step(&mut rnd, &buf, &mut rng).unwrap();
+            t.step(&mut rnd, &mut buf, &mut rng).unwrap();
         }
         assert_eq!(
             rnd.calibration_scale(),
@@ -336,7 +372,7 @@ mod tests {
         // anchors follow the reset states until the freeze, then stay
         rnd.set_reset_anchor(0.5);
         assert_eq!(rnd.calibration_scale(), 0.5);
-        t.step(&mut rnd, &buf, &mut rng).unwrap();
+        t.step(&mut rnd, &mut buf, &mut rng).unwrap();
         rnd.cfg.calibration_freeze_after = rnd.version();
         rnd.set_reset_anchor(0.75);
         assert_eq!(rnd.calibration_scale(), 0.5, "frozen");
@@ -344,17 +380,17 @@ mod tests {
 
     #[test]
     fn calibration_freezes_after_the_configured_updates() {
-        let (mut rnd, mut t, buf) = setup(1, 16);
+        let (mut rnd, mut t, mut buf) = setup(1, 16);
         rnd.cfg.calibration_source = crate::calibration::Source::TrainingStates;
         rnd.cfg.calibration_freeze_after = 5;
         let mut rng = SplitMix64::new(2);
         for _ in 0..5 {
-            t.step(&mut rnd, &buf, &mut rng).unwrap();
+            t.step(&mut rnd, &mut buf, &mut rng).unwrap();
         }
         let frozen = rnd.calibration_scale();
         assert!(frozen > 0.0);
         for _ in 0..20 {
-            t.step(&mut rnd, &buf, &mut rng).unwrap();
+            t.step(&mut rnd, &mut buf, &mut rng).unwrap();
         }
         assert_eq!(
             rnd.calibration_scale(),
@@ -362,10 +398,10 @@ mod tests {
             "no update after the freeze"
         );
         // without a freeze the scale follows the falling training novelty
-        let (mut moving, mut t2, buf2) = setup(1, 16);
+        let (mut moving, mut t2, mut buf2) = setup(1, 16);
         moving.cfg.calibration_source = crate::calibration::Source::TrainingStates;
         for _ in 0..25 {
-            t2.step(&mut moving, &buf2, &mut rng).unwrap();
+            t2.step(&mut moving, &mut buf2, &mut rng).unwrap();
         }
         assert_ne!(moving.calibration_scale(), frozen);
     }
@@ -415,14 +451,14 @@ mod tests {
         for _ in 0..20 {
             t.sample(&fwd, &mut rng).unwrap();
             for &i in t.batch_indices() {
-                let (bev, _) = fwd.entry(i);
+                let (bev, _, _) = fwd.entry(i);
                 assert!(
                     (1..=20).contains(&bev[0]),
                     "state {} in a training batch",
                     bev[0]
                 );
             }
-            t.step(&mut rnd, &fwd, &mut rng).unwrap();
+            t.step(&mut rnd, &mut fwd, &mut rng).unwrap();
         }
     }
 
@@ -432,7 +468,7 @@ mod tests {
         // 40 states inserted at 0.125 -> 5 updates owed
         assert_eq!(t.updates_due(&buf), 5);
         let ran = t
-            .train_due(&mut rnd, &buf, &mut SplitMix64::new(2))
+            .train_due(&mut rnd, &mut buf, &mut SplitMix64::new(2))
             .unwrap();
         assert_eq!(ran, 5);
         assert_eq!(t.updates_due(&buf), 0);
@@ -454,15 +490,15 @@ mod tests {
             1,
         )
         .unwrap();
-        let empty = ForwardBuffer::new(&rnd, 4).unwrap();
-        let wrong = ForwardBuffer::new(&other, 4).unwrap();
+        let mut empty = ForwardBuffer::new(&rnd, 4).unwrap();
+        let mut wrong = ForwardBuffer::new(&other, 4).unwrap();
         let mut rng = SplitMix64::new(0);
         assert!(matches!(
-            t.step(&mut rnd, &empty, &mut rng),
+            t.step(&mut rnd, &mut empty, &mut rng),
             Err(Error::EmptyForwardBuffer)
         ));
         assert!(matches!(
-            t.step(&mut rnd, &wrong, &mut rng),
+            t.step(&mut rnd, &mut wrong, &mut rng),
             Err(Error::ChannelMismatch {
                 buffer: 1,
                 network: 2

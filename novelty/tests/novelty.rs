@@ -111,7 +111,7 @@ fn trained(channels: usize, train: &[Vec<u8>], updates: usize) -> Rnd {
     }
     let mut rng = SplitMix64::new(5);
     for _ in 0..updates {
-        trainer.step(&mut rnd, &buf, &mut rng).unwrap();
+        trainer.step(&mut rnd, &mut buf, &mut rng).unwrap();
     }
     rnd
 }
@@ -270,7 +270,7 @@ fn checkpoint_round_trip_restores_networks_normaliser_and_adam() {
         buf.push(&mut rnd, s).unwrap();
     }
     for _ in 0..3 {
-        trainer.step(&mut rnd, &buf, &mut rng).unwrap();
+        trainer.step(&mut rnd, &mut buf, &mut rng).unwrap();
     }
     rnd.save(&path, Some(&trainer)).unwrap();
 
@@ -291,8 +291,8 @@ fn checkpoint_round_trip_restores_networks_normaliser_and_adam() {
     }
     // the next update is the same on both
     let (mut r1, mut r2) = (SplitMix64::new(1), SplitMix64::new(1));
-    let a = trainer.step(&mut rnd, &buf, &mut r1).unwrap();
-    let b = back_trainer.step(&mut back, &buf, &mut r2).unwrap();
+    let a = trainer.step(&mut rnd, &mut buf, &mut r1).unwrap();
+    let b = back_trainer.step(&mut back, &mut buf, &mut r2).unwrap();
     assert_eq!(a, b);
     assert_eq!(
         rnd.novelty(&states[0]).unwrap(),
@@ -700,7 +700,7 @@ fn simulator_states_of_unseen_tasks_are_more_novel_than_trained_ones() {
     }
     let mut rng = SplitMix64::new(9);
     for _ in 0..200 {
-        trainer.step(&mut rnd, &buf, &mut rng).unwrap();
+        trainer.step(&mut rnd, &mut buf, &mut rng).unwrap();
     }
     let (t, f4, f5, r) = (
         mean_novelty(&rnd, &train),
@@ -726,4 +726,74 @@ fn simulator_states_of_unseen_tasks_are_more_novel_than_trained_ones() {
     assert!(r > 1.5 * f4, "roundabout {r} vs new four-way {f4}");
     assert!(a4 < 0.1, "{a4} of familiar states would abort");
     assert!(ar > 0.3, "only {ar} of roundabout states would abort");
+}
+
+/// Cached targets `f(s)` follow the input normaliser: states pushed into the reset buffers
+/// (and the forward buffer) early, before the normaliser has settled, have the novelty a fresh
+/// computation gives them now — exact `e_i`, sampled `e_i` and the predictor's training batch
+/// alike. (With targets frozen at insertion, states kept from the first episodes looked far
+/// more novel than they were and inflated the reset-state anchor.)
+#[test]
+fn cached_targets_are_recomputed_when_the_normaliser_moves() {
+    let mut rng = SplitMix64::new(43);
+    let early: Vec<Vec<u8>> = (0..8).map(|_| crossing(1, &mut rng)).collect();
+    let later: Vec<Vec<u8>> = (0..200).map(|_| ring(1, &mut rng)).collect();
+    let mut rnd = small_rnd(2, 1, 3);
+    let mut fwd = ForwardBuffer::new(&rnd, 400).unwrap();
+    for s in &early {
+        fwd.push(&mut rnd, s).unwrap();
+    }
+    let mut resets = ResetBuffers::new(&rnd, 2, 16).unwrap();
+    for s in &early {
+        resets.push(&rnd, 0, s).unwrap();
+    }
+    for _ in 0..16 {
+        resets.push(&rnd, 1, &early[0]).unwrap(); // one state 16 times: any sample is exact
+    }
+    let mut trainer = Trainer::new(
+        &rnd,
+        TrainConfig {
+            batch_size: 16,
+            ..TrainConfig::default()
+        },
+    )
+    .unwrap();
+    // The normaliser moves a long way: another family of states, 25 times as many.
+    for s in &later {
+        fwd.push(&mut rnd, s).unwrap();
+    }
+    let close = |a: f32, b: f32| (a - b).abs() <= 1e-4 * b.abs().max(1e-3);
+    let fresh0 = mean_novelty(&rnd, &early);
+    let fresh1 = rnd.novelty(&early[0]).unwrap().raw;
+    let e = resets.refresh(&rnd).unwrap();
+    let (e0, e1) = (e[0].unwrap().raw, e[1].unwrap().raw);
+    assert!(close(e0, fresh0), "exact e_0 {e0} vs fresh {fresh0}");
+    assert!(close(e1, fresh1), "exact e_1 {e1} vs fresh {fresh1}");
+    // the sampled path, on buffers that are all stale again after more forward states
+    for s in later.iter().take(50) {
+        fwd.push(&mut rnd, s).unwrap();
+    }
+    let fresh1 = rnd.novelty(&early[0]).unwrap().raw;
+    let mut draws = SplitMix64::new(9);
+    let e = resets
+        .refresh_sampled(&rnd, 4, &mut || draws.next_u64())
+        .unwrap();
+    let e1 = e[1].unwrap().raw;
+    assert!(close(e1, fresh1), "sampled e_1 {e1} vs fresh {fresh1}");
+    // Training: a batch's mean novelty (taken before the update) is the fresh one. The
+    // buffer holds one state repeated, so whatever the batch draws its mean is known.
+    let mut one = ForwardBuffer::new(&rnd, 8).unwrap();
+    for _ in 0..8 {
+        one.push(&mut rnd, &early[0]).unwrap();
+    }
+    for s in later.iter().take(50) {
+        fwd.push(&mut rnd, s).unwrap(); // moves the normaliser after `one` cached its targets
+    }
+    let fresh = rnd.novelty(&early[0]).unwrap().raw;
+    let report = trainer.step(&mut rnd, &mut one, &mut rng).unwrap();
+    assert!(
+        close(report.mean_novelty, fresh),
+        "training batch novelty {} vs fresh {fresh}",
+        report.mean_novelty
+    );
 }

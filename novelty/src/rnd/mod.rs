@@ -114,6 +114,14 @@ impl Rnd {
         self.normaliser.count()
     }
 
+    /// Which input statistics normalisation currently uses: the number of forward-phase
+    /// states folded into them (it stops moving at `normaliser-freeze-after`, and an imported
+    /// blob carries its exporter's). A target `f(s)` cached under another epoch was computed
+    /// from a differently normalised input and is stale.
+    pub fn normaliser_epoch(&self) -> u64 {
+        self.normaliser.count() as u64
+    }
+
     /// The current calibration scale (by `calibration-source`: the mean raw novelty of the
     /// reset-buffer states at the last anchoring — before any, the running quantile of
     /// training-state novelty — or always that quantile; 0 while unknown, when every
@@ -278,6 +286,13 @@ impl Rnd {
             Net::Predictor,
         );
         forward::novelty(ws, count);
+    }
+
+    /// Raw novelty of `count` states stored back to back in `bevs`, target included (for
+    /// cached targets that are stale): into `ws.err`, with their targets left in `ws.yt`.
+    pub(crate) fn fresh_errors(&self, ws: &mut Workspace, bevs: &[u8], count: usize) {
+        load(&self.normaliser, bevs, self.bev_len(), ws);
+        self.both(ws, count);
     }
 
     /// Folds a forward-phase state into the input statistics (until the freeze point).
