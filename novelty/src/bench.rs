@@ -52,6 +52,10 @@ pub struct BenchResult {
     pub channels: usize,
     /// predictor updates per second, batch 256, `f(s)` cached
     pub predictor_updates_per_s: f64,
+    /// the same while the input normaliser still moves (a forward state arrives between
+    /// updates, as before `normaliser-freeze-after`): every cached `f(s)` is stale and the
+    /// batch computes the target too
+    pub predictor_updates_per_s_moving_normaliser: f64,
     /// µs for target + predictor on one state (calling thread)
     pub infer_us_b1: f64,
     /// µs per state for target + predictor at batch 256 (all threads)
@@ -146,6 +150,15 @@ fn measure(opts: &BenchOptions, channels: usize) -> Result<BenchResult> {
     }
     let allocs_per_update = per_call(before, t.len());
     let predictor_updates_per_s = 1.0 / median(&mut t);
+    t.clear();
+    let len = rnd.bev_len();
+    for i in 0..opts.updates.max(1) {
+        buf.push(&mut rnd, &states[(i % 1024) * len..][..len])?;
+        let start = Instant::now();
+        trainer.step(&mut rnd, &mut buf, &mut rng)?;
+        t.push(start.elapsed().as_secs_f64());
+    }
+    let predictor_updates_per_s_moving_normaliser = 1.0 / median(&mut t);
 
     let one = &states[..rnd.bev_len()];
     for _ in 0..20 {
@@ -175,6 +188,7 @@ fn measure(opts: &BenchOptions, channels: usize) -> Result<BenchResult> {
     Ok(BenchResult {
         channels,
         predictor_updates_per_s,
+        predictor_updates_per_s_moving_normaliser,
         infer_us_b1,
         infer_us_per_state_b256,
         allocs_per_update,
@@ -249,6 +263,10 @@ pub fn render(results: &[BenchResult], threads: usize, json: bool) -> Result<Str
                 map.insert(format!("{p}{k}"), round(v).into());
             };
             put("predictor_updates_per_s", r.predictor_updates_per_s);
+            put(
+                "predictor_updates_per_s_moving_normaliser",
+                r.predictor_updates_per_s_moving_normaliser,
+            );
             put("infer_us_b1", r.infer_us_b1);
             put("infer_us_per_state_b256", r.infer_us_per_state_b256);
             if let (Some(u), Some(b)) = (r.allocs_per_update, r.allocs_per_infer_b1) {
@@ -259,14 +277,15 @@ pub fn render(results: &[BenchResult], threads: usize, json: bool) -> Result<Str
         return Ok(serde_json::Value::Object(map).to_string());
     }
     let mut s = format!(
-        "threads {threads}\nchannels  updates/s  infer b1 (us)  infer/state b256 (us)  allocs/update  allocs/infer\n"
+        "threads {threads}\nchannels  updates/s  (moving normaliser)  infer b1 (us)  infer/state b256 (us)  allocs/update  allocs/infer\n"
     );
     let a = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.1}"));
     for r in results {
         s.push_str(&format!(
-            "{:>8}  {:>9.2}  {:>13.1}  {:>21.1}  {:>13}  {:>12}\n",
+            "{:>8}  {:>9.2}  {:>19.2}  {:>13.1}  {:>21.1}  {:>13}  {:>12}\n",
             r.channels,
             r.predictor_updates_per_s,
+            r.predictor_updates_per_s_moving_normaliser,
             r.infer_us_b1,
             r.infer_us_per_state_b256,
             a(r.allocs_per_update),
