@@ -514,7 +514,12 @@ pub fn time_table(records: &[RunRecord], sr: f64) -> String {
         } else if times.is_empty() {
             format!("not reached (0/{})", rs.len())
         } else {
-            let med = times[times.len() / 2];
+            let mid = times.len() / 2;
+            let med = if times.len() % 2 == 0 {
+                (times[mid - 1] + times[mid]) / 2.0
+            } else {
+                times[mid]
+            };
             format!("{:.1} min ({}/{})", med / 60.0, times.len(), rs.len())
         }
     })
@@ -620,6 +625,12 @@ mod tests {
         let t = time_table(&[r.clone()], 0.85);
         assert!(t.contains("| ours |"), "{t}");
         assert!(t.contains(" 0.3 min (1/1) |"), "{t}");
+        // two seeds reached it: the median is their mean (20 s and 100 s: 1.0 min)
+        let mut slow = r.clone();
+        slow.seed = 1;
+        slow.eval_wall_s = vec![10.0, 100.0];
+        let t = time_table(&[r.clone(), slow], 0.85);
+        assert!(t.contains(" 1.0 min (2/2) |"), "{t}");
         r.success_rate = 0.5;
         assert!(time_table(&[r.clone()], 0.95).contains("not reached (0/1)"));
         r.eval_wall_s.clear();
