@@ -515,7 +515,7 @@ pub fn time_table(records: &[RunRecord], sr: f64) -> String {
             format!("not reached (0/{})", rs.len())
         } else {
             let mid = times.len() / 2;
-            let med = if times.len() % 2 == 0 {
+            let med = if times.len().is_multiple_of(2) {
                 (times[mid - 1] + times[mid]) / 2.0
             } else {
                 times[mid]
