@@ -500,16 +500,29 @@ pub fn evaluate(
             ep % env.num_initial_states(),
             mix_seed(&[seed, 0xe7a1, ep as u64]),
         )?;
-        loop {
-            env.write_policy_obs(&mut obs)?;
-            let r = env.step(act(&obs)?);
-            steps += 1;
-            if r.done || r.truncated {
-                ok += usize::from(r.events.contains(Events::GOAL));
-                break;
-            }
-        }
+        let (success, n) = evaluation_episode(&mut env, &mut obs, &mut act)?;
+        ok += usize::from(success);
+        steps += u64::from(n);
     }
     let n = episodes.max(1) as f64;
     Ok((ok as f64 / n, steps as f64 / n))
+}
+
+/// Drives one evaluation episode from the environment's current state to its end: whether
+/// it was a success (the goal reached without a collision, [`Events::is_success`]) and its
+/// steps.
+pub fn evaluation_episode(
+    env: &mut Env,
+    obs: &mut [f32],
+    act: &mut impl FnMut(&[f32]) -> Result<Action, ActorError>,
+) -> Result<(bool, u32), ActorError> {
+    let mut steps = 0u32;
+    loop {
+        env.write_policy_obs(obs)?;
+        let r = env.step(act(obs)?);
+        steps += 1;
+        if r.done || r.truncated {
+            return Ok((r.events.is_success(), steps));
+        }
+    }
 }

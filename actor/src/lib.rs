@@ -54,6 +54,7 @@ pub mod transport;
 
 pub use episode::{
     Brain, EpisodeOutcome, EpisodeRunner, ManualReset, ResetStep, RunCounters, Step, evaluate,
+    evaluation_episode,
 };
 pub use error::{ActorError, TransportError};
 pub use lnt::{LntConfig, LntStats, ResetAgent, ResetRewardConfig};

@@ -277,3 +277,71 @@ fn deploy_profiles_configure_lnt() {
         "the paper profile is every default"
     );
 }
+
+/// An evaluation episode that reaches the goal on the step it collides is not a success
+/// (the paper: the goal reached without a collision). A stationary vehicle is placed on a
+/// traffic route through the goal; the ego drives `go` into it. Among placements around the
+/// goal, one makes GOAL and COLLISION fire on the same step; that episode must count as
+/// a failure, and a placement far enough past the goal as a success.
+#[test]
+fn collision_on_the_goal_step_is_not_a_success() {
+    use actor::evaluation_episode;
+    use sim::{Env, EnvConfig, Events, POLICY_OBS_LEN};
+    let task = Task::FourWay;
+    let mut env = Env::new(task, EnvConfig::default());
+    env.reset(0, 1).unwrap();
+    let (s0, _) = env.ego_progress();
+    let goal_s = s0 + env.distance_to_target();
+    let goal = env.paths()[0].point_at(goal_s);
+    // The traffic route passing closest to the goal, and its arc length there.
+    let (route, s_goal) = (2..env.paths().len())
+        .flat_map(|p| {
+            let path = &env.paths()[p];
+            let n = (path.length() / 0.1) as usize;
+            (0..n).map(move |k| (p, k as f32 * 0.1))
+        })
+        .min_by(|a, b| {
+            let da = (env.paths()[a.0].point_at(a.1) - goal).norm();
+            let db = (env.paths()[b.0].point_at(b.1) - goal).norm();
+            da.total_cmp(&db)
+        })
+        .unwrap();
+    assert!((env.paths()[route].point_at(s_goal) - goal).norm() < 0.5);
+    let mut obs = vec![0.0f32; POLICY_OBS_LEN];
+    let mut go = |_: &[f32]| Ok(Action::Go);
+    let mut both_on_one_step = 0;
+    for k in 0..160 {
+        let offset = -8.0 + k as f32 * 0.1;
+        env.reset(0, 1).unwrap();
+        env.clear_traffic();
+        env.place_traffic(route - 2, s_goal + offset, 0.0).unwrap();
+        // Drive the same episode step by step to see the last step's events.
+        let last = loop {
+            let r = env.step(Action::Go);
+            if r.done || r.truncated {
+                break r.events;
+            }
+        };
+        if last.contains(Events::GOAL) && last.contains(Events::COLLISION) {
+            both_on_one_step += 1;
+            env.reset(0, 1).unwrap();
+            env.clear_traffic();
+            env.place_traffic(route - 2, s_goal + offset, 0.0).unwrap();
+            let (success, _) = evaluation_episode(&mut env, &mut obs, &mut go).unwrap();
+            assert!(
+                !success,
+                "offset {offset}: a collision on the goal step counted"
+            );
+        }
+    }
+    assert!(
+        both_on_one_step > 0,
+        "no placement collides on the goal step"
+    );
+    // Control: a vehicle well past the goal leaves a clean success.
+    env.reset(0, 1).unwrap();
+    env.clear_traffic();
+    env.place_traffic(route - 2, s_goal + 30.0, 0.0).unwrap();
+    let (success, _) = evaluation_episode(&mut env, &mut obs, &mut go).unwrap();
+    assert!(success);
+}

@@ -112,7 +112,7 @@ pub fn drive(
             if r.done || r.truncated {
                 if r.events.contains(Events::COLLISION) {
                     rep.collisions += 1;
-                } else if r.events.contains(Events::GOAL) {
+                } else if r.events.is_success() {
                     rep.successes += 1;
                 } else {
                     rep.timeouts += 1;

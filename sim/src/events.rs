@@ -41,6 +41,14 @@ impl Events {
     pub const fn bits(self) -> u8 {
         self.0
     }
+
+    /// Whether these events end a forward episode in a success: the goal reached without a
+    /// collision (the paper's definition). A step can carry both flags, when the ego touches
+    /// another vehicle on the step it reaches the goal; that episode failed.
+    #[inline]
+    pub const fn is_success(self) -> bool {
+        self.contains(Events::GOAL) && !self.contains(Events::COLLISION)
+    }
 }
 
 impl std::ops::BitOr for Events {
@@ -126,6 +134,9 @@ mod tests {
                 && !e.contains(Events::COLLISION)
         );
         assert_eq!(format!("{e:?}"), "Events(GOAL|CENTRE_LINE)");
+        assert!(e.is_success());
+        assert!(!(e | Events::COLLISION).is_success());
+        assert!(!Events::TIMEOUT.is_success());
         assert_eq!(Action::from_index(2), Some(Action::Stop));
         assert_eq!(Action::from_index(3), None);
     }
