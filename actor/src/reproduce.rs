@@ -649,7 +649,7 @@ mod tests {
             eval_episodes: 2,
             ..LocalConfig::default()
         };
-        cfg.env.max_steps = 50;
+        cfg.env.max_steps = Some(50);
         let plan = |cfg| Plan {
             out: &out,
             tasks: &[Task::ThreeWay],

@@ -8,7 +8,7 @@ use sim::{Action, Task};
 
 fn small() -> LocalConfig {
     let mut c = LocalConfig::default();
-    c.env.max_steps = 300;
+    c.env.max_steps = Some(300);
     c.learner.sac.net.hidden = 32;
     c.learner.sac.batch_size = 16;
     c.learner.sac.threads = 1;

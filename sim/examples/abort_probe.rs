@@ -17,7 +17,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for task in Task::ALL {
         for k in [30u32, 60, 100, 150, 200] {
             let cfg = EnvConfig {
-                max_steps: 600,
+                max_steps: Some(600),
                 ..EnvConfig::default()
             };
             let mut env = Env::new(task, cfg);

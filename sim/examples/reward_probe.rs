@@ -47,7 +47,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let wg = if task.is_detour() { wg } else { 0.0 };
         let wp = if task.is_detour() { wp } else { 0.0 };
         let cfg = EnvConfig {
-            max_steps,
+            max_steps: Some(max_steps),
             ..EnvConfig::default()
         };
         for agent in ["rule", "random", "go", "stop", "crawl"] {

@@ -18,7 +18,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for task in Task::ALL {
         for k in [0u32, 40, 60, 80] {
             let cfg = EnvConfig {
-                max_steps: 600,
+                max_steps: Some(600),
                 ..EnvConfig::default()
             };
             let mut env = Env::new(task, cfg);

@@ -64,8 +64,10 @@ impl Default for RewardConfig {
 pub struct EnvConfig {
     /// Simulation step (s).
     pub dt: Real,
-    /// Step limit of a forward episode (then `TIMEOUT`).
-    pub max_steps: u32,
+    /// Step limit of a forward episode (then `TIMEOUT`): `None` (the default) is the task's
+    /// own limit, [`crate::Task::step_limit`]; a value overrides it (a profile that does so
+    /// says why).
+    pub max_steps: Option<u32>,
     /// Step limit of driving on to the goal after an abort, and of a return drive.
     pub reset_max_steps: u32,
     /// Target speed of `go` (capped by the route's curve speed limits).
@@ -93,7 +95,7 @@ impl Default for EnvConfig {
     fn default() -> Self {
         Self {
             dt: 0.1,
-            max_steps: 1000,
+            max_steps: None,
             reset_max_steps: 1500,
             v_go: 9.0,
             v_crawl: 2.5,

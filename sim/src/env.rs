@@ -178,6 +178,13 @@ impl Env {
         &self.cfg
     }
 
+    /// Step limit of a forward episode: the configured override, else the task's own.
+    pub fn step_limit(&self) -> u32 {
+        self.cfg
+            .max_steps
+            .unwrap_or_else(|| self.spec.task.step_limit())
+    }
+
     /// Number of numbered initial states.
     pub fn num_initial_states(&self) -> usize {
         self.spec.initial_states.len()
@@ -682,7 +689,7 @@ impl Env {
             }
         }
         let budget = if self.phase == Phase::Forward {
-            self.cfg.max_steps
+            self.step_limit()
         } else {
             self.cfg.reset_max_steps
         };

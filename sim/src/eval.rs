@@ -71,6 +71,8 @@ pub struct DriveReport {
     pub agent: String,
     /// Episodes driven.
     pub episodes: usize,
+    /// The forward step limit the episodes ran under ([`Env::step_limit`]).
+    pub step_limit: u32,
     /// Episodes that reached the goal.
     pub successes: usize,
     /// Episodes that ended in a collision.
@@ -95,6 +97,7 @@ pub fn drive(
         task: task.name().into(),
         agent: agent.name().into(),
         episodes,
+        step_limit: env.step_limit(),
         ..Default::default()
     };
     for ep in 0..episodes {

@@ -134,7 +134,7 @@ fn run(cli: Cli) -> Result<()> {
             let secs = t0.elapsed().as_secs_f64();
             let n = r.episodes as f64;
             let out = json!({
-                "task": r.task, "agent": r.agent, "episodes": r.episodes,
+                "task": r.task, "agent": r.agent, "episodes": r.episodes, "step_limit": r.step_limit,
                 "success_rate": r.successes as f64 / n, "collision_rate": r.collisions as f64 / n,
                 "timeout_rate": r.timeouts as f64 / n, "avg_steps": r.steps as f64 / n,
                 "steps_per_sec": r.steps as f64 / secs,

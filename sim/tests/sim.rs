@@ -30,7 +30,7 @@ fn always_stop_never_reaches_the_goal_and_always_go_collides_at_junctions() {
         3,
         1,
         EnvConfig {
-            max_steps: 200,
+            max_steps: Some(200),
             ..EnvConfig::default()
         },
     )

@@ -20,7 +20,7 @@ const TRAFFIC: f32 = 0.0;
 
 fn env_config() -> EnvConfig {
     EnvConfig {
-        max_steps: MAX_STEPS,
+        max_steps: Some(MAX_STEPS),
         traffic_scale: TRAFFIC,
         ..EnvConfig::default()
     }

@@ -48,6 +48,17 @@ impl Task {
         }
     }
 
+    /// Step limit of a forward episode on this task (10 Hz steps), part of the task's
+    /// definition: training, evaluation and every `sim` command use it unless a
+    /// configuration overrides it (`EnvConfig::max_steps`).
+    pub fn step_limit(self) -> u32 {
+        match self {
+            Task::Detour | Task::ThreeWay | Task::FourWay | Task::FiveWay | Task::Roundabout => {
+                1000
+            }
+        }
+    }
+
     /// Whether the task uses the detour reward (paper eq. 3) rather than eq. 4.
     pub fn is_detour(self) -> bool {
         self == Task::Detour
