@@ -2,10 +2,12 @@
 //! round trips of the rule-based agent without teleports.
 
 use crate::config::EnvConfig;
+use crate::digest::TrajectoryDigest;
 use crate::env::Env;
 use crate::error::SimError;
 use crate::events::{Action, Events};
 use crate::math::{Rng, mix_seed};
+use crate::obs::POLICY_OBS_LEN;
 use crate::tasks::Task;
 use serde::Serialize;
 use std::fmt;
@@ -81,9 +83,13 @@ pub struct DriveReport {
     pub timeouts: usize,
     /// Total steps.
     pub steps: u64,
+    /// [`TrajectoryDigest`] of every step of every episode (action, reward, events, end
+    /// flags, policy vector), for comparing a binding's trajectory with this loop's.
+    pub digest: u64,
 }
 
-/// Drives `episodes` episodes, initial states in turn, each reset with its own seed.
+/// Drives `episodes` episodes, initial states in turn, each reset with its own seed:
+/// episode `k` starts from initial state `k % n` with seed `mix_seed(&[seed, k])`.
 pub fn drive(
     task: Task,
     agent: AgentKind,
@@ -100,6 +106,8 @@ pub fn drive(
         step_limit: env.step_limit(),
         ..Default::default()
     };
+    let mut digest = TrajectoryDigest::new();
+    let mut obs = [0.0f32; POLICY_OBS_LEN];
     for ep in 0..episodes {
         let i = ep % env.num_initial_states();
         env.reset(i, mix_seed(&[seed, ep as u64]))?;
@@ -112,6 +120,8 @@ pub fn drive(
             };
             let r = env.step(a);
             rep.steps += 1;
+            env.write_policy_obs(&mut obs)?;
+            digest.push(a, &r, &obs);
             if r.done || r.truncated {
                 if r.events.contains(Events::COLLISION) {
                     rep.collisions += 1;
@@ -124,6 +134,7 @@ pub fn drive(
             }
         }
     }
+    rep.digest = digest.value();
     Ok(rep)
 }
 

@@ -26,6 +26,8 @@ pub mod agent;
 pub mod config;
 /// Conflict zones between pairs of paths.
 pub mod conflict;
+/// A trajectory digest anyone can recompute (FNV-1a over documented bytes).
+pub mod digest;
 /// The environment: reset, step, phases.
 pub mod env;
 /// Simulator errors.

@@ -138,6 +138,7 @@ fn run(cli: Cli) -> Result<()> {
                 "success_rate": r.successes as f64 / n, "collision_rate": r.collisions as f64 / n,
                 "timeout_rate": r.timeouts as f64 / n, "avg_steps": r.steps as f64 / n,
                 "steps_per_sec": r.steps as f64 / secs,
+                "digest": format!("{:016x}", r.digest),
             });
             print_report(&out, json);
         }
