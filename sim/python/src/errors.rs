@@ -17,13 +17,9 @@ pub(crate) fn value_error(e: impl std::fmt::Display) -> PyErr {
 }
 
 /// The error of stepping an environment whose episode has ended.
-pub(crate) fn episode_over(which: Option<usize>) -> PyErr {
-    let what = match which {
-        Some(i) => format!("environment {i}: "),
-        None => String::new(),
-    };
-    EpisodeOver::new_err(format!(
-        "{what}step after the episode ended (terminated or truncated); call reset(), or \
-         continue_to_goal() / begin_return(i) / begin_episode(i) to drive on without a reset"
-    ))
+pub(crate) fn episode_over() -> PyErr {
+    EpisodeOver::new_err(
+        "step after the episode ended (terminated or truncated); call reset(), or \
+         continue_to_goal() / begin_return(i) / begin_episode(i) to drive on without a reset",
+    )
 }

@@ -41,7 +41,10 @@ pub(crate) fn index(i: i64, count: usize) -> PyResult<usize> {
 pub(crate) fn checked_index(i: i64, count: usize) -> PyResult<usize> {
     let u = index(i, count)?;
     if u >= count {
-        return Err(value_error(SimError::InitialStateOutOfRange { index: u, count }));
+        return Err(value_error(SimError::InitialStateOutOfRange {
+            index: u,
+            count,
+        }));
     }
     Ok(u)
 }
@@ -231,7 +234,7 @@ impl Sim {
     ) -> PyResult<StepOut<'py>> {
         let a = crate::single::action(action)?;
         if self.over {
-            return Err(episode_over(None));
+            return Err(episode_over());
         }
         let (p, b) = new_obs(py, policy, bev);
         let r = write_obs(py, &mut self.env, p.as_ref(), b.as_ref(), Some(a))?;

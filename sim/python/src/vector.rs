@@ -1,4 +1,4 @@
-use crate::errors::{episode_over, value_error};
+use crate::errors::value_error;
 use crate::functions::{parse_config, parse_task};
 use crate::single::{action, checked_index, ends};
 use crate::stream::EpisodeStream;
@@ -256,14 +256,5 @@ impl VecSim {
     /// State digest of each environment (ego and traffic), for determinism checks.
     fn state_digests(&self) -> Vec<u64> {
         self.envs.iter().map(Env::state_digest).collect()
-    }
-
-    /// Raises `EpisodeOver` naming the first environment waiting for its autoreset (for
-    /// callers that disabled autoreset semantics and want stepping one to fail).
-    fn check_running(&self) -> PyResult<()> {
-        match self.pending.iter().position(|&p| p) {
-            Some(j) => Err(episode_over(Some(j))),
-            None => Ok(()),
-        }
     }
 }
