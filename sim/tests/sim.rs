@@ -365,3 +365,59 @@ fn traffic_does_not_lock_up_around_an_ego_stopped_in_the_junction() {
         assert_eq!(collided, 0, "{task}: collisions on the way");
     }
 }
+
+/// `sim drive`'s digest is the documented one: a manual loop over the same episodes (initial
+/// state `k % n`, seed `mix_seed([seed, k])`) hashing each step with `TrajectoryDigest`
+/// gives the same value; the same seed repeats it, another does not.
+#[test]
+fn drive_digest_is_the_trajectory_digest_of_its_episodes() {
+    use sim::digest::TrajectoryDigest;
+    use sim::math::mix_seed;
+    let (task, episodes, seed) = (Task::ThreeWay, 3, 21);
+    let r = drive(
+        task,
+        AgentKind::RuleBased,
+        episodes,
+        seed,
+        EnvConfig::default(),
+    )
+    .unwrap();
+    let mut env = Env::new(task, EnvConfig::default());
+    let mut d = TrajectoryDigest::new();
+    let mut obs = [0.0f32; POLICY_OBS_LEN];
+    let mut steps = 0;
+    for k in 0..episodes {
+        env.reset(k % env.num_initial_states(), mix_seed(&[seed, k as u64]))
+            .unwrap();
+        loop {
+            let a = env.rule_based_action();
+            let s = env.step(a);
+            env.write_policy_obs(&mut obs).unwrap();
+            d.push(a, &s, &obs);
+            steps += 1;
+            if s.done || s.truncated {
+                break;
+            }
+        }
+    }
+    assert_eq!(r.steps, steps);
+    assert_eq!(r.digest, d.value());
+    let again = drive(
+        task,
+        AgentKind::RuleBased,
+        episodes,
+        seed,
+        EnvConfig::default(),
+    )
+    .unwrap();
+    let other = drive(
+        task,
+        AgentKind::RuleBased,
+        episodes,
+        seed + 1,
+        EnvConfig::default(),
+    )
+    .unwrap();
+    assert_eq!(again.digest, r.digest);
+    assert_ne!(other.digest, r.digest);
+}

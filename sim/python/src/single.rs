@@ -5,6 +5,12 @@ use numpy::{PyArray1, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
 use sim::{Action, BEV_CHANNELS, BEV_SIZE, Env, POLICY_OBS_LEN, Phase, SimError, StepResult};
 
+/// Observation arrays of one call: the policy vector and the BEV, each when requested.
+type ObsArrays<'py> = (
+    Option<Bound<'py, PyArray1<f32>>>,
+    Option<Bound<'py, PyArray3<u8>>>,
+);
+
 /// What `Sim.step` returns: policy vector, BEV, reward, event bits, terminated, truncated.
 type StepOut<'py> = (
     Option<Bound<'py, PyArray1<f32>>>,
@@ -76,14 +82,7 @@ pub(crate) fn ends(r: &StepResult) -> bool {
 }
 
 /// New zeroed observation arrays, as requested.
-fn new_obs<'py>(
-    py: Python<'py>,
-    policy: bool,
-    bev: bool,
-) -> (
-    Option<Bound<'py, PyArray1<f32>>>,
-    Option<Bound<'py, PyArray3<u8>>>,
-) {
+fn new_obs(py: Python<'_>, policy: bool, bev: bool) -> ObsArrays<'_> {
     (
         policy.then(|| PyArray1::zeros(py, POLICY_OBS_LEN, false)),
         bev.then(|| PyArray3::zeros(py, [BEV_SIZE, BEV_SIZE, BEV_CHANNELS], false)),
@@ -213,10 +212,7 @@ impl Sim {
         py: Python<'py>,
         policy: bool,
         bev: bool,
-    ) -> PyResult<(
-        Option<Bound<'py, PyArray1<f32>>>,
-        Option<Bound<'py, PyArray3<u8>>>,
-    )> {
+    ) -> PyResult<ObsArrays<'py>> {
         let (p, b) = new_obs(py, policy, bev);
         write_obs(py, &mut self.env, p.as_ref(), b.as_ref(), None)?;
         Ok((p, b))
