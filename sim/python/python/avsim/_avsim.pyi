@@ -1,9 +1,28 @@
 """Type stubs of the native module ``avsim._avsim`` (the Rust ``sim`` crate via PyO3)."""
 
-from typing import Optional, Sequence
+from typing import Optional, Sequence, final
 
 import numpy as np
 import numpy.typing as npt
+
+__all__ = [
+    "ARRIVED",
+    "BEV_CHANNELS",
+    "BEV_SIZE",
+    "CENTRE_LINE",
+    "COLLISION",
+    "DYNAMICS_VERSION",
+    "EpisodeOver",
+    "GOAL",
+    "POLICY_OBS_LEN",
+    "Sim",
+    "TIMEOUT",
+    "UNSAFE_DISTANCE",
+    "VecSim",
+    "drive",
+    "mix_seed",
+    "tasks",
+]
 
 POLICY_OBS_LEN: int
 BEV_SIZE: int
@@ -34,10 +53,11 @@ def drive(
 ) -> dict[str, object]:
     """``sim drive``'s loop in Rust: outcome counts, ``steps`` and the trajectory ``digest``."""
 
+@final
 class Sim:
     """One environment of one task (the engine behind ``avsim.AvSimEnv``)."""
 
-    def __init__(self, task: str, config: Optional[str] = None) -> None:
+    def __new__(cls, task: str, config: Optional[str] = None) -> Sim:
         """``config``: a JSON object of ``EnvConfig`` kebab-case keys; raises ``ValueError``
         for an unknown task or key."""
     @property
@@ -67,7 +87,7 @@ class Sim:
         self, policy: bool, bev: bool
     ) -> tuple[Optional[npt.NDArray[np.float32]], Optional[npt.NDArray[np.uint8]]]: ...
     def step(
-        self, action: int, policy: bool, bev: bool
+        self, action: int | np.integer, policy: bool, bev: bool
     ) -> tuple[
         Optional[npt.NDArray[np.float32]],
         Optional[npt.NDArray[np.uint8]],
@@ -85,10 +105,11 @@ class Sim:
     def render(self, map_px: int = 480, bev_scale: int = 3) -> npt.NDArray[np.uint8]: ...
     def state_digest(self) -> int: ...
 
+@final
 class VecSim:
     """``num_envs`` environments stepped in one call, GIL released, into caller arrays."""
 
-    def __init__(self, task: str, num_envs: int, config: Optional[str] = None) -> None: ...
+    def __new__(cls, task: str, num_envs: int, config: Optional[str] = None) -> VecSim: ...
     @property
     def num_envs(self) -> int: ...
     @property

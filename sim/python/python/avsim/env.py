@@ -103,7 +103,7 @@ def step_info(events: int, phase: str) -> dict[str, Any]:
     }
 
 
-class AvSimEnv(gym.Env[dict, int]):
+class AvSimEnv(gym.Env[dict, np.int64]):
     """One of the five urban driving tasks (DETOUR, THREE-WAY, FOUR-WAY, FIVE-WAY,
     ROUNDABOUT), simulated in Rust at 10 Hz.
 
@@ -171,13 +171,13 @@ class AvSimEnv(gym.Env[dict, int]):
         }
 
     def step(
-        self, action: int
+        self, action: int | np.integer
     ) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
         """One 0.1 s step; raises ``EpisodeOver`` once the episode has ended."""
         policy, bev, reward, events, terminated, truncated = self._sim.step(
             action, self._want_policy, self._want_bev
         )
-        obs = {}
+        obs: dict[str, np.ndarray] = {}
         if policy is not None:
             obs["policy"] = policy
         if bev is not None:
@@ -244,7 +244,7 @@ class AvSimEnv(gym.Env[dict, int]):
 
     def _observe(self) -> dict[str, np.ndarray]:
         policy, bev = self._sim.observe(self._want_policy, self._want_bev)
-        obs = {}
+        obs: dict[str, np.ndarray] = {}
         if policy is not None:
             obs["policy"] = policy
         if bev is not None:

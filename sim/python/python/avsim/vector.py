@@ -160,7 +160,7 @@ class AvSimVectorEnv(VectorEnv):
         return out
 
     def _obs(self) -> dict[str, np.ndarray]:
-        obs = {}
+        obs: dict[str, np.ndarray] = {}
         if self._policy is not None:
             obs["policy"] = self._policy.copy() if self.copy else self._policy
         if self._bev is not None:

@@ -1,4 +1,4 @@
-"""Stable-Baselines3 DQN learning a task from the policy vector (not run in CI).
+"""Stable-Baselines3 (DQN or PPO) learning a task from the policy vector (not run in CI).
 
 Prints one JSON object: the greedy policy's success rate, collision rate, time-out rate and
 average return over `--eval-episodes` evaluation episodes (initial states in turn, seeds
@@ -6,7 +6,7 @@ apart from training's), before and after training, next to random actions and th
 rule-based driving agent on the same episodes.
 
     pip install ./sim/python stable-baselines3
-    python sim/python/examples/train_dqn.py --task four-way --steps 150000 --seed 0
+    python sim/python/examples/train_sb3.py --algo ppo --task four-way --steps 300000 --seed 0
 """
 
 from __future__ import annotations
@@ -58,35 +58,56 @@ def evaluate(task: str, act: Act, episodes: int, seed: int) -> dict[str, float]:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--algo", default="ppo", choices=["ppo", "dqn"])
     ap.add_argument("--task", default="four-way", choices=list(avsim.ENV_IDS))
-    ap.add_argument("--steps", type=int, default=150_000)
+    ap.add_argument("--steps", type=int, default=300_000)
     ap.add_argument("--eval-episodes", type=int, default=100)
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
 
     import torch
-    from stable_baselines3 import DQN
+    from stable_baselines3 import DQN, PPO
+    from stable_baselines3.common.env_util import make_vec_env
 
     torch.set_num_threads(1)
-    env = make(args.task)
-    env.reset(seed=args.seed)
-    model = DQN(
-        "MlpPolicy",
-        env,
-        learning_rate=5e-4,
-        buffer_size=100_000,
-        learning_starts=2_000,
-        batch_size=64,
-        gamma=0.99,
-        train_freq=4,
-        target_update_interval=2_000,
-        exploration_fraction=0.3,
-        exploration_final_eps=0.05,
-        policy_kwargs={"net_arch": [128, 128]},
-        seed=args.seed,
-        device="cpu",
-        verbose=0,
-    )
+    if args.algo == "ppo":
+        # 8 environments (SB3's DummyVecEnv), episodes seeded seed .. seed + 7.
+        venv = make_vec_env(lambda: make(args.task), n_envs=8, seed=args.seed)
+        model = PPO(
+            "MlpPolicy",
+            venv,
+            n_steps=256,
+            batch_size=256,
+            n_epochs=10,
+            learning_rate=3e-4,
+            gamma=0.99,
+            gae_lambda=0.95,
+            ent_coef=0.01,
+            policy_kwargs={"net_arch": [128, 128]},
+            seed=args.seed,
+            device="cpu",
+            verbose=0,
+        )
+    else:
+        env = make(args.task)
+        env.reset(seed=args.seed)
+        model = DQN(
+            "MlpPolicy",
+            env,
+            learning_rate=5e-4,
+            buffer_size=100_000,
+            learning_starts=2_000,
+            batch_size=64,
+            gamma=0.99,
+            train_freq=4,
+            target_update_interval=2_000,
+            exploration_fraction=0.3,
+            exploration_final_eps=0.05,
+            policy_kwargs={"net_arch": [128, 128]},
+            seed=args.seed,
+            device="cpu",
+            verbose=0,
+        )
     eval_seed = 1_000_000 + args.seed
     rng = np.random.default_rng(args.seed)
 
@@ -94,6 +115,7 @@ def main() -> None:
         return int(model.predict(obs, deterministic=True)[0])
 
     report: dict[str, object] = {
+        "algo": args.algo,
         "task": args.task,
         "steps": args.steps,
         "seed": args.seed,
@@ -104,12 +126,12 @@ def main() -> None:
         "rule_based": evaluate(
             args.task, lambda o, e: e.unwrapped.rule_based_action(), args.eval_episodes, eval_seed
         ),
-        "dqn_before": evaluate(args.task, greedy, args.eval_episodes, eval_seed),
+        "before": evaluate(args.task, greedy, args.eval_episodes, eval_seed),
     }
     t0 = time.perf_counter()
     model.learn(total_timesteps=args.steps)
     report["train_seconds"] = round(time.perf_counter() - t0, 1)
-    report["dqn_after"] = evaluate(args.task, greedy, args.eval_episodes, eval_seed)
+    report["after"] = evaluate(args.task, greedy, args.eval_episodes, eval_seed)
     print(json.dumps(report))
 
 
