@@ -373,21 +373,23 @@ fn traffic_does_not_lock_up_around_an_ego_stopped_in_the_junction() {
 fn drive_digest_is_the_trajectory_digest_of_its_episodes() {
     use sim::digest::TrajectoryDigest;
     use sim::math::mix_seed;
-    let (task, episodes, seed) = (Task::ThreeWay, 3, 21);
-    let r = drive(
-        task,
-        AgentKind::RuleBased,
-        episodes,
-        seed,
-        EnvConfig::default(),
-    )
-    .unwrap();
+    let (task, episodes) = (Task::ThreeWay, 3);
+    let run = |seed: u64| {
+        drive(
+            task,
+            AgentKind::RuleBased,
+            episodes,
+            seed,
+            EnvConfig::default(),
+        )
+    };
+    let r = run(21).unwrap();
     let mut env = Env::new(task, EnvConfig::default());
     let mut d = TrajectoryDigest::new();
     let mut obs = [0.0f32; POLICY_OBS_LEN];
     let mut steps = 0;
     for k in 0..episodes {
-        env.reset(k % env.num_initial_states(), mix_seed(&[seed, k as u64]))
+        env.reset(k % env.num_initial_states(), mix_seed(&[21, k as u64]))
             .unwrap();
         loop {
             let a = env.rule_based_action();
@@ -402,22 +404,6 @@ fn drive_digest_is_the_trajectory_digest_of_its_episodes() {
     }
     assert_eq!(r.steps, steps);
     assert_eq!(r.digest, d.value());
-    let again = drive(
-        task,
-        AgentKind::RuleBased,
-        episodes,
-        seed,
-        EnvConfig::default(),
-    )
-    .unwrap();
-    let other = drive(
-        task,
-        AgentKind::RuleBased,
-        episodes,
-        seed + 1,
-        EnvConfig::default(),
-    )
-    .unwrap();
-    assert_eq!(again.digest, r.digest);
-    assert_ne!(other.digest, r.digest);
+    assert_eq!(run(21).unwrap().digest, r.digest);
+    assert_ne!(run(22).unwrap().digest, r.digest);
 }
