@@ -1,7 +1,9 @@
 """Steps per second from Python (not run in CI): a single environment from
 `gymnasium.make` (its default wrappers on), with the policy vector and with the BEV too; the
 vector environment of 8; and, when installed, highway-env's `intersection-v0` in the same
-sitting. One thread; each figure is the median of `--repeats` timed runs.
+sitting. One thread; each figure is the median of `--repeats` timed runs, as steps per
+wall-clock second and, for a machine shared with other work, steps per second of this
+process's CPU time (`time.process_time`).
 
     pip install ./sim/python highway-env
     python sim/python/examples/bench.py --repeats 5 --json
@@ -29,50 +31,74 @@ import avsim
 PATTERN = [0, 0, 1, 0, 2, 0, 0]
 
 
-def time_single(env_id: str, steps: int, **kwargs: object) -> float:
+class Timer:
+    """Wall-clock and process CPU time of a block."""
+
+    def __enter__(self) -> "Timer":
+        self.wall0, self.cpu0 = time.perf_counter(), time.process_time()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.wall = time.perf_counter() - self.wall0
+        self.cpu = time.process_time() - self.cpu0
+
+    def rates(self, steps: int) -> tuple[float, float]:
+        return steps / self.wall, steps / max(self.cpu, 1e-9)
+
+
+def time_single(env_id: str, steps: int, **kwargs: object) -> tuple[float, float]:
     env = gym.make(env_id, **kwargs)
     env.reset(seed=0)
     for k in range(200):  # warm-up
         _, _, term, trunc, _ = env.step(PATTERN[k % 7])
         if term or trunc:
             env.reset()
-    t0 = time.perf_counter()
-    for k in range(steps):
-        _, _, term, trunc, _ = env.step(PATTERN[k % 7])
-        if term or trunc:
-            env.reset()
-    return steps / (time.perf_counter() - t0)
+    with Timer() as t:
+        for k in range(steps):
+            _, _, term, trunc, _ = env.step(PATTERN[k % 7])
+            if term or trunc:
+                env.reset()
+    return t.rates(steps)
 
 
-def time_vector(env_id: str, num_envs: int, batches: int, **kwargs: object) -> float:
+def time_vector(
+    env_id: str, num_envs: int, batches: int, **kwargs: object
+) -> tuple[float, float]:
     envs = gym.make_vec(env_id, num_envs=num_envs, **kwargs)
     envs.reset(seed=0)
     actions = [np.full(num_envs, a, dtype=np.int64) for a in PATTERN]
     for k in range(100):
         envs.step(actions[k % 7])
-    t0 = time.perf_counter()
-    for k in range(batches):
-        envs.step(actions[k % 7])
-    return batches * num_envs / (time.perf_counter() - t0)
+    with Timer() as t:
+        for k in range(batches):
+            envs.step(actions[k % 7])
+    return t.rates(batches * num_envs)
 
 
-def time_highway(steps: int) -> float:
+def time_highway(steps: int) -> tuple[float, float]:
     import highway_env  # noqa: F401  (registers intersection-v0)
 
     env = gym.make("intersection-v0")
     env.reset(seed=0)
     n_actions = env.action_space.n
-    t0 = time.perf_counter()
-    for k in range(steps):
-        _, _, term, trunc, _ = env.step(k % n_actions)
-        if term or trunc:
-            env.reset()
-    return steps / (time.perf_counter() - t0)
+    with Timer() as t:
+        for k in range(steps):
+            _, _, term, trunc, _ = env.step(k % n_actions)
+            if term or trunc:
+                env.reset()
+    return t.rates(steps)
 
 
-def median_of(repeats: int, run: Callable[[], float]) -> dict[str, object]:
+def median_of(repeats: int, run: Callable[[], tuple[float, float]]) -> dict[str, object]:
     runs = [run() for _ in range(repeats)]
-    return {"median": statistics.median(runs), "runs": [round(r, 1) for r in runs]}
+    wall = [r[0] for r in runs]
+    cpu = [r[1] for r in runs]
+    return {
+        "median": round(statistics.median(wall), 1),
+        "runs": [round(r, 1) for r in wall],
+        "median_cpu": round(statistics.median(cpu), 1),
+        "runs_cpu": [round(r, 1) for r in cpu],
+    }
 
 
 def main() -> None:
@@ -102,8 +128,11 @@ def main() -> None:
     if not args.no_highway:
         try:
             out["highway_intersection"] = median_of(r, lambda: time_highway(args.highway_steps))
-            out["ratio_single_policy_vs_highway"] = round(
-                out["single_policy"]["median"] / out["highway_intersection"]["median"]
+            single = out["single_policy"]
+            highway = out["highway_intersection"]
+            out["ratio_single_policy_vs_highway"] = round(single["median"] / highway["median"])
+            out["ratio_single_policy_vs_highway_cpu"] = round(
+                single["median_cpu"] / highway["median_cpu"]
             )
         except ImportError:
             out["highway_intersection"] = "highway-env not installed"
