@@ -67,6 +67,7 @@ pub(crate) fn action(a: i64) -> PyResult<Action> {
         })
 }
 
+/// The phase's name as Python sees it.
 pub(crate) fn phase_name(p: Phase) -> &'static str {
     match p {
         Phase::Forward => "forward",
@@ -124,11 +125,12 @@ impl Sim {
     /// `config` is a JSON object of `EnvConfig`'s kebab-case keys (unknown keys refused).
     #[new]
     #[pyo3(signature = (task, config = None))]
-    fn new(task: &str, config: Option<&str>) -> PyResult<Self> {
+    fn new(py: Python<'_>, task: &str, config: Option<&str>) -> PyResult<Self> {
         let task = parse_task(task)?;
         let cfg = parse_config(config)?;
         Ok(Self {
-            env: Env::new(task, cfg),
+            // Building a task's world (conflict zones, map raster) takes tens of ms.
+            env: py.detach(|| Env::new(task, cfg)),
             stream: EpisodeStream::new(0),
             over: false,
         })

@@ -81,14 +81,15 @@ impl VecSim {
     /// `num_envs` (≥ 1) environments of `task`; `config` as for `Sim`.
     #[new]
     #[pyo3(signature = (task, num_envs, config = None))]
-    fn new(task: &str, num_envs: usize, config: Option<&str>) -> PyResult<Self> {
+    fn new(py: Python<'_>, task: &str, num_envs: usize, config: Option<&str>) -> PyResult<Self> {
         if num_envs == 0 {
             return Err(value_error("num_envs must be at least 1"));
         }
         let task = parse_task(task)?;
         let cfg = parse_config(config)?;
+        let envs = py.detach(|| (0..num_envs).map(|_| Env::new(task, cfg.clone())).collect());
         Ok(Self {
-            envs: (0..num_envs).map(|_| Env::new(task, cfg.clone())).collect(),
+            envs,
             streams: (0..num_envs as u64).map(EpisodeStream::new).collect(),
             pending: vec![false; num_envs],
             actions: vec![Action::Stop; num_envs],
