@@ -2,27 +2,55 @@
 //! aborted — the rule-based agent takes over at once and drives on to the goal, the way
 //! back of `ours` after a novelty abort. Per task and K: how often that drive collided
 //! within 10 steps (the abort came too late), collided later, ran out of its step budget
-//! (stuck: a manual reset in training), or arrived.
+//! (a standoff or a wait too long: a manual reset in training), or arrived.
 //!
-//! `cargo run --release -p sim --example abort_probe -- 80` (episodes per task and K)
+//! Every failure is also checked for whether any driver could have avoided it from the
+//! hand-over state: it is *doomed* when none of 12 alternatives — `go`, `crawl` or `stop`
+//! held for 5, 10, 20 or 40 steps, then the rule-based agent — reaches the goal without a
+//! collision. The rest are the agent's own failures.
+//!
+//! `cargo run --release -p sim --example abort_probe -- 400` (episodes per task and K)
 use sim::eval::{Outcome, drive_phase};
 use sim::{Action, Env, EnvConfig, Events, Task};
+
+/// Whether some driver reaches the goal from `env`'s state (see the module docs).
+fn avoidable(env: &Env) -> bool {
+    Action::ALL.iter().any(|&a| {
+        [5, 10, 20, 40].iter().any(|&h| {
+            let mut e = env.clone();
+            for _ in 0..h {
+                let r = e.step(a);
+                if r.events.contains(Events::COLLISION) {
+                    return false;
+                }
+                if r.done {
+                    return true;
+                }
+                if r.truncated {
+                    return false;
+                }
+            }
+            let mut steps = 0;
+            drive_phase(&mut e, &mut steps) == Outcome::Done
+        })
+    })
+}
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let episodes: u64 = match std::env::args().nth(1) {
         Some(s) => s.parse()?,
-        None => 80,
+        None => 400,
     };
-    println!("task        abort-at  fwd ended | agent: collided<=10 collided stuck ok");
+    println!(
+        "task        abort-at  handed | collided<=10 (doomed) collided (doomed) stuck (doomed)  ok"
+    );
     for task in Task::ALL {
         for k in [30u32, 60, 100, 150, 200] {
-            let cfg = EnvConfig {
-                max_steps: Some(600),
-                ..EnvConfig::default()
-            };
-            let mut env = Env::new(task, cfg);
+            let mut env = Env::new(task, EnvConfig::default());
             let n = env.num_initial_states();
-            let (mut ended, mut early, mut late, mut stuck, mut ok) = (0, 0, 0, 0, 0);
+            let mut handed = 0;
+            let mut fails = [[0u32; 2]; 3];
+            let mut ok = 0;
             for ep in 0..episodes {
                 env.reset(ep as usize % n, ep)?;
                 let mut x = ep.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
@@ -42,21 +70,30 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     }
                 }
                 if finished {
-                    ended += 1;
                     continue;
                 }
+                handed += 1;
                 env.continue_to_goal();
+                let at_handover = env.clone();
                 let mut steps = 0;
-                match drive_phase(&mut env, &mut steps) {
-                    Outcome::Done => ok += 1,
-                    Outcome::Collision if steps <= 10 => early += 1,
-                    Outcome::Collision => late += 1,
-                    Outcome::Timeout => stuck += 1,
-                }
+                let kind = match drive_phase(&mut env, &mut steps) {
+                    Outcome::Done => {
+                        ok += 1;
+                        continue;
+                    }
+                    Outcome::Collision if steps <= 10 => 0,
+                    Outcome::Collision => 1,
+                    Outcome::Timeout => 2,
+                };
+                fails[kind][usize::from(!avoidable(&at_handover))] += 1;
             }
+            let cell = |f: [u32; 2]| format!("{:>4} ({:>4})", f[0] + f[1], f[1]);
             println!(
-                "{:<11} {k:>8}  {ended:>9} | {early:>19} {late:>8} {stuck:>5} {ok:>3}",
-                task.name()
+                "{:<11} {k:>8}  {handed:>6} | {:>21} {:>17} {:>14} {ok:>4}",
+                task.name(),
+                cell(fails[0]),
+                cell(fails[1]),
+                cell(fails[2]),
             );
         }
     }

@@ -5,14 +5,15 @@
 //! stops before a conflict cluster if any vehicle could reach it while the ego is inside,
 //! and never stops once its nose is in a cluster. Safe first, slow if it must. The one
 //! vehicle behaviour it counts on: a vehicle held by the ego (waiting at the box of a zone
-//! the ego occupies, or queued behind or at such a vehicle; `Env::npcs_held_by_ego`) stays
+//! the ego occupies, or queued behind or at such a vehicle; `Traffic::held_by_ego`) stays
 //! put until the ego has cleared the zone that holds it — without that, a car stopped in a
 //! junction and the queue it caused waited for each other for ever.
 
 use crate::conflict::{Conflict, ConflictKind};
-use crate::env::{Env, Held, Phase};
+use crate::env::{Env, Phase};
 use crate::events::Action;
 use crate::math::Real;
+use crate::traffic::Held;
 
 /// Tuning of the rule-based agent.
 #[derive(Clone, Copy, Debug)]
@@ -37,6 +38,14 @@ pub struct AgentParams {
     /// starts where the footprints would overlap, but a car waiting there, already angled
     /// into its swerve, is passed closer than the safe distance.
     pub opposite_lead: Real,
+    /// Extra time allowed, on top of the drivers' longest reaction time, before a driver
+    /// sees the ego in a zone it entered (s).
+    pub see_margin: Real,
+    /// Distance to spare when counting on a driver to stop comfortably for the ego (m).
+    pub yield_margin: Real,
+    /// Caught inside a conflict cluster it did not commit to: the margin by which it must be
+    /// able to clear a zone before a vehicle reaches it to drive on rather than stop (s).
+    pub escape_margin: Real,
 }
 
 impl Default for AgentParams {
@@ -51,8 +60,41 @@ impl Default for AgentParams {
             horizon: 60.0,
             merge_len: 8.0,
             opposite_lead: 4.0,
+            see_margin: 0.3,
+            yield_margin: 3.0,
+            escape_margin: 0.3,
         }
     }
+}
+
+/// What the agent remembers between steps (reset whenever a phase begins).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct AgentState {
+    /// Arc length up to which it has committed to a conflict cluster.
+    pub commit: Real,
+}
+
+impl Default for AgentState {
+    fn default() -> Self {
+        Self {
+            commit: Real::NEG_INFINITY,
+        }
+    }
+}
+
+/// Distance covered in `t` seconds from speed `v` accelerating at `a` up to `vmax`, and the
+/// speed then.
+#[inline]
+pub(crate) fn advance(t: Real, v: Real, a: Real, vmax: Real) -> (Real, Real) {
+    let v = v.min(vmax);
+    let t_acc = if a > 1e-6 {
+        ((vmax - v) / a).min(t)
+    } else {
+        0.0
+    };
+    let d = v * t_acc + 0.5 * a * t_acc * t_acc;
+    let v_end = v + a * t_acc;
+    (d + v_end * (t - t_acc), v_end)
 }
 
 /// Time to cover `d` metres from speed `v` accelerating at `a` up to `vmax`.
@@ -79,14 +121,14 @@ impl Env {
     /// The rule-based agent's high-level action for the current state.
     pub fn rule_based_action(&mut self) -> Action {
         let (a, commit) = self.rule_based_decision(&AgentParams::default());
-        self.agent_commit = commit;
+        self.agent.commit = commit;
         a
     }
 
     /// The rule-based agent's action with explicit tuning, and the arc length up to which
     /// it is then committed (it has entered a conflict cluster it found clear).
     pub fn rule_based_decision(&self, p: &AgentParams) -> (Action, Real) {
-        let mut commit = self.agent_commit;
+        let mut commit = self.agent.commit;
         let len = self.cfg.car.length;
         let s = self.ego_s;
         let v = self.ego.v;
@@ -108,13 +150,13 @@ impl Env {
                 }
             }
         };
-        for n in self.npcs.iter().filter(|n| n.active) {
+        for n in self.traffic.npcs.iter().filter(|n| n.active) {
             leader(n.path, n.s, n.v);
         }
         // Gap acceptance over the static conflict clusters of the ego's route.
         let v_go = self.cfg.v_go;
         let mut cluster_start = Real::INFINITY;
-        let held = self.npcs_held_by_ego();
+        let held = self.held_by_ego();
         let mut blocked = false;
         for &(a0, a1) in &self.ego_clusters[self.ego_path] {
             if s - len / 2.0 > a1 {
@@ -132,7 +174,10 @@ impl Env {
             let t_in = time_to_cover(a0 - len / 2.0 - s, v, p.go_accel, vmax);
             let t_out = time_to_cover(a1 + len / 2.0 - s, v, p.go_accel, vmax);
             let mut conflict = false;
-            self.for_each_zone(p, &held, |c, sj, vj, v0j, release_s| {
+            // Caught inside: whether driving on clears every conflict of the cluster in time
+            // (with the smaller escape margin), as it often does when stopping would not.
+            let mut escape = inside;
+            self.for_each_zone(p, &held, |c, pj, sj, vj, v0j, release_s| {
                 let (b0, b1) = zone_on_ego(c, p);
                 // Zones of other clusters, and zones the ego has already driven through.
                 if b0 < a0 - 0.01 || b0 > a1 + 0.01 || s - len / 2.0 > b1 {
@@ -145,12 +190,15 @@ impl Env {
                 // Times the other vehicle is in the zone, and the ego's times to compare
                 // them with (by default entering and clearing the whole cluster).
                 let (tj_in, tj_out, e_in, e_out) = if let Some(release_s) = release_s
-                    && (sj + len / 2.0 <= z0 || s + len / 2.0 > b1)
+                    && (sj + len / 2.0 <= z0
+                        || s + len / 2.0 > b1
+                        || (vj < 0.1 && c.kind == ConflictKind::Cross))
                 {
                     // A vehicle waiting for the ego stays where it is until the ego has
                     // cleared the zone that holds the first of them, and only then may pull
-                    // away (if it is already in this zone, the ego is driving away from it):
-                    // its times are bounded by the ego's own, zone by zone.
+                    // away (if it is already in this zone — the ego drives away from it, or
+                    // it stopped at the ego's side in a crossing — it waits there): its times are bounded
+                    // by the ego's own, zone by zone.
                     if sj + len / 2.0 > z0 {
                         return;
                     }
@@ -179,17 +227,31 @@ impl Env {
                 } else {
                     let d_in = z0 - (sj + len / 2.0);
                     let d_out = z1 + len / 2.0 - sj;
+                    let tj_in = time_to_cover(d_in, vj, p.npc_accel, v0j);
+                    if c.kind != ConflictKind::Follow
+                        && self.yields_when_it_sees_the_ego(p, c, pj, sj, vj, v0j, tj_in)
+                    {
+                        return;
+                    }
                     (
-                        time_to_cover(d_in, vj, p.npc_accel, v0j),
+                        tj_in,
                         time_to_cover(d_out, vj, 0.0, vj.max(0.5)),
-                        t_in,
-                        t_out,
+                        time_to_cover(b0 - len / 2.0 - s, v, p.go_accel, vmax),
+                        time_to_cover(b1 + len / 2.0 - s, v, p.go_accel, vmax),
                     )
                 };
                 if tj_in < e_out + p.time_margin && tj_out + p.time_margin > e_in {
                     conflict = true;
+                    let zone_out = time_to_cover(b1 + len / 2.0 - s, v, p.go_accel, vmax);
+                    if tj_in < zone_out + p.escape_margin {
+                        escape = false;
+                    }
                 }
             });
+            if conflict && escape {
+                // Caught inside with a vehicle coming that it can still beat: drive on.
+                conflict = false;
+            }
             if conflict {
                 // Before the cluster: stop short of it. Caught inside a cluster it never
                 // committed to (it overshot a stop): stop where it is.
@@ -219,33 +281,72 @@ impl Env {
         (action, commit)
     }
 
-    /// Calls `f(zone, s_other, v_other, v0_other, release_s)` for every crossing, oncoming
+    /// Whether a vehicle on path `pj` at `sj` (speed `vj`, desired `v0j`; it reaches crossing
+    /// or oncoming zone `c` in `tj_in` at the earliest) will yield to the ego if the ego goes
+    /// now: when its driver sees the ego in the zone — the ego's entry plus the longest
+    /// reaction time — it can still stop comfortably before the zone (or its junction box),
+    /// even if it accelerated until then (the traffic rule, `Traffic::would_yield`).
+    #[allow(clippy::too_many_arguments)]
+    fn yields_when_it_sees_the_ego(
+        &self,
+        p: &AgentParams,
+        c: &Conflict,
+        pj: usize,
+        sj: Real,
+        vj: Real,
+        v0j: Real,
+        tj_in: Real,
+    ) -> bool {
+        let len = self.cfg.car.length;
+        let vmax = self.cfg.v_go.min(self.paths[self.ego_path].vmax_at(c.a0));
+        let e_enter = time_to_cover(c.a0 - len / 2.0 - self.ego_s, self.ego.v, p.go_accel, vmax);
+        let t_seen = e_enter + self.traffic.reaction_max() + p.see_margin;
+        if t_seen + p.time_margin >= tj_in {
+            return false;
+        }
+        let (d, v_seen) = advance(t_seen, vj, p.npc_accel, v0j);
+        self.traffic
+            .would_yield(pj, c.b0, c.kind, sj + len / 2.0 + d, v_seen, p.yield_margin)
+    }
+
+    /// Calls `f(zone, path_other, s_other, v_other, v0_other, release_s)` for every crossing, oncoming
     /// or merge zone between the ego's route and an active vehicle's route; `release_s`, for
-    /// a vehicle that waits for the ego ([`Env::npcs_held_by_ego`]): the arc length on the
+    /// a vehicle that waits for the ego (`Traffic::held_by_ego`): the arc length on the
     /// ego's route whose passing by the ego's rear may release it (its own, when it waits
     /// for the ego itself; the earliest of any, when it waits for another held vehicle).
     fn for_each_zone(
         &self,
         p: &AgentParams,
         held: &Held,
-        mut f: impl FnMut(&Conflict, Real, Real, Real, Option<Real>),
+        mut f: impl FnMut(&Conflict, usize, Real, Real, Real, Option<Real>),
     ) {
         let len = self.cfg.car.length;
-        for (i, n) in self.npcs.iter().enumerate().filter(|(_, n)| n.active) {
+        for (i, n) in self
+            .traffic
+            .npcs
+            .iter()
+            .enumerate()
+            .filter(|(_, n)| n.active)
+        {
             let held = held.contains(i).then(|| {
-                self.npc_waits_for_ego(n)
-                    .map_or(held.release_s, |own| own.max(held.release_s))
+                if n.ego_zone_end.is_finite() {
+                    n.ego_zone_end.max(held.release_s)
+                } else {
+                    held.release_s
+                }
             });
             for c in self.conflicts.get(self.ego_path, n.path) {
                 match c.kind {
-                    ConflictKind::Cross | ConflictKind::Opposite => f(c, n.s, n.v, n.v0, held),
+                    ConflictKind::Cross | ConflictKind::Opposite => {
+                        f(c, n.path, n.s, n.v, n.v0, held)
+                    }
                     ConflictKind::Follow => {
                         // A merge: the other vehicle has not reached the shared lane yet and
                         // the shared lane starts ahead of the ego.
                         if n.s + len / 2.0 < c.b0 + p.merge_len * 0.5
                             && c.a0 > self.ego_s + len / 2.0
                         {
-                            f(c, n.s, n.v, n.v0, held)
+                            f(c, n.path, n.s, n.v, n.v0, held)
                         }
                     }
                 }
@@ -267,36 +368,7 @@ pub(crate) fn static_clusters(
     let zones = traffic
         .flat_map(|t| table.get(ego, t).iter().map(|c| zone_on_ego(c, &p)))
         .collect();
-    merge_zones(zones, car_len)
-}
-
-/// The crossing and oncoming zones of path `path` against every other path, merged into
-/// boxes a surrounding vehicle cannot stop inside without blocking a crossing route (zones
-/// closer than a car length plus 2 m), in order along `path`.
-pub(crate) fn crossing_boxes(
-    table: &crate::conflict::ConflictTable,
-    path: usize,
-    car_len: Real,
-) -> Vec<(Real, Real)> {
-    let zones = (0..table.len())
-        .filter(|&other| other != path)
-        .flat_map(|other| table.get(path, other).iter())
-        .filter(|c| c.kind != ConflictKind::Follow)
-        .map(|c| (c.a0, c.a1));
-    merge_zones(zones.collect(), car_len)
-}
-
-/// Sorts zones by start and merges those closer than `car_len + 2` m.
-fn merge_zones(mut zones: Vec<(Real, Real)>, car_len: Real) -> Vec<(Real, Real)> {
-    zones.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let mut out: Vec<(Real, Real)> = Vec::new();
-    for (a0, a1) in zones {
-        match out.last_mut() {
-            Some(last) if a0 <= last.1 + car_len + 2.0 => last.1 = last.1.max(a1),
-            _ => out.push((a0, a1)),
-        }
-    }
-    out
+    crate::conflict::merge_zones(zones, car_len)
 }
 
 /// The part of a zone on the ego's path that matters for gap acceptance.
@@ -321,6 +393,17 @@ fn zone_on_other(c: &Conflict, p: &AgentParams) -> (Real, Real) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn advance_matches_time_to_cover() {
+        let (d, v) = advance(2.0, 0.0, 2.0, 10.0);
+        assert!((d - 4.0).abs() < 1e-5 && (v - 4.0).abs() < 1e-5);
+        let (d, v) = advance(4.0, 0.0, 2.0, 4.0);
+        assert!((d - 12.0).abs() < 1e-5 && (v - 4.0).abs() < 1e-5);
+        assert!((time_to_cover(d, 0.0, 2.0, 4.0) - 4.0).abs() < 1e-4);
+        let (d, v) = advance(3.0, 5.0, 0.0, 9.0);
+        assert!((d - 15.0).abs() < 1e-5 && (v - 5.0).abs() < 1e-5);
+    }
 
     #[test]
     fn time_to_cover_kinematics() {

@@ -82,6 +82,20 @@ impl ConflictTable {
     }
 }
 
+/// Sorts zones by start and merges those closer than `car_len + 2` m (a car cannot stop
+/// between them without standing in one).
+pub(crate) fn merge_zones(mut zones: Vec<(Real, Real)>, car_len: Real) -> Vec<(Real, Real)> {
+    zones.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut out: Vec<(Real, Real)> = Vec::new();
+    for (a0, a1) in zones {
+        match out.last_mut() {
+            Some(last) if a0 <= last.1 + car_len + 2.0 => last.1 = last.1.max(a1),
+            _ => out.push((a0, a1)),
+        }
+    }
+    out
+}
+
 /// Nearest sample of `b` to each sample of `a` within `CONFLICT_DIST`, using distance
 /// bounds to skip ahead along `b` (samples are `PATH_DS` apart).
 fn zones_between(a: &Path, b: &Path) -> Vec<Conflict> {

@@ -3,16 +3,18 @@
 //! high-level action, switch the ego between its forward and return routes, and read
 //! events, rewards and observations.
 
-use crate::agent::{crossing_boxes, static_clusters};
+use crate::agent::{AgentState, static_clusters};
 use crate::config::EnvConfig;
-use crate::conflict::{Conflict, ConflictKind, ConflictTable};
+use crate::conflict::ConflictTable;
 use crate::error::SimError;
 use crate::events::{Action, Events, StepResult};
 use crate::math::{Iso2, Point2, Real, Rng, cross, mix_seed, unit};
 use crate::obs::raster::MapRaster;
+use crate::reward;
 use crate::road::{LANE_WIDTH, Path, SpeedProfile};
 use crate::tasks::{Task, TaskSpec};
-use crate::traffic::Npc;
+use crate::traffic::rules::crossing_boxes;
+use crate::traffic::{EgoSeen, Held, Npc, Road, TRAFFIC0, Traffic};
 use crate::vehicle::{EgoState, corners, pure_pursuit, speed_control};
 use parry2d::shape::Cuboid;
 
@@ -20,8 +22,6 @@ use parry2d::shape::Cuboid;
 pub const FORWARD: usize = 0;
 /// Index of the ego's return path.
 pub const RETURN: usize = 1;
-/// Index of the first traffic path.
-pub(crate) const TRAFFIC0: usize = 2;
 
 /// Which route the ego is on and who is expected to drive.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -50,7 +50,7 @@ pub struct VehicleView {
 }
 
 /// One task's world.
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub struct Env {
     pub(crate) spec: TaskSpec,
     pub(crate) cfg: EnvConfig,
@@ -63,22 +63,17 @@ pub struct Env {
     pub(crate) goal_s: Real,
     pub(crate) return_base: Real,
     pub(crate) return_target: usize,
-    pub(crate) npcs: Vec<Npc>,
-    pub(crate) episode_npcs: usize,
-    pub(crate) rng: Rng,
+    /// The surrounding vehicles and their drivers.
+    pub(crate) traffic: Traffic,
     pub(crate) initial_state: usize,
     pub(crate) informative: bool,
     pub(crate) phase: Phase,
     pub(crate) steps_in_phase: u32,
     pub(crate) step_count: u64,
-    pub(crate) npc_half: nalgebra::Vector2<Real>,
-    /// Arc length up to which the rule-based agent has committed to a conflict cluster.
-    pub(crate) agent_commit: Real,
+    /// What the rule-based agent remembers between steps.
+    pub(crate) agent: AgentState,
     /// Static conflict clusters of the forward and return routes.
     pub(crate) ego_clusters: [Vec<(Real, Real)>; 2],
-    /// Per path: its crossing/oncoming zones against every other path, merged into the
-    /// stretches a surrounding vehicle must clear in one go (the "box" of a junction).
-    pub(crate) npc_boxes: Vec<Vec<(Real, Real)>>,
 }
 
 impl Env {
@@ -122,17 +117,18 @@ impl Env {
         let n_paths = paths.len();
         let ego_clusters = [FORWARD, RETURN]
             .map(|e| static_clusters(&conflicts, e, TRAFFIC0..n_paths, cfg.car.length));
-        let npc_boxes = (0..n_paths)
+        let boxes = (0..n_paths)
             .map(|p| crossing_boxes(&conflicts, p, cfg.car.length))
             .collect();
         let raster = MapRaster::new(&spec.map, 0.25);
+        let mut traffic = Traffic::new(boxes, 0, cfg.traffic, cfg.car.half_extents());
         let max_npcs = spec
             .initial_states
             .iter()
-            .map(|s| scaled(s.npc_count, cfg.traffic_scale))
+            .map(|s| traffic.scaled(s.npc_count))
             .max()
             .unwrap_or(0);
-        let npc_half = cfg.car.half_extents();
+        traffic.npcs.resize(max_npcs, Npc::default());
         let mut env = Env {
             spec,
             cfg,
@@ -145,18 +141,14 @@ impl Env {
             goal_s,
             return_base,
             return_target: 0,
-            npcs: vec![Npc::default(); max_npcs],
-            episode_npcs: 0,
-            rng: Rng::new(0),
+            traffic,
             initial_state: 0,
             informative: true,
             phase: Phase::Forward,
             steps_in_phase: 0,
             step_count: 0,
-            npc_half,
-            agent_commit: Real::NEG_INFINITY,
+            agent: AgentState::default(),
             ego_clusters,
-            npc_boxes,
         };
         // A valid state from the start; index 0 always exists.
         let _ = env.reset(0, 0);
@@ -233,21 +225,22 @@ impl Env {
 
     /// The surrounding vehicles on the road now.
     pub fn traffic(&self) -> impl Iterator<Item = VehicleView> + '_ {
-        self.npcs.iter().filter(|n| n.active).map(|n| VehicleView {
-            centre: self.npc_centre(n),
-            heading: self.npc_heading(n),
-            speed: n.v,
-            route: n.path - TRAFFIC0,
-            s: n.s,
-        })
+        self.traffic
+            .npcs
+            .iter()
+            .filter(|n| n.active)
+            .map(|n| VehicleView {
+                centre: self.npc_centre(n),
+                heading: self.npc_heading(n),
+                speed: n.v,
+                route: n.path - TRAFFIC0,
+                s: n.s,
+            })
     }
 
     /// Removes every surrounding vehicle and stops respawning (for constructed scenarios).
     pub fn clear_traffic(&mut self) {
-        for n in self.npcs.iter_mut() {
-            *n = Npc::default();
-        }
-        self.episode_npcs = 0;
+        self.traffic.clear();
     }
 
     /// Puts a surrounding vehicle on traffic route `route` at arc length `s` with speed `v`
@@ -260,20 +253,7 @@ impl Env {
                 count,
             });
         }
-        if self.npcs.iter().all(|n| n.active) {
-            self.npcs.push(Npc::default());
-        }
-        if let Some(slot) = self.npcs.iter_mut().find(|n| !n.active) {
-            *slot = Npc {
-                active: true,
-                path: TRAFFIC0 + route,
-                s,
-                v,
-                a: 0.0,
-                v0: v.max(1.0),
-                respawn_in: u32::MAX,
-            };
-        }
+        self.traffic.place(TRAFFIC0 + route, s, v, self.cfg.dt);
         Ok(())
     }
 
@@ -331,14 +311,37 @@ impl Env {
             .0;
         self.phase = Phase::Forward;
         self.steps_in_phase = 0;
-        self.agent_commit = Real::NEG_INFINITY;
-        self.rng = Rng::new(mix_seed(&[seed, st.traffic_seed, self.spec.task as u64]));
-        self.episode_npcs = if self.informative {
-            scaled(st.npc_count, self.cfg.traffic_scale)
+        self.agent = AgentState::default();
+        let rng = Rng::new(mix_seed(&[seed, st.traffic_seed, self.spec.task as u64]));
+        let count = if self.informative {
+            self.traffic.scaled(st.npc_count)
         } else {
             0
         };
-        self.spawn_scenario();
+        let ego = self.ego.centre(&self.cfg.car);
+        let seen = self.ego_seen();
+        self.traffic.seen.reset(seen);
+        let road = road(&self.paths, &self.conflicts, &self.spec, &self.cfg);
+        self.traffic.spawn_scenario(&road, count, rng, ego);
+    }
+
+    /// The ego as surrounding drivers see it now.
+    fn ego_seen(&self) -> EgoSeen {
+        EgoSeen {
+            path: self.ego_path,
+            s: self.ego_s,
+            v: self.ego.v,
+        }
+    }
+
+    /// The static road, for the traffic's rules.
+    pub(crate) fn road(&self) -> Road<'_> {
+        road(&self.paths, &self.conflicts, &self.spec, &self.cfg)
+    }
+
+    /// The surrounding vehicles that cannot move on before the ego does.
+    pub(crate) fn held_by_ego(&self) -> Held {
+        self.traffic.held_by_ego(&self.road())
     }
 
     /// After an abort: the same route on to the goal, with the reset step budget.
@@ -359,7 +362,7 @@ impl Env {
             .0;
         self.phase = Phase::Return;
         self.steps_in_phase = 0;
-        self.agent_commit = Real::NEG_INFINITY;
+        self.agent = AgentState::default();
         Ok(())
     }
 
@@ -369,51 +372,6 @@ impl Env {
             Phase::Return => self.return_base + self.spec.initial_states[self.return_target].s,
             _ => self.goal_s,
         }
-    }
-
-    fn spawn_scenario(&mut self) {
-        for n in self.npcs.iter_mut() {
-            *n = Npc::default();
-        }
-        let routes = self.paths.len() - TRAFFIC0;
-        for k in 0..self.episode_npcs {
-            for _attempt in 0..12 {
-                let path = TRAFFIC0 + self.rng.below(routes);
-                let entry =
-                    self.spec.map.lanes[self.spec.traffic_routes[path - TRAFFIC0][0]].length;
-                let s = self.rng.range(0.0, entry + 4.0);
-                let p = self.paths[path].point_at(s);
-                if self.clear_of_vehicles(p, 14.0) {
-                    let v0 = self.rng.range(7.0, 10.0);
-                    let v = v0 * self.rng.range(0.6, 1.0);
-                    self.npcs[k] = Npc {
-                        active: true,
-                        path,
-                        s,
-                        v,
-                        a: 0.0,
-                        v0,
-                        respawn_in: 0,
-                    };
-                    break;
-                }
-            }
-            if !self.npcs[k].active {
-                let (lo, hi) = self.spec.respawn_delay;
-                self.npcs[k].respawn_in = lo + self.rng.below((hi - lo + 1) as usize) as u32;
-            }
-        }
-    }
-
-    fn clear_of_vehicles(&self, p: Point2, radius: Real) -> bool {
-        let r2 = radius * radius;
-        if (self.ego.centre(&self.cfg.car) - p).norm_squared() < r2 {
-            return false;
-        }
-        self.npcs
-            .iter()
-            .filter(|n| n.active)
-            .all(|n| (self.npc_centre(n) - p).norm_squared() >= r2)
     }
 
     #[inline]
@@ -452,194 +410,14 @@ impl Env {
         self.ego.integrate(&self.cfg.car, accel, steer, dt);
         let c = self.ego.centre(&self.cfg.car);
         self.ego_s = self.paths[self.ego_path].project(c, self.ego_s, 6.0).0;
-        // Traffic: accelerations from the current state (Jacobi), then integrate.
-        for i in 0..self.npcs.len() {
-            if self.npcs[i].active {
-                self.npcs[i].a = self.npc_accel(i);
-            }
-        }
-        for i in 0..self.npcs.len() {
-            let n = &mut self.npcs[i];
-            if n.active {
-                let v_new = (n.v + n.a * dt).max(0.0);
-                n.s += 0.5 * (n.v + v_new) * dt;
-                n.v = v_new;
-                if n.s >= self.paths[n.path].length() {
-                    n.active = false;
-                    let (lo, hi) = self.spec.respawn_delay;
-                    n.respawn_in = lo + self.rng.below((hi - lo + 1) as usize) as u32;
-                }
-            } else if i < self.episode_npcs {
-                if n.respawn_in > 0 {
-                    n.respawn_in -= 1;
-                } else {
-                    self.try_respawn(i);
-                }
-            }
-        }
+        // Traffic sees the ego (with its drivers' reaction times) and moves.
+        let seen = self.ego_seen();
+        let road = road(&self.paths, &self.conflicts, &self.spec, &self.cfg);
+        self.traffic.step(&road, seen, c);
         self.step_count += 1;
         self.steps_in_phase += 1;
         let events = self.detect_events();
         self.finish_step(events)
-    }
-
-    fn try_respawn(&mut self, i: usize) {
-        let routes = self.paths.len() - TRAFFIC0;
-        let path = TRAFFIC0 + self.rng.below(routes);
-        let p = self.paths[path].point_at(0.0);
-        if self.clear_of_vehicles(p, 20.0) {
-            let v0 = self.rng.range(7.0, 10.0);
-            self.npcs[i] = Npc {
-                active: true,
-                path,
-                s: 0.0,
-                v: v0 * 0.8,
-                a: 0.0,
-                v0,
-                respawn_in: 0,
-            };
-        } else {
-            self.npcs[i].respawn_in = 5;
-        }
-    }
-
-    /// IDM acceleration of surrounding vehicle `i` against everything in its path.
-    fn npc_accel(&self, i: usize) -> Real {
-        let me = self.npcs[i];
-        let len = self.cfg.car.length;
-        let path = &self.paths[me.path];
-        let v_des = me.v0.min(path.vmax_at(me.s + me.v));
-        let mut gap = Real::INFINITY;
-        let mut dv = 0.0;
-        let boxes = &self.npc_boxes[me.path];
-        let front = me.s + len / 2.0;
-        let mut consider = |pj: usize, sj: Real, vj: Real, ego: bool| {
-            for c in self.conflicts.get(me.path, pj) {
-                match c.kind {
-                    ConflictKind::Follow => {
-                        if let Some(m) = leader_position(c, sj, me.s, len) {
-                            let g = m - me.s - len;
-                            if g < gap {
-                                gap = g;
-                                dv = me.v - vj;
-                            }
-                        }
-                    }
-                    ConflictKind::Cross | ConflictKind::Opposite => {
-                        if !occupies(c, sj, len) {
-                            continue;
-                        }
-                        if let Some(stop_at) = stop_for(boxes, c, front, ego) {
-                            let g = stop_at - front - 1.0;
-                            if g < gap {
-                                gap = g;
-                                dv = me.v;
-                            }
-                        }
-                    }
-                }
-            }
-        };
-        for (j, o) in self.npcs.iter().enumerate() {
-            if j != i && o.active {
-                consider(o.path, o.s, o.v, false);
-            }
-        }
-        consider(self.ego_path, self.ego_s, self.ego.v, true);
-        self.cfg.idm.accel(me.v, v_des, gap, dv)
-    }
-
-    /// The surrounding vehicles that cannot move on before the ego does: those waiting for
-    /// a zone the ego occupies (as [`Env::npc_accel`] has them stop), and those waiting for
-    /// a held vehicle — queued behind one (the nearest leader is held) or at the box of a
-    /// zone one occupies.
-    pub(crate) fn npcs_held_by_ego(&self) -> Held {
-        let n = self.npcs.len().min(128);
-        let mut held = Held {
-            mask: 0,
-            release_s: Real::INFINITY,
-        };
-        for (i, me) in self.npcs[..n].iter().enumerate() {
-            if let Some(b1) = self.npc_waits_for_ego(me) {
-                held.mask |= 1 << i;
-                held.release_s = held.release_s.min(b1);
-            }
-        }
-        if held.mask == 0 {
-            return held;
-        }
-        // Each pass adds the vehicles waiting for one held so far.
-        loop {
-            let before = held.mask;
-            for (i, me) in self.npcs[..n].iter().enumerate() {
-                if held.contains(i) {
-                    continue;
-                }
-                let behind_held = self.npc_leader(i).is_some_and(|l| held.contains(l));
-                let at_held = self.npcs[..n].iter().enumerate().any(|(k, o)| {
-                    held.contains(k) && self.waits_for(me, o.path, o.s, false).is_some()
-                });
-                if me.active && (behind_held || at_held) {
-                    held.mask |= 1 << i;
-                }
-            }
-            if held.mask == before {
-                return held;
-            }
-        }
-    }
-
-    /// For a surrounding vehicle that waits for a zone the ego occupies: the earliest end
-    /// on the ego's route of such a zone.
-    pub(crate) fn npc_waits_for_ego(&self, me: &Npc) -> Option<Real> {
-        self.waits_for(me, self.ego_path, self.ego_s, true)
-    }
-
-    /// Whether surrounding vehicle `me` stops, and can still stop, for a crossing or
-    /// oncoming zone occupied by a vehicle at `sj` on path `pj` (`ego`: that vehicle is the
-    /// ego) — the rule of [`Env::npc_accel`]: the earliest end on `pj` of such a zone.
-    fn waits_for(&self, me: &Npc, pj: usize, sj: Real, ego: bool) -> Option<Real> {
-        if !me.active {
-            return None;
-        }
-        let len = self.cfg.car.length;
-        let front = me.s + len / 2.0;
-        let braking = me.v * me.v / (2.0 * 6.0) + me.v * self.cfg.dt;
-        self.conflicts
-            .get(me.path, pj)
-            .iter()
-            .filter(|c| {
-                c.kind != ConflictKind::Follow
-                    && occupies(c, sj, len)
-                    && stop_for(&self.npc_boxes[me.path], c, front, ego)
-                        .is_some_and(|stop_at| me.v < 0.1 || stop_at - front - 1.0 > braking)
-            })
-            .map(|c| c.b1)
-            .min_by(Real::total_cmp)
-    }
-
-    /// The nearest surrounding vehicle ahead of vehicle `i` on a shared stretch (the leader
-    /// its IDM follows).
-    fn npc_leader(&self, i: usize) -> Option<usize> {
-        let me = &self.npcs[i];
-        let len = self.cfg.car.length;
-        let mut best: Option<(usize, Real)> = None;
-        for (j, o) in self.npcs.iter().enumerate() {
-            if j == i || !o.active {
-                continue;
-            }
-            for c in self.conflicts.get(me.path, o.path) {
-                if c.kind != ConflictKind::Follow {
-                    continue;
-                }
-                if let Some(m) = leader_position(c, o.s, me.s, len)
-                    && best.is_none_or(|(_, b)| m < b)
-                {
-                    best = Some((j, m));
-                }
-            }
-        }
-        best.map(|(j, _)| j)
     }
 
     fn detect_events(&self) -> Events {
@@ -665,9 +443,9 @@ impl Env {
                 ev.insert(Events::UNSAFE_DISTANCE);
             }
         };
-        for n in self.npcs.iter().filter(|n| n.active) {
+        for n in self.traffic.npcs.iter().filter(|n| n.active) {
             let c = self.npc_centre(n);
-            check(Iso2::new(c.coords, self.npc_heading(n)), self.npc_half);
+            check(Iso2::new(c.coords, self.npc_heading(n)), self.traffic.half);
         }
         for o in &self.spec.map.obstacles {
             check(Iso2::new(o.centre.coords, o.heading), o.half);
@@ -719,37 +497,17 @@ impl Env {
     }
 
     fn finish_step(&self, ev: Events) -> StepResult {
-        let r = &self.cfg.reward;
         let collided = ev.contains(Events::COLLISION);
-        // Eq. (4)'s λc·1c with separate weights for touching and for a close pass.
-        let c = if collided {
-            r.collision
-        } else if ev.contains(Events::UNSAFE_DISTANCE) {
-            r.unsafe_distance
-        } else {
-            0.0
-        };
         let terminal_ok = match self.phase {
             Phase::Return => ev.contains(Events::ARRIVED),
             _ => ev.contains(Events::GOAL),
         };
         let done = collided || terminal_ok;
-        let survive = if done { 0.0 } else { 1.0 };
+        let speed = self.ego.v / self.spec.v_limit;
         let reward = if self.spec.task.is_detour() {
-            let g = if ev.contains(Events::GOAL) { 1.0 } else { 0.0 };
-            let p = if ev.contains(Events::CENTRE_LINE) {
-                1.0
-            } else {
-                0.0
-            };
-            let v = if r.detour_speed {
-                r.speed * self.ego.v / self.spec.v_limit
-            } else {
-                0.0
-            };
-            r.goal * g - r.centre_line * p - c - r.survive * survive + v
+            reward::detour(&self.cfg.reward, ev, done, speed)
         } else {
-            r.speed * self.ego.v / self.spec.v_limit - c - r.survive * survive
+            reward::intersection(&self.cfg.reward, ev, done, speed)
         };
         StepResult {
             reward,
@@ -769,7 +527,7 @@ impl Env {
             self.ego.steer.to_bits() as u64,
             self.ego_s.to_bits() as u64,
         ];
-        for n in &self.npcs {
+        for n in &self.traffic.npcs {
             words.extend([
                 n.active as u64,
                 n.path as u64,
@@ -781,65 +539,19 @@ impl Env {
     }
 }
 
-fn scaled(n: usize, scale: Real) -> usize {
-    (n as Real * scale).round().max(0.0) as usize
-}
-
-/// Surrounding vehicles waiting for the ego ([`Env::npcs_held_by_ego`]).
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct Held {
-    /// Bit `i`: vehicle slot `i` is held (slots past 128 never are).
-    pub mask: u128,
-    /// Arc length on the ego's path whose passing by the ego's rear may release the first of
-    /// them (the earliest end of a zone that holds one; infinite when none is held).
-    pub release_s: Real,
-}
-
-impl Held {
-    /// Whether vehicle slot `i` is held.
-    #[inline]
-    pub fn contains(&self, i: usize) -> bool {
-        i < 128 && self.mask & (1 << i) != 0
-    }
-}
-
-/// Whether a vehicle at `sj` on the zone's other path is inside crossing/oncoming zone `c`.
-#[inline]
-fn occupies(c: &Conflict, sj: Real, len: Real) -> bool {
-    sj + len / 2.0 > c.b0 && sj - len / 2.0 < c.b1
-}
-
-/// Where a surrounding vehicle with its nose at `front` stops for occupied zone `c`, or
-/// `None` if it drives on. Keep the box clear: before a junction's box (see
-/// [`Env::npc_boxes`]) it stops short of the box while anything occupies a zone in it;
-/// inside the box it yields only to the ego (`ego`), so vehicles that entered a clear box
-/// never wait for each other in it and traffic cannot lock itself up in a cycle.
-#[inline]
-fn stop_for(boxes: &[(Real, Real)], c: &Conflict, front: Real, ego: bool) -> Option<Real> {
-    if front >= c.a0 + 0.5 {
-        return None;
-    }
-    let start = boxes
-        .iter()
-        .find(|b| c.a0 >= b.0 - 0.01 && c.a0 <= b.1 + 0.01)
-        .map_or(c.a0, |b| b.0);
-    if front < start + 0.5 {
-        Some(start)
-    } else {
-        ego.then_some(c.a0)
-    }
-}
-
-/// For a `Follow` zone `c` between a vehicle at `s` and another at `sj` on the zone's other
-/// path: the other's arc length mapped onto the first path, if it is a leader — its nose
-/// inside the shared stretch (the rule by which the rule-based agent considers itself
-/// committed) and ahead.
-#[inline]
-fn leader_position(c: &Conflict, sj: Real, s: Real, len: Real) -> Option<Real> {
-    if sj + len / 2.0 > c.b0 + 0.5 && sj - len / 2.0 <= c.b1 {
-        let m = c.map_b_to_a(sj);
-        (m > s + 0.01).then_some(m)
-    } else {
-        None
+/// The static road of an environment, for the traffic's rules.
+fn road<'a>(
+    paths: &'a [Path],
+    conflicts: &'a ConflictTable,
+    spec: &'a TaskSpec,
+    cfg: &EnvConfig,
+) -> Road<'a> {
+    Road {
+        paths,
+        conflicts,
+        spec,
+        len: cfg.car.length,
+        width: cfg.car.width,
+        dt: cfg.dt,
     }
 }

@@ -3,7 +3,10 @@
 //! Lanes are centre lines of straight and arc segments joined in a lane graph; the ego is a
 //! kinematic bicycle driven by a high-level action (go, crawl, stop) through pure pursuit
 //! and a speed controller; surrounding vehicles follow their routes with IDM, ignore right
-//! of way at conflict points but keep a junction's box clear; collisions are parry2d footprint intersections. The
+//! of way at conflict points but keep a junction's box clear, and do not expect the ego:
+//! they see it with a reaction time and yield to it only when they could still stop
+//! comfortably; collisions are parry2d footprint intersections. Each task has its own
+//! forward step limit. The
 //! policy reads a fixed-length vector, RND reads a bird's-eye-view mask; both are written
 //! into caller buffers. No wall clock, no global randomness: seed in, same trajectory out.
 //!
@@ -40,6 +43,8 @@ pub mod math;
 pub mod obs;
 /// Drawing a task to an RGB image.
 pub mod render;
+/// Rewards: the paper's equations (3) and (4).
+pub mod reward;
 /// Road networks and paths.
 pub mod road;
 /// The five tasks.
@@ -53,7 +58,11 @@ pub mod vehicle;
 /// meaning): raised whenever a change makes the same seed and actions give another
 /// trajectory, so that stored training results made under older dynamics are recognised
 /// as stale. 2: surrounding vehicles keep the box clear, the agent knows who waits for it.
-pub const DYNAMICS_VERSION: u32 = 2;
+/// 3: drivers react to the ego after 0.5–1 s and yield only when they can stop comfortably
+/// (otherwise brake hard only when a crash is otherwise certain), per-task step limits,
+/// a denser DETOUR stream, one vehicle fewer per junction scenario, and the agent counts on
+/// drivers who will see it in time and judges each zone by its own times.
+pub const DYNAMICS_VERSION: u32 = 3;
 
 pub use agent::AgentParams;
 pub use config::{EnvConfig, RewardConfig};

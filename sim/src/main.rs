@@ -70,12 +70,15 @@ enum Cmd {
         #[arg(long)]
         json: bool,
     },
-    /// Single-thread simulation speed, with and without the BEV mask.
+    /// Single-thread simulation speed, with and without the BEV mask: medians over repeats.
     Bench {
         #[arg(long, default_value = "four-way")]
         task: Task,
         #[arg(long, default_value_t = 200_000, value_parser = clap::value_parser!(u64).range(1..))]
         steps: u64,
+        /// Timed runs of each measurement (the median is reported).
+        #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u64).range(1..))]
+        repeat: u64,
         #[arg(long)]
         json: bool,
     },
@@ -156,14 +159,27 @@ fn run(cli: Cli) -> Result<()> {
             });
             print_report(&out, json);
         }
-        Cmd::Bench { task, steps, json } => {
-            let (plain, _) = bench(task, steps, false)?;
-            let (with_bev, allocs) = bench(task, steps, true)?;
-            let (rule, _) = bench_rule_based(task, steps / 4)?;
+        Cmd::Bench {
+            task,
+            steps,
+            repeat,
+            json,
+        } => {
+            let (mut plain, mut with_bev, mut rule) = (Vec::new(), Vec::new(), Vec::new());
+            let mut allocs: f64 = 0.0;
+            for _ in 0..repeat {
+                plain.push(bench(task, steps, false)?.0);
+                let (rate, a) = bench(task, steps, true)?;
+                with_bev.push(rate);
+                allocs = allocs.max(a);
+                rule.push(bench_rule_based(task, steps / 4)?);
+            }
             let out = json!({
-                "task": task.name(), "steps": steps,
-                "steps_per_sec": plain, "steps_per_sec_bev": with_bev,
-                "allocs_per_step": allocs, "rule_based_steps_per_sec": rule,
+                "task": task.name(), "steps": steps, "repeat": repeat,
+                "steps_per_sec_median": median(&mut plain),
+                "steps_per_sec_bev_median": median(&mut with_bev),
+                "rule_based_steps_per_sec_median": median(&mut rule),
+                "allocs_per_step_max": allocs,
             });
             print_report(&out, json);
         }
@@ -240,7 +256,21 @@ fn bench(task: Task, steps: u64, with_bev: bool) -> Result<(f64, f64)> {
     Ok((steps as f64 / secs, allocs as f64 / steps as f64))
 }
 
-fn bench_rule_based(task: Task, steps: u64) -> Result<(f64, f64)> {
+/// The median of `xs` (the mean of the middle two for an even count).
+fn median(xs: &mut [f64]) -> f64 {
+    xs.sort_by(f64::total_cmp);
+    let n = xs.len();
+    if n == 0 {
+        return f64::NAN;
+    }
+    if n % 2 == 1 {
+        xs[n / 2]
+    } else {
+        0.5 * (xs[n / 2 - 1] + xs[n / 2])
+    }
+}
+
+fn bench_rule_based(task: Task, steps: u64) -> Result<f64> {
     let mut env = Env::new(task, EnvConfig::default());
     let n_init = env.num_initial_states();
     let mut episode = 0u64;
@@ -254,7 +284,7 @@ fn bench_rule_based(task: Task, steps: u64) -> Result<(f64, f64)> {
             env.reset((episode % n_init as u64) as usize, episode)?;
         }
     }
-    Ok((steps as f64 / t0.elapsed().as_secs_f64(), 0.0))
+    Ok(steps as f64 / t0.elapsed().as_secs_f64())
 }
 
 fn write_png(path: &PathBuf, img: &sim::render::Image) -> Result<()> {

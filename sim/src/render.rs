@@ -225,7 +225,7 @@ pub fn render(env: &Env, map_px: usize, bev_scale: usize) -> Image {
     // Vehicles.
     let mut boxes: Vec<(Point2, Real, Vec2, [u8; 3])> = env
         .traffic()
-        .map(|v| (v.centre, v.heading, env.npc_half, NPC))
+        .map(|v| (v.centre, v.heading, env.traffic.half, NPC))
         .collect();
     boxes.extend(
         env.spec

@@ -365,3 +365,77 @@ fn traffic_does_not_lock_up_around_an_ego_stopped_in_the_junction() {
         assert_eq!(collided, 0, "{task}: collisions on the way");
     }
 }
+
+/// Where a traffic route crosses the ego's forward route at a right angle: (route index,
+/// arc length of the crossing on the route, on the forward route).
+fn crossing(env: &Env) -> (usize, f32, f32) {
+    let fwd = &env.paths()[0];
+    let mut best = (0, 0.0, 0.0, f32::INFINITY);
+    for (r, path) in env.paths()[2..].iter().enumerate() {
+        let mut s = 0.0;
+        while s < path.length() {
+            let p = path.point_at(s);
+            let mut sf = 0.0;
+            while sf < fwd.length() {
+                let d = (fwd.point_at(sf) - p).norm();
+                let angle = (path.heading_at(s) - fwd.heading_at(sf)).sin().abs();
+                if d < best.3 && angle > 0.95 {
+                    best = (r, s, sf, d);
+                }
+                sf += 0.5;
+            }
+            s += 0.5;
+        }
+    }
+    assert!(best.3 < 0.5, "no crossing found");
+    (best.0, best.1, best.2)
+}
+
+/// Drivers do not expect the ego: one that sees it crawl across its path while it can
+/// still stop comfortably yields; one that is too close to stop comfortably gets no chance
+/// to react in time (its reaction time and braking limit) and hits it — where the old
+/// traffic braked at 8 m/s² the moment the ego was in its way and always stopped.
+#[test]
+fn a_driver_yields_only_when_it_can_stop_comfortably() {
+    let mut env = Env::new(Task::FourWay, EnvConfig::default());
+    let (route, s_cross, s_ego_cross) = crossing(&env);
+    // Crawl across from a standstill 7 m before the crossing, with a vehicle at 9 m/s
+    // `distance` metres before it on the crossing route.
+    let mut run = |distance: f32| -> (bool, f32) {
+        env.reset(0, 1).unwrap();
+        env.clear_traffic();
+        while env.ego_progress().0 < s_ego_cross - 25.0 {
+            env.step(Action::Go);
+        }
+        while env.ego_progress().0 < s_ego_cross - 8.0 {
+            env.step(Action::Crawl);
+        }
+        while env.ego_speed() > 0.0 {
+            env.step(Action::Stop);
+        }
+        env.place_traffic(route, s_cross - distance, 9.0).unwrap();
+        let mut min_speed = f32::INFINITY;
+        for _ in 0..120 {
+            let r = env.step(Action::Crawl);
+
+            if let Some(v) = env.traffic().next() {
+                min_speed = min_speed.min(v.speed);
+            }
+            if r.events.contains(Events::COLLISION) {
+                return (true, min_speed);
+            }
+        }
+        (false, min_speed)
+    };
+    let (hit, min_speed) = run(38.0);
+    assert!(!hit, "a driver far away must yield");
+    assert!(
+        min_speed < 0.5,
+        "it stopped for the ego (min speed {min_speed})"
+    );
+    let hits = (16..=28).filter(|&d| run(d as f32).0).count();
+    assert!(
+        hits >= 3,
+        "close drivers never hit the crawling ego ({hits} of 13)"
+    );
+}

@@ -21,7 +21,10 @@ const TRAFFIC: f32 = 0.0;
 fn env_config() -> EnvConfig {
     EnvConfig {
         max_steps: Some(MAX_STEPS),
-        traffic_scale: TRAFFIC,
+        traffic: sim::traffic::TrafficConfig {
+            scale: TRAFFIC,
+            ..Default::default()
+        },
         ..EnvConfig::default()
     }
 }

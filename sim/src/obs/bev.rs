@@ -97,10 +97,17 @@ impl Env {
         }
         // Vehicles and obstacles, then the ego.
         let reach = BEV_SIZE as Real * view.res * 0.75 + 5.0;
-        for n in self.npcs.iter().filter(|n| n.active) {
+        for n in self.traffic.npcs.iter().filter(|n| n.active) {
             let c = self.npc_centre(n);
             if (c - centre).norm() < reach {
-                fill_box(out, &view, c, self.npc_heading(n), self.npc_half, CH_VEH);
+                fill_box(
+                    out,
+                    &view,
+                    c,
+                    self.npc_heading(n),
+                    self.traffic.half,
+                    CH_VEH,
+                );
             }
         }
         for o in &self.spec.map.obstacles {

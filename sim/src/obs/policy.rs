@@ -51,7 +51,7 @@ impl Env {
         }
         // K nearest by distance: a fixed-size insertion list, no allocation.
         let mut best: [(Real, usize); K_NEAREST] = [(Real::INFINITY, usize::MAX); K_NEAREST];
-        let n_npc = self.npcs.len();
+        let n_npc = self.traffic.npcs.len();
         let mut offer = |d2: Real, idx: usize| {
             if d2 < best[K_NEAREST - 1].0 {
                 let mut k = K_NEAREST - 1;
@@ -62,7 +62,7 @@ impl Env {
                 best[k] = (d2, idx);
             }
         };
-        for (i, n) in self.npcs.iter().enumerate() {
+        for (i, n) in self.traffic.npcs.iter().enumerate() {
             if n.active {
                 offer((self.npc_centre(n) - c).norm_squared(), i);
             }
@@ -77,7 +77,7 @@ impl Env {
             let o = &mut out[EGO_BLOCK + k * VEH_BLOCK..EGO_BLOCK + (k + 1) * VEH_BLOCK];
             o[0] = 1.0;
             if idx < n_npc {
-                let n = &self.npcs[idx];
+                let n = &self.traffic.npcs[idx];
                 let p = &self.paths[n.path];
                 let rel = self.npc_heading(n) - h;
                 o[1] = n.v / 10.0;

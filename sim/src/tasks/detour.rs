@@ -60,7 +60,7 @@ pub(crate) fn build() -> TaskSpec {
         .enumerate()
         .map(|(i, &d)| InitialState {
             s: e1_len - d,
-            npc_count: 2 + i % 2,
+            npc_count: 3 + i % 2,
             traffic_seed: 0xde70_0000 + i as u64,
         })
         .collect();
@@ -73,6 +73,6 @@ pub(crate) fn build() -> TaskSpec {
         initial_states,
         traffic_routes: vec![vec![w]],
         v_limit: 10.0,
-        respawn_delay: (50, 250),
+        respawn_delay: (30, 150),
     }
 }

@@ -53,9 +53,10 @@ impl Task {
     /// configuration overrides it (`EnvConfig::max_steps`).
     pub fn step_limit(self) -> u32 {
         match self {
-            Task::Detour | Task::ThreeWay | Task::FourWay | Task::FiveWay | Task::Roundabout => {
-                1000
-            }
+            Task::Detour => 390,
+            Task::ThreeWay => 390,
+            Task::FourWay | Task::FiveWay => 410,
+            Task::Roundabout => 750,
         }
     }
 
@@ -125,10 +126,10 @@ impl TaskSpec {
     pub fn build(task: Task) -> TaskSpec {
         match task {
             Task::Detour => detour::build(),
-            Task::ThreeWay => intersection::build(task, &[270.0, 0.0, 180.0], 0, 2, 10.0, 6),
-            Task::FourWay => intersection::build(task, &[270.0, 0.0, 90.0, 180.0], 0, 2, 10.0, 7),
+            Task::ThreeWay => intersection::build(task, &[270.0, 0.0, 180.0], 0, 2, 10.0, 5),
+            Task::FourWay => intersection::build(task, &[270.0, 0.0, 90.0, 180.0], 0, 2, 10.0, 6),
             Task::FiveWay => {
-                intersection::build(task, &[270.0, 342.0, 54.0, 126.0, 198.0], 0, 3, 13.0, 7)
+                intersection::build(task, &[270.0, 342.0, 54.0, 126.0, 198.0], 0, 3, 13.0, 6)
             }
             Task::Roundabout => roundabout::build(),
         }

@@ -1,9 +1,4 @@
-//! A surrounding vehicle: follows its route's centre line exactly (perfect tracking), with
-//! IDM for speed. It brakes for whatever is *in* its path ahead — a leader on a shared
-//! lane, or a vehicle already inside a conflict zone it has not entered yet — but it never
-//! yields to a vehicle that is only about to enter: right of way is ignored. It keeps a
-//! junction's box clear: before the box it stops short of it while any zone in it is
-//! occupied; inside, it yields only to the ego (so traffic cannot lock itself up).
+//! A surrounding vehicle's state.
 
 use crate::math::Real;
 
@@ -24,4 +19,15 @@ pub struct Npc {
     pub v0: Real,
     /// Steps to wait before respawning after leaving the map.
     pub respawn_in: u32,
+    /// Its driver's reaction time, in steps: it sees the ego as the ego was this many steps
+    /// ago (drawn per vehicle when it spawns).
+    pub reaction_steps: u8,
+    /// Whether it is braking for the ego: it decided to yield to the ego in a crossing or
+    /// oncoming zone ahead (it could still stop comfortably when it saw the ego there), or it
+    /// is braking hard because a collision with the ego was otherwise certain. Kept until the
+    /// ego, as this driver sees it, no longer occupies such a zone ahead.
+    pub braking_for_ego: bool,
+    /// While it waits for the ego in a crossing or oncoming zone: the end, on the ego's
+    /// route, of the earliest such zone (infinite otherwise).
+    pub ego_zone_end: Real,
 }
