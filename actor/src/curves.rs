@@ -82,7 +82,7 @@ pub struct NoveltyState {
     pub set: u16,
 }
 
-/// One periodic evaluation.
+/// One periodic evaluation (or the final one, last).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct EvalPoint {
     /// Training episodes done.
@@ -91,6 +91,21 @@ pub struct EvalPoint {
     pub success_rate: f64,
     /// Average steps.
     pub avg_steps: f64,
+    /// Evaluation episodes behind it (0 in run files written before it was recorded).
+    #[serde(default)]
+    pub episodes: u32,
+}
+
+impl EvalPoint {
+    /// The point of evaluation `e` after `episode` training episodes.
+    pub fn new(episode: u64, e: &crate::episode::Evaluation) -> Self {
+        Self {
+            episode,
+            success_rate: e.success_rate(),
+            avg_steps: e.avg_steps,
+            episodes: e.episodes,
+        }
+    }
 }
 
 /// Novelty of probe states at one point in training.

@@ -483,46 +483,102 @@ impl EpisodeRunner {
     }
 }
 
-/// Success rate and average steps of `episodes` evaluation episodes with external resets
-/// (not manual resets of training), initial states in turn, actions from `act`.
+/// Which scenarios an evaluation drives: the final evaluation and the periodic ones draw
+/// their scenario seeds from namespaces of their own, apart from each other and from every
+/// training episode's (`mix_seed(&[seed, episode])`), so the final success rate is measured
+/// on scenarios the policy never trained on nor was checked on during training.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Scenarios {
+    /// The final evaluation of a run.
+    Final,
+    /// The periodic evaluations during training (the learning curves).
+    Periodic,
+}
+
+impl Scenarios {
+    fn namespace(self) -> u64 {
+        match self {
+            Scenarios::Final => 0xe7a1,
+            Scenarios::Periodic => 0x9e71,
+        }
+    }
+}
+
+/// What an evaluation measured (external resets, never manual resets of training).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, serde::Deserialize)]
+pub struct Evaluation {
+    /// Episodes driven.
+    pub episodes: u32,
+    /// Episodes that reached the goal without a collision.
+    pub successes: u32,
+    /// Episodes that ended in a collision.
+    pub collisions: u32,
+    /// Mean steps over every episode (the paper's AS: failures count with their steps).
+    pub avg_steps: f64,
+    /// Mean steps over the successful episodes only (`None` without any).
+    pub avg_steps_success: Option<f64>,
+}
+
+impl Evaluation {
+    /// Share of successful episodes (0 for an empty evaluation).
+    pub fn success_rate(&self) -> f64 {
+        f64::from(self.successes) / f64::from(self.episodes.max(1))
+    }
+
+    /// Counts one episode that ended with the events `end` after `steps` steps.
+    pub fn record(&mut self, end: Events, steps: u32) {
+        let n = f64::from(steps);
+        self.episodes += 1;
+        self.avg_steps += (n - self.avg_steps) / f64::from(self.episodes);
+        if end.is_success() {
+            self.successes += 1;
+            let m = self.avg_steps_success.unwrap_or(0.0);
+            self.avg_steps_success = Some(m + (n - m) / f64::from(self.successes));
+        } else if end.contains(Events::COLLISION) {
+            self.collisions += 1;
+        }
+    }
+}
+
+/// Evaluates `act` over `episodes` episodes with external resets, initial states in turn,
+/// on the scenarios of `seed` in the namespace of `scenarios`.
 pub fn evaluate(
     task: Task,
     cfg: EnvConfig,
     episodes: usize,
     seed: u64,
+    scenarios: Scenarios,
     mut act: impl FnMut(&[f32]) -> Result<Action, ActorError>,
-) -> Result<(f64, f64), ActorError> {
+) -> Result<Evaluation, ActorError> {
     let mut env = Env::new(task, cfg);
     let mut obs = vec![0.0f32; POLICY_OBS_LEN];
-    let (mut ok, mut steps) = (0usize, 0u64);
+    let mut e = Evaluation::default();
     for ep in 0..episodes {
         env.reset(
             ep % env.num_initial_states(),
-            mix_seed(&[seed, 0xe7a1, ep as u64]),
+            mix_seed(&[seed, scenarios.namespace(), ep as u64]),
         )?;
-        let (success, n) = evaluation_episode(&mut env, &mut obs, &mut act)?;
-        ok += usize::from(success);
-        steps += u64::from(n);
+        let (end, n) = evaluation_episode(&mut env, &mut obs, &mut act)?;
+        e.record(end, n);
     }
-    let n = episodes.max(1) as f64;
-    Ok((ok as f64 / n, steps as f64 / n))
+    Ok(e)
 }
 
-/// Drives one evaluation episode from the environment's current state to its end: whether
-/// it was a success (the goal reached without a collision, [`Events::is_success`]) and its
-/// steps.
+/// Drives one evaluation episode from the environment's current state to its end: the
+/// events of its last step (a success is [`Events::is_success`]: the goal without a
+/// collision) and its steps.
 pub fn evaluation_episode(
     env: &mut Env,
     obs: &mut [f32],
     act: &mut impl FnMut(&[f32]) -> Result<Action, ActorError>,
-) -> Result<(bool, u32), ActorError> {
+) -> Result<(Events, u32), ActorError> {
     let mut steps = 0u32;
     loop {
         env.write_policy_obs(obs)?;
         let r = env.step(act(obs)?);
         steps += 1;
         if r.done || r.truncated {
-            return Ok((r.events.is_success(), steps));
+            return Ok((r.events, steps));
         }
     }
 }

@@ -52,9 +52,16 @@ pub mod runtime;
 /// iceoryx2 services of a run: transitions, weights, initial states, wake-up events.
 pub mod transport;
 
+/// Version of what a training run computes on the actor side (Algorithm 1's episode loop,
+/// the methods, the evaluation protocol): raised whenever a change makes the same settings
+/// train or evaluate differently, so that stored results are recognised as stale
+/// (`reproduce`'s settings digest). 2: the final evaluation drives held-out scenarios of its
+/// own, apart from the periodic evaluations, and a collision on the goal step is a failure.
+pub const ACTOR_VERSION: u32 = 2;
+
 pub use episode::{
-    Brain, EpisodeOutcome, EpisodeRunner, ManualReset, ResetStep, RunCounters, Step, evaluate,
-    evaluation_episode,
+    Brain, EpisodeOutcome, EpisodeRunner, Evaluation, ManualReset, ResetStep, RunCounters,
+    Scenarios, Step, evaluate, evaluation_episode,
 };
 pub use error::{ActorError, TransportError};
 pub use lnt::{LntConfig, LntStats, ResetAgent, ResetRewardConfig};

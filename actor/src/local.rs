@@ -5,7 +5,9 @@
 //! the distributed runtime, without the transport.
 
 use crate::curves::{CurveConfig, Curves, EvalPoint, NoveltyMap, NoveltyState, novelty_map};
-use crate::episode::{Brain, EpisodeRunner, ResetStep, RunCounters, Step, evaluate};
+use crate::episode::{
+    Brain, EpisodeRunner, Evaluation, ResetStep, RunCounters, Scenarios, Step, evaluate,
+};
 use crate::error::ActorError;
 use crate::lnt::{LntConfig, LntStats, ResetAgent};
 use crate::method::MethodStrategies;
@@ -390,6 +392,8 @@ pub struct LocalSummary {
     pub success_rate: f64,
     /// Average steps of the final evaluation.
     pub avg_steps: f64,
+    /// The final evaluation in full (held-out scenarios).
+    pub eval: Evaluation,
     /// Per-episode points, periodic evaluations, novelty maps.
     pub curves: Curves,
     /// LNT's reset agent (`lnt` only).
@@ -418,13 +422,16 @@ pub fn train_local(
         progress(runner.counters());
         let done = runner.counters().episodes;
         if cc.eval_every > 0 && done % cc.eval_every == 0 && done < episodes {
-            let (success_rate, avg_steps) =
-                evaluate_brain(task, method, cfg, cc.eval_episodes, seed, &mut brain)?;
-            curves.evals.push(EvalPoint {
-                episode: done,
-                success_rate,
-                avg_steps,
-            });
+            let e = evaluate_brain(
+                task,
+                method,
+                cfg,
+                cc.eval_episodes,
+                seed,
+                Scenarios::Periodic,
+                &mut brain,
+            )?;
+            curves.evals.push(EvalPoint::new(done, &e));
         }
         if cc.novelty_maps_at.contains(&done)
             && let Some(rnd) = brain.rnd()
@@ -439,13 +446,16 @@ pub fn train_local(
         }
     }
     let counters = runner.counters().clone();
-    let (success_rate, avg_steps) =
-        evaluate_brain(task, method, cfg, cfg.eval_episodes, seed, &mut brain)?;
-    curves.evals.push(EvalPoint {
-        episode: counters.episodes,
-        success_rate,
-        avg_steps,
-    });
+    let eval = evaluate_brain(
+        task,
+        method,
+        cfg,
+        cfg.eval_episodes,
+        seed,
+        Scenarios::Final,
+        &mut brain,
+    )?;
+    curves.evals.push(EvalPoint::new(counters.episodes, &eval));
     Ok(LocalSummary {
         task: task.name().into(),
         method: method.name().into(),
@@ -455,45 +465,48 @@ pub fn train_local(
         rnd_updates: brain.trainer().predictor_updates(),
         lnt: brain.reset_agent().map(ResetAgent::stats),
         counters,
-        success_rate,
-        avg_steps,
+        success_rate: eval.success_rate(),
+        avg_steps: eval.avg_steps,
+        eval,
         curves,
     })
 }
 
-/// Success rate and average steps of `episodes` evaluation episodes of the brain's current
-/// policy (random actions for `random`), greedy or sampled as configured.
+/// `episodes` evaluation episodes of the brain's current policy (random actions for
+/// `random`), greedy or sampled as configured.
 fn evaluate_brain(
     task: Task,
     method: Method,
     cfg: &LocalConfig,
     episodes: usize,
     seed: u64,
+    scenarios: Scenarios,
     brain: &mut LocalBrain,
-) -> Result<(f64, f64), ActorError> {
+) -> Result<Evaluation, ActorError> {
     let policy = (method != Method::Random).then(|| brain.policy_mut());
-    evaluate_policy(task, cfg, episodes, seed, policy)
+    evaluate_policy(task, cfg, episodes, seed, scenarios, policy)
 }
 
-/// Success rate and average steps of `episodes` evaluation episodes (external resets, the
-/// scenarios of `seed`) of `policy` — greedy or sampled as `cfg.eval-greedy` says — or of
-/// uniformly random actions when `policy` is `None`.
+/// `episodes` evaluation episodes (external resets, the scenarios of `seed` and
+/// `scenarios`) of `policy` — greedy or sampled as `cfg.eval-greedy` says — or of uniformly
+/// random actions when `policy` is `None`.
 pub fn evaluate_policy(
     task: Task,
     cfg: &LocalConfig,
     episodes: usize,
     seed: u64,
+    scenarios: Scenarios,
     policy: Option<&mut InferencePolicy>,
-) -> Result<(f64, f64), ActorError> {
+) -> Result<Evaluation, ActorError> {
     let Some(policy) = policy else {
         let mut rng = SplitMix64::new(mix_seed(&[seed, 6]));
-        return evaluate(task, cfg.env.clone(), episodes, seed, |_| {
+        return evaluate(task, cfg.env.clone(), episodes, seed, scenarios, |_| {
             Ok(Action::ALL[rng.below(Action::COUNT)])
         });
     };
     let greedy = cfg.eval_greedy;
     let mut rng = SplitMix64::new(mix_seed(&[seed, 7]));
-    evaluate(task, cfg.env.clone(), episodes, seed, |obs| {
+    evaluate(task, cfg.env.clone(), episodes, seed, scenarios, |obs| {
         let a = if greedy {
             policy.greedy(obs)?
         } else {

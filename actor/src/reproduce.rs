@@ -3,6 +3,7 @@
 //! skipped, so the table builds across sittings), and Table II rebuilt from whatever runs
 //! exist, with the paper's numbers beside ours.
 
+use crate::episode::Evaluation;
 use crate::error::ActorError;
 use crate::local::{LocalConfig, LocalSummary, train_local};
 use crate::method::Method;
@@ -35,6 +36,9 @@ pub struct RunRecord {
     pub success_rate: f64,
     /// Average steps of the final evaluation.
     pub avg_steps: f64,
+    /// The final evaluation in full (absent in files written before it was recorded).
+    #[serde(default)]
+    pub eval: Option<Evaluation>,
     /// Environment steps of training.
     pub env_steps: u64,
     /// Wall-clock seconds of the run.
@@ -68,10 +72,13 @@ pub fn run_path(out: &Path, task: Task, method: Method, seed: u64) -> PathBuf {
 }
 
 /// A fingerprint of the settings a run of `method` is trained under (FNV-1a of the canonical
-/// JSON of the configuration without the sections the method never reads, plus
-/// [`sim::DYNAMICS_VERSION`]): a run is only reused by a later `reproduce` if it was trained
-/// under the same settings and simulator dynamics, not merely under a profile of the same
-/// name — and retuning, say, the RND does not throw away the baselines, which never read it.
+/// JSON of the configuration without the sections the method never reads, plus the
+/// behavioural versions of the code it runs: [`sim::DYNAMICS_VERSION`],
+/// [`crate::ACTOR_VERSION`], [`learner::LEARNER_VERSION`] and, for methods using RND,
+/// [`novelty::NOVELTY_VERSION`]): a run is only reused by a later `reproduce` if it was
+/// trained under the same settings and code behaviour, not merely under a profile of the
+/// same name — and retuning, say, the RND does not throw away the baselines, which never
+/// read it.
 pub fn profile_digest(cfg: &LocalConfig, method: Method) -> String {
     use crate::method::{AbortRule, NextInitialState};
     let s = method.strategies();
@@ -98,6 +105,8 @@ pub fn profile_digest(cfg: &LocalConfig, method: Method) -> String {
         // Runs trained under other simulator dynamics, or (for a method using RND) another
         // novelty computation, are not comparable either.
         o.insert("sim-dynamics".into(), sim::DYNAMICS_VERSION.into());
+        o.insert("actor".into(), crate::ACTOR_VERSION.into());
+        o.insert("learner-version".into(), learner::LEARNER_VERSION.into());
         if o.contains_key("rnd") {
             o.insert("novelty".into(), novelty::NOVELTY_VERSION.into());
         }
@@ -160,10 +169,20 @@ impl Plan<'_> {
     fn stored(&self, k: RunKey) -> Option<RunRecord> {
         let text = std::fs::read_to_string(run_path(self.out, k.task, k.method, k.seed)).ok()?;
         let r: RunRecord = serde_json::from_str(&text).ok()?;
-        (r.profile == self.profile
-            && r.profile_digest == profile_digest(self.cfg, k.method)
-            && r.episodes == self.episodes_of(k.task))
-        .then_some(r)
+        self.accepts(&r).then_some(r)
+    }
+
+    /// Whether run `r` belongs to this plan's results: trained under its profile, with the
+    /// settings its method reads ([`profile_digest`]) and the plan's episode budget. The one
+    /// check behind both reuse and the table, so a shorter run of the same profile is never
+    /// averaged into Table II.
+    pub fn accepts(&self, r: &RunRecord) -> bool {
+        let (Ok(task), Ok(method)) = (r.task.parse::<Task>(), r.method.parse::<Method>()) else {
+            return false;
+        };
+        r.profile == self.profile
+            && r.profile_digest == profile_digest(self.cfg, method)
+            && r.episodes == self.episodes_of(task)
     }
 }
 
@@ -263,6 +282,7 @@ fn run_one(
         manual_resets: s.counters.manual_resets,
         success_rate: s.success_rate,
         avg_steps: s.avg_steps,
+        eval: Some(s.eval),
         env_steps: s.env_steps,
         wall_s: clock() - t0,
         eval_wall_s,
@@ -277,15 +297,12 @@ fn run_one(
     Ok(r)
 }
 
-/// Every run on disk under `out/runs/` trained under `profile` with the settings `cfg` gives
-/// its method, sorted by (task, method, seed), and how many other run files were passed over
-/// (another profile, older settings, or unreadable).
-pub fn stored_runs(
-    out: &Path,
-    profile: &str,
-    cfg: &LocalConfig,
-) -> Result<(Vec<RunRecord>, usize), ActorError> {
-    let dir = out.join("runs");
+/// Every run on disk under `plan.out/runs/` that the plan accepts ([`Plan::accepts`]: its
+/// profile, settings and budget — any task, method and seed), sorted by (task, method,
+/// seed), and how many other run files were passed over (another profile, older settings,
+/// another budget, or unreadable).
+pub fn stored_runs(plan: &Plan<'_>) -> Result<(Vec<RunRecord>, usize), ActorError> {
+    let dir = plan.out.join("runs");
     let mut all = Vec::new();
     let mut other = 0;
     for entry in std::fs::read_dir(&dir).map_err(|e| io(&dir, e))? {
@@ -297,14 +314,7 @@ pub fn stored_runs(
             .ok()
             .and_then(|t| serde_json::from_str::<RunRecord>(&t).ok())
         {
-            Some(r)
-                if r.profile == profile
-                    && r.method
-                        .parse::<Method>()
-                        .is_ok_and(|m| r.profile_digest == profile_digest(cfg, m)) =>
-            {
-                all.push(r)
-            }
+            Some(r) if plan.accepts(&r) => all.push(r),
             _ => other += 1,
         }
     }
@@ -388,13 +398,38 @@ fn mean_std(v: &[f64]) -> (f64, f64) {
     (m, var.sqrt())
 }
 
-/// Table II in Markdown from `records`: ours as mean ± std over seeds (with the seed count),
-/// the paper's value in brackets; cells without runs are `–`.
-pub fn table(records: &[RunRecord], profile: &str) -> String {
+/// Half-width of the 95 % confidence interval of the mean of `v` (Student's t with
+/// `n − 1` degrees of freedom; 0 for a single value).
+pub fn ci95(v: &[f64]) -> f64 {
+    // t_{0.975, k} for k = 1..=10, then the normal quantile as the floor.
+    const T: [f64; 10] = [
+        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228,
+    ];
+    let n = v.len();
+    if n < 2 {
+        return 0.0;
+    }
+    let t = T
+        .get(n - 2)
+        .copied()
+        .unwrap_or(1.96 + 2.4 / (n as f64 - 1.0));
+    t * mean_std(v).1 / (n as f64).sqrt()
+}
+
+/// Table II in Markdown from `records`: ours as mean ± the 95 % confidence interval over
+/// seeds (with the seed count), the paper's value in brackets when `paper_reference` (the
+/// ablation's runs have another setting, so no Table II value stands beside them); cells
+/// without runs are `–`.
+pub fn table(records: &[RunRecord], profile: &str, paper_reference: bool) -> String {
     let mut s = String::new();
+    let reference = if paper_reference {
+        " [paper, Table II]"
+    } else {
+        " (no paper value: this profile's setting is not Table II's)"
+    };
     let _ = writeln!(
         s,
-        "Profile `{profile}`. Each cell: ours mean ± std over seeds (n = seeds) [paper]. AS = average evaluation steps, SR = evaluation success rate, MR = manual resets over training.\n"
+        "Profile `{profile}`. Each cell: mean ± 95 % confidence interval over seeds (Student's t; n = seeds){reference}. AS = average evaluation steps over every evaluation episode (the paper's definition), SR = evaluation success rate (goal without collision), MR = manual resets over training; final evaluation on held-out scenarios.\n"
     );
     let _ = write!(s, "| method |");
     for t in Task::ALL {
@@ -409,7 +444,7 @@ pub fn table(records: &[RunRecord], profile: &str) -> String {
                 .iter()
                 .filter(|r| r.task == t.name() && r.method == m.name() && r.profile == profile)
                 .collect();
-            let p = paper(m, t);
+            let p = paper(m, t).filter(|_| paper_reference);
             for (k, f) in [
                 |r: &RunRecord| r.avg_steps,
                 |r: &RunRecord| r.success_rate,
@@ -418,23 +453,23 @@ pub fn table(records: &[RunRecord], profile: &str) -> String {
             .iter()
             .enumerate()
             {
-                let pv = p.map(|p| [p.0, p.1, p.2][k]);
-                let pv = pv
-                    .map(|v| {
-                        if k == 1 {
-                            format!("{v:.2}")
-                        } else {
-                            format!("{v:.1}")
-                        }
-                    })
-                    .unwrap_or_else(|| "–".into());
+                let prec = if k == 1 { 2 } else { 1 };
+                let pv = if paper_reference {
+                    let v = p.map(|p| [p.0, p.1, p.2][k]);
+                    format!(
+                        " [{}]",
+                        v.map_or_else(|| "–".into(), |v| format!("{v:.prec$}"))
+                    )
+                } else {
+                    String::new()
+                };
                 if rs.is_empty() {
-                    let _ = write!(s, " – [{pv}] |");
+                    let _ = write!(s, " –{pv} |");
                 } else {
                     let v: Vec<f64> = rs.iter().map(|r| f(r)).collect();
-                    let (mu, sd) = mean_std(&v);
-                    let prec = if k == 1 { 2 } else { 1 };
-                    let _ = write!(s, " {mu:.prec$} ± {sd:.prec$} (n={}) [{pv}] |", v.len());
+                    let (mu, _) = mean_std(&v);
+                    let h = ci95(&v);
+                    let _ = write!(s, " {mu:.prec$} ± {h:.prec$} (n={}){pv} |", v.len());
                 }
             }
         }
@@ -443,19 +478,52 @@ pub fn table(records: &[RunRecord], profile: &str) -> String {
     s
 }
 
-/// Training wall-clock until the first evaluation with success rate ≥ `sr` (a periodic one,
-/// or the final one at `wall_s`); `None` if no evaluation reached it.
+/// Markdown: per (task, method), the final evaluation's average steps over its successful
+/// episodes only (mean over seeds that had any), beside [`table`]'s AS over every episode —
+/// a policy that times out less often is not penalised here for the steps of its failures.
+pub fn success_steps_table(records: &[RunRecord]) -> String {
+    per_task_table(
+        records,
+        "Average steps of the successful final-evaluation episodes only (mean ± 95 % interval over the seeds with a success; seeds).",
+        |rs| {
+            let v: Vec<f64> = rs
+                .iter()
+                .filter_map(|r| r.eval.and_then(|e| e.avg_steps_success))
+                .collect();
+            if v.is_empty() {
+                return "–".into();
+            }
+            format!("{:.1} ± {:.1} ({})", mean_std(&v).0, ci95(&v), v.len())
+        },
+    )
+}
+
+/// Evaluations behind a time-to-SR figure must have at least this many episodes: the
+/// 10-episode periodic evaluations of earlier runs could not separate methods.
+pub const TIME_TO_SR_MIN_EPISODES: u64 = 50;
+
+/// Training wall-clock until the first evaluation of at least [`TIME_TO_SR_MIN_EPISODES`]
+/// episodes with success rate ≥ `sr` (a periodic one, or the final one at `wall_s`); `None`
+/// if no such evaluation reached it.
 pub fn time_to_success(r: &RunRecord, sr: f64) -> Option<f64> {
     if !timed(r) {
         return None; // a run from before the timings were recorded: unknown
     }
     let evals = r.detail["curves"]["evals"].as_array()?;
+    let big = |e: &serde_json::Value| {
+        e["episodes"]
+            .as_u64()
+            .is_some_and(|n| n >= TIME_TO_SR_MIN_EPISODES)
+    };
     for (e, t) in evals.iter().zip(&r.eval_wall_s) {
-        if e["success_rate"].as_f64().is_some_and(|x| x >= sr) && t.is_finite() {
+        if big(e) && e["success_rate"].as_f64().is_some_and(|x| x >= sr) && t.is_finite() {
             return Some(*t);
         }
     }
-    (r.success_rate >= sr).then_some(r.wall_s)
+    let final_big = r
+        .eval
+        .is_some_and(|e| u64::from(e.episodes) >= TIME_TO_SR_MIN_EPISODES);
+    (final_big && r.success_rate >= sr).then_some(r.wall_s)
 }
 
 /// Whether the run recorded the wall-clock of each of its periodic evaluations.
@@ -503,7 +571,7 @@ fn per_task_table(
 /// seeds reached `sr` at all.
 pub fn time_table(records: &[RunRecord], sr: f64) -> String {
     let caption = format!(
-        "Training wall-clock to the first evaluation with SR ≥ {sr:.2} (median over the seeds that reached it; reached / seeds). Periodic evaluations every `curves.eval-every` episodes, plus the final one."
+        "Training wall-clock to the first evaluation of ≥ {TIME_TO_SR_MIN_EPISODES} episodes with SR ≥ {sr:.2} (median over the seeds that reached it; reached / seeds). Periodic evaluations every `curves.eval-every` episodes on their own scenarios, plus the final one."
     );
     per_task_table(records, &caption, |rs| {
         let n_timed = rs.iter().filter(|r| timed(r)).count();
@@ -525,21 +593,37 @@ pub fn time_table(records: &[RunRecord], sr: f64) -> String {
     })
 }
 
-/// Markdown: per (task, method), means over seeds of the training wall-clock per run, the
-/// novelty or reset-Q aborts, and the manual resets by cause (collision / goal failure /
-/// return failure; the baselines' teleports are the rest of their MR).
+/// Markdown: per (task, method), means over seeds of the training wall-clock per run (per
+/// `jobs` value: runs trained alone and two at a time are not comparable, so each mean names
+/// how many runs shared the machine), the novelty or reset-Q aborts, and the manual resets by
+/// cause (collision / goal failure / return failure; the baselines' teleports are the rest of
+/// their MR).
 pub fn run_table(records: &[RunRecord]) -> String {
     let count = |r: &RunRecord, k: &str| r.detail[k].as_f64().unwrap_or(0.0);
     per_task_table(
         records,
-        "Per run, mean over seeds: training wall-clock · aborts · manual resets by cause (collision / goal failure / return failure; the rest of random's and oracle's MR are teleports).",
+        "Per run, mean over seeds: training wall-clock (@ runs trained at once) · aborts · manual resets by cause (collision / goal failure / return failure; the rest of random's and oracle's MR are teleports).",
         |rs| {
             let mean = |f: &dyn Fn(&RunRecord) -> f64| {
                 rs.iter().map(|r| f(r)).sum::<f64>() / rs.len() as f64
             };
+            let mut jobs: Vec<usize> = rs.iter().map(|r| r.jobs).collect();
+            jobs.sort_unstable();
+            jobs.dedup();
+            let wall: Vec<String> = jobs
+                .iter()
+                .map(|&j| {
+                    let w: Vec<f64> = rs
+                        .iter()
+                        .filter(|r| r.jobs == j)
+                        .map(|r| r.wall_s)
+                        .collect();
+                    format!("{:.0} s @{j}", w.iter().sum::<f64>() / w.len() as f64)
+                })
+                .collect();
             format!(
-                "{:.0} s · {:.0} · {:.0} / {:.0} / {:.0}",
-                mean(&|r| r.wall_s),
+                "{} · {:.0} · {:.0} / {:.0} / {:.0}",
+                wall.join(", "),
                 mean(&|r| count(r, "aborts")),
                 mean(&|r| count(r, "mr_collisions")),
                 mean(&|r| count(r, "mr_goal_failures")),
@@ -564,6 +648,7 @@ mod tests {
             manual_resets: mr,
             success_rate: sr,
             avg_steps: 100.0,
+            eval: None,
             env_steps: 1,
             wall_s: 1.0,
             eval_wall_s: Vec::new(),
@@ -580,12 +665,16 @@ mod tests {
         let mut b = rec("four-way", "ours", 1, 20, 0.9);
         b.wall_s = 300.0;
         b.detail = serde_json::json!({"aborts": 60, "mr_collisions": 12, "mr_return_failures": 6});
-        let t = run_table(&[a, b]);
+        let t = run_table(&[a.clone(), b.clone()]);
         assert!(
-            t.contains("| ours | – | – | 200 s · 50 · 10 / 1 / 3 | – | – |"),
+            t.contains("| ours | – | – | 200 s @1 · 50 · 10 / 1 / 3 | – | – |"),
             "{t}"
         );
         assert!(t.contains("| oracle | – | – | – | – | – |"), "{t}");
+        // Runs trained two at a time are averaged apart from those trained alone.
+        b.jobs = 2;
+        let t = run_table(&[a, b]);
+        assert!(t.contains("| 100 s @1, 300 s @2 · 50 ·"), "{t}");
     }
 
     #[test]
@@ -597,13 +686,78 @@ mod tests {
         ];
         let mut rs = rs.to_vec();
         rs[2].profile = "paper".into();
-        let t = table(&rs, "cpu");
-        assert!(t.contains("110.0 ± 14.1 (n=2) [104.0]"), "{t}");
-        assert!(t.contains("0.85 ± 0.07 (n=2) [0.87]"), "{t}");
+        let t = table(&rs, "cpu", true);
+        // Two seeds: t(0.975, 1) = 12.706, sd 14.14 → ± 127.1.
+        assert!(t.contains("110.0 ± 127.1 (n=2) [104.0]"), "{t}");
+        assert!(t.contains("0.85 ± 0.64 (n=2) [0.87]"), "{t}");
         assert!(t.contains("| oracle | – [146.5]"), "{t}");
         assert!(t.contains("| lnt | – [150.0]"), "{t}");
         assert!(t.contains("– [570.0]"), "LNT's four-way MR: {t}");
         assert_eq!(paper_episodes(Task::Roundabout), 500);
+        let t = table(&rs, "cpu", false);
+        assert!(t.contains("110.0 ± 127.1 (n=2) |"), "no paper value: {t}");
+        assert!(!t.contains("[104.0]"), "{t}");
+    }
+
+    #[test]
+    fn ci95_uses_students_t() {
+        assert_eq!(ci95(&[1.0]), 0.0);
+        // Five values with sd 1: 2.776 / sqrt(5).
+        let v = [-1.2649, -0.6325, 0.0, 0.6325, 1.2649];
+        let (_, sd) = mean_std(&v);
+        assert!((sd - 1.0).abs() < 1e-3, "{sd}");
+        assert!((ci95(&v) - 2.776 / 5f64.sqrt()).abs() < 1e-3);
+    }
+
+    /// The paper values printed beside ours are the paper's Table II: compared with a CSV
+    /// transcribed from its LaTeX source (docs/paper-table2.csv), and with the source itself
+    /// where the checkout has it beside the project.
+    #[test]
+    fn paper_cells_match_the_papers_table() {
+        let csv = include_str!("../../docs/paper-table2.csv");
+        let mut n = 0;
+        for line in csv.lines().filter(|l| !l.starts_with('#')).skip(1) {
+            let f: Vec<&str> = line.split(',').collect();
+            let (m, t): (Method, Task) = (f[0].parse().unwrap(), f[1].parse().unwrap());
+            let want: Vec<f64> = f[2..].iter().map(|x| x.parse().unwrap()).collect();
+            let got = paper(m, t).unwrap();
+            assert_eq!([got.0, got.1, got.2], [want[0], want[1], want[2]], "{line}");
+            n += 1;
+        }
+        assert_eq!(n, 25);
+        let tex = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../shared/paper/autonomous-av-training.tex");
+        if let Ok(tex) = std::fs::read_to_string(&tex) {
+            let block = &tex[tex.find("Quantitative Results").unwrap()..];
+            for line in csv.lines().filter(|l| !l.starts_with('#')).skip(1) {
+                let f: Vec<&str> = line.split(',').collect();
+                for v in &f[2..] {
+                    assert!(
+                        block.contains(v),
+                        "{v} of {line} is not in the paper's table"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn success_steps_table_averages_successful_episodes_only() {
+        let mut a = rec("four-way", "oracle", 0, 600, 0.5);
+        a.eval = Some(Evaluation {
+            episodes: 4,
+            successes: 2,
+            collisions: 1,
+            avg_steps: 300.0,
+            avg_steps_success: Some(200.0),
+        });
+        let mut b = rec("four-way", "oracle", 1, 600, 0.0);
+        b.eval = Some(Evaluation {
+            episodes: 4,
+            ..Evaluation::default()
+        });
+        let t = success_steps_table(&[a, b]);
+        assert!(t.contains("| oracle | – | – | 200.0 ± 0.0 (1) |"), "{t}");
     }
 
     #[test]
@@ -611,10 +765,16 @@ mod tests {
         let mut r = rec("four-way", "ours", 0, 100, 0.96);
         r.wall_s = 30.0;
         r.detail = serde_json::json!({"curves": {"evals": [
-            {"episode": 50, "success_rate": 0.5, "avg_steps": 1.0},
-            {"episode": 100, "success_rate": 0.9, "avg_steps": 1.0},
+            {"episode": 50, "success_rate": 0.5, "avg_steps": 1.0, "episodes": 50},
+            {"episode": 60, "success_rate": 1.0, "avg_steps": 1.0, "episodes": 10},
+            {"episode": 100, "success_rate": 0.9, "avg_steps": 1.0, "episodes": 50},
         ]}});
-        r.eval_wall_s = vec![10.0, 20.0];
+        r.eval = Some(Evaluation {
+            episodes: 100,
+            ..Evaluation::default()
+        });
+        r.eval_wall_s = vec![10.0, 15.0, 20.0];
+        // The 10-episode evaluation at 15 s does not count.
         assert_eq!(time_to_success(&r, 0.85), Some(20.0));
         assert_eq!(
             time_to_success(&r, 0.95),
@@ -628,7 +788,7 @@ mod tests {
         // two seeds reached it: the median is their mean (20 s and 100 s: 1.0 min)
         let mut slow = r.clone();
         slow.seed = 1;
-        slow.eval_wall_s = vec![10.0, 100.0];
+        slow.eval_wall_s = vec![10.0, 15.0, 100.0];
         let t = time_table(&[r.clone(), slow], 0.85);
         assert!(t.contains(" 1.0 min (2/2) |"), "{t}");
         r.success_rate = 0.5;
@@ -672,8 +832,15 @@ mod tests {
         let again = run_missing(&plan(cfg), &clock, &on).unwrap();
         assert_eq!(again.len(), 3);
         assert!(heard.lock().unwrap().iter().all(|&(_, kept)| kept));
-        let (stored, other) = stored_runs(&out, "t", cfg).unwrap();
+        let (stored, other) = stored_runs(&plan(cfg)).unwrap();
         assert_eq!((stored.len(), other), (3, 0));
+        // The table's check is the reuse check: another budget is not this plan's.
+        let longer = Plan {
+            episodes: Some(3),
+            ..plan(cfg)
+        };
+        let (stored, other) = stored_runs(&longer).unwrap();
+        assert_eq!((stored.len(), other), (0, 3));
 
         // Settings random never reads do not invalidate its runs; one it reads does.
         let mut unused = cfg.clone();
@@ -691,7 +858,7 @@ mod tests {
         heard.lock().unwrap().clear();
         run_missing(&plan(&changed), &clock, &on).unwrap();
         assert!(heard.lock().unwrap().iter().all(|&(_, kept)| !kept));
-        let (_, other) = stored_runs(&out, "t", cfg).unwrap();
+        let (_, other) = stored_runs(&plan(cfg)).unwrap();
         assert_eq!(other, 3, "the old settings' runs were replaced");
         std::fs::remove_dir_all(&out).unwrap();
     }

@@ -285,7 +285,7 @@ fn deploy_profiles_configure_lnt() {
 /// a failure, and a placement far enough past the goal as a success.
 #[test]
 fn collision_on_the_goal_step_is_not_a_success() {
-    use actor::evaluation_episode;
+    use actor::{Evaluation, evaluation_episode};
     use sim::{Env, EnvConfig, Events, POLICY_OBS_LEN};
     let task = Task::FourWay;
     let mut env = Env::new(task, EnvConfig::default());
@@ -327,10 +327,13 @@ fn collision_on_the_goal_step_is_not_a_success() {
             env.reset(0, 1).unwrap();
             env.clear_traffic();
             env.place_traffic(route - 2, s_goal + offset, 0.0).unwrap();
-            let (success, _) = evaluation_episode(&mut env, &mut obs, &mut go).unwrap();
-            assert!(
-                !success,
-                "offset {offset}: a collision on the goal step counted"
+            let (end, n) = evaluation_episode(&mut env, &mut obs, &mut go).unwrap();
+            let mut e = Evaluation::default();
+            e.record(end, n);
+            assert_eq!(
+                (e.successes, e.collisions),
+                (0, 1),
+                "offset {offset}: a collision on the goal step counted as a success"
             );
         }
     }
@@ -342,6 +345,9 @@ fn collision_on_the_goal_step_is_not_a_success() {
     env.reset(0, 1).unwrap();
     env.clear_traffic();
     env.place_traffic(route - 2, s_goal + 30.0, 0.0).unwrap();
-    let (success, _) = evaluation_episode(&mut env, &mut obs, &mut go).unwrap();
-    assert!(success);
+    let (end, n) = evaluation_episode(&mut env, &mut obs, &mut go).unwrap();
+    let mut e = Evaluation::default();
+    e.record(end, n);
+    assert_eq!(e.successes, 1);
+    assert_eq!(e.avg_steps_success, Some(f64::from(n)));
 }

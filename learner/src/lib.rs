@@ -63,6 +63,11 @@ mod sac;
 /// Agent + replay + schedule.
 mod trainer;
 
+/// Version of what the learner computes (SAC, its replay and schedule): raised whenever a
+/// change makes the same settings train differently, so that stored results are recognised
+/// as stale (`reproduce`'s settings digest).
+pub const LEARNER_VERSION: u32 = 1;
+
 pub use checkpoint::{CHECKPOINT_FORMAT, latest_checkpoint};
 pub use config::{
     NUM_ACTIONS, NetConfig, PredictorSchedule, ReplayConfig, SacConfig, TrainerConfig,

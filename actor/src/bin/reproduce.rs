@@ -94,14 +94,18 @@ fn run(cli: Cli) -> Result<()> {
     };
     // The table covers every run on disk trained under these settings, not only those
     // requested now; runs of another profile or of older settings are left out.
-    let (all, other) = actor::reproduce::stored_runs(&cli.out, &cli.profile, &cfg)?;
+    let (all, other) = actor::reproduce::stored_runs(&plan)?;
     if other > 0 {
         eprintln!(
-            "{other} run file(s) under {} are of another profile or older settings: not in the table",
+            "{other} run file(s) under {} are of another profile, older settings or another budget: not in the table",
             cli.out.join("runs").display()
         );
     }
-    let mut table = actor::reproduce::table(&all, &cli.profile);
+    // The ablation's initial states are not Table II's: no paper value beside its runs.
+    let paper_reference = cfg.env.non_informative.is_empty();
+    let mut table = actor::reproduce::table(&all, &cli.profile, paper_reference);
+    table.push('\n');
+    table.push_str(&actor::reproduce::success_steps_table(&all));
     table.push('\n');
     table.push_str(&actor::reproduce::time_table(&all, 0.85));
     table.push('\n');

@@ -60,6 +60,8 @@ pub struct Summary {
     pub success_rate: Option<f64>,
     /// Final evaluation average steps.
     pub avg_steps: Option<f64>,
+    /// The final evaluation in full (held-out scenarios).
+    pub evaluation: Option<crate::episode::Evaluation>,
     /// Seconds from start to summary.
     pub wall_s: f64,
     /// Stopped by Ctrl-C before the budget was done.

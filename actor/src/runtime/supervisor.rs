@@ -21,6 +21,7 @@ use serde::Serialize;
 use sim::math::mix_seed;
 use sim::{POLICY_OBS_LEN, Task};
 
+use crate::episode::{Evaluation, Scenarios};
 use crate::error::ActorError;
 use crate::local::LocalConfig;
 use crate::local::evaluate_policy;
@@ -390,9 +391,10 @@ pub fn spawn_actors(opts: &SpawnOptions, spec: &RunSpec) -> Result<Summary, Acto
     }
     account(&dir, &procs, &mut s)?;
     if !interrupted && !spec.ingest_only() {
-        let (sr, avg) = final_evaluation(spec)?;
-        s.success_rate = Some(sr);
-        s.avg_steps = Some(avg);
+        let e = final_evaluation(spec)?;
+        s.success_rate = Some(e.success_rate());
+        s.avg_steps = Some(e.avg_steps);
+        s.evaluation = Some(e);
     }
     s.wall_s = t0.elapsed().as_secs_f64();
     metrics.flush().map_err(|e| ActorError::Io(e.to_string()))?;
@@ -444,10 +446,17 @@ fn account(dir: &Path, procs: &[Proc], s: &mut Summary) -> Result<(), ActorError
     Ok(())
 }
 
-fn final_evaluation(spec: &RunSpec) -> Result<(f64, f64), ActorError> {
+fn final_evaluation(spec: &RunSpec) -> Result<Evaluation, ActorError> {
     let cfg = &spec.training;
     if spec.method == Method::Random {
-        return evaluate_policy(spec.task, cfg, cfg.eval_episodes, spec.seed(), None);
+        return evaluate_policy(
+            spec.task,
+            cfg,
+            cfg.eval_episodes,
+            spec.seed(),
+            Scenarios::Final,
+            None,
+        );
     }
     let path = spec.policy_path();
     let blob =
@@ -459,6 +468,7 @@ fn final_evaluation(spec: &RunSpec) -> Result<(f64, f64), ActorError> {
         cfg,
         cfg.eval_episodes,
         spec.seed(),
+        Scenarios::Final,
         Some(&mut policy),
     )
 }
