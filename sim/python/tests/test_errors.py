@@ -16,8 +16,8 @@ def test_unknown_task() -> None:
 
 
 def test_bad_config_key_and_value() -> None:
-    with pytest.raises(ValueError, match="unknown field `traffic`"):
-        gym.make("avsim/FourWay-v0", config={"traffic": 2})
+    with pytest.raises(ValueError, match="unknown field `trafic`"):
+        gym.make("avsim/FourWay-v0", config={"trafic": {"scale": 2}})
     with pytest.raises(ValueError, match="invalid environment config"):
         avsim.AvSimEnv(config={"dt": "fast"})
     with pytest.raises(TypeError):
@@ -68,7 +68,8 @@ def test_bad_action_and_modes() -> None:
 def test_begin_episode_away_from_the_initial_state() -> None:
     env = gym.make("avsim/FourWay-v0")
     env.reset(seed=0, options={"initial_state": 0})
-    for _ in range(40):
-        env.step(0)
+    for _ in range(30):  # crawl a few metres on from the approach's first initial state
+        _, _, terminated, truncated, _ = env.step(1)
+        assert not (terminated or truncated)
     with pytest.raises(ValueError, match="m from initial state 0; drive there first"):
         env.unwrapped.begin_episode(0)

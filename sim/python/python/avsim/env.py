@@ -115,7 +115,7 @@ class AvSimEnv(gym.Env[dict, np.int64]):
         render_mode: ``None`` or ``rgb_array`` (the map with routes and vehicles, the BEV
             beside it).
         config: overrides of the simulator's ``EnvConfig`` in its kebab-case keys, e.g.
-            ``{"traffic-scale": 0.5, "reward": {"collision": 20.0}}``; unknown keys raise.
+            ``{"traffic": {"scale": 0.5}, "reward": {"collision": 20.0}}``; unknown keys raise.
 
     Episodes end with ``terminated`` on reaching the goal or a collision and ``truncated`` at
     the task's step limit (``step_limit``). ``reset(seed=s)`` starts a seed stream: the
