@@ -23,6 +23,9 @@ pub struct CurveConfig {
     pub novelty_maps_at: Vec<u64>,
     /// Record every this many steps of each probe drive.
     pub novelty_map_stride: usize,
+    /// Record the curriculum (every initial state's `e_i`, buffer size, membership of the
+    /// informative set) every this many training episodes (0: never; RND methods only).
+    pub curriculum_every: u64,
 }
 
 impl Default for CurveConfig {
@@ -32,6 +35,7 @@ impl Default for CurveConfig {
             eval_episodes: 10,
             novelty_maps_at: vec![1, 100, 300, 600],
             novelty_map_stride: 4,
+            curriculum_every: 10,
         }
     }
 }
@@ -117,6 +121,21 @@ pub struct NoveltyMap {
     pub points: Vec<(f32, f32, f32)>,
 }
 
+/// The curriculum's view of every initial state after one training episode.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct CurriculumPoint {
+    /// Training episodes done.
+    pub episode: u64,
+    /// Per initial state: `e_i` in raw units (`None`: empty reset buffer).
+    pub e_raw: Vec<Option<f32>>,
+    /// Per initial state: `e_i` in the units λ₁, λ₂ are compared in.
+    pub e: Vec<Option<f32>>,
+    /// Per initial state: reset states in its buffer.
+    pub len: Vec<u32>,
+    /// The informative set the next initial state was drawn from.
+    pub set: Vec<u16>,
+}
+
 /// Everything recorded over a run.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Curves {
@@ -126,6 +145,9 @@ pub struct Curves {
     pub evals: Vec<EvalPoint>,
     /// Novelty maps.
     pub novelty_maps: Vec<NoveltyMap>,
+    /// The curriculum over training (RND methods).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub curriculum: Vec<CurriculumPoint>,
 }
 
 impl Curves {

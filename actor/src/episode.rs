@@ -43,6 +43,20 @@ pub struct Step<'a> {
     pub initial_state: usize,
 }
 
+/// The forward state a novelty abort stopped at (no action was taken there). Its BEV is in
+/// the brain's [`Brain::forward_bev`] buffer.
+#[derive(Clone, Copy, Debug)]
+pub struct AbortedState<'a> {
+    /// Policy vector of the state.
+    pub obs: &'a [f32],
+    /// Episode number within this runner.
+    pub episode: u64,
+    /// Forward steps taken before it.
+    pub step: u32,
+    /// The episode's initial state.
+    pub initial_state: usize,
+}
+
 /// One reset-phase step driven by the reset policy (LNT).
 #[derive(Clone, Copy, Debug)]
 pub struct ResetStep<'a> {
@@ -84,6 +98,9 @@ pub trait Brain {
     fn forward_bev(&mut self) -> Result<&mut [u8], ActorError>;
     /// Whether the state whose BEV is in [`Self::forward_bev`] is novel enough to abort.
     fn should_abort(&mut self) -> Result<bool, ActorError>;
+    /// The state in [`Self::forward_bev`] aborted the episode: the RND predictor learns it
+    /// (the car reached it), SAC gets no transition (no action was taken there).
+    fn aborted_state(&mut self, s: &AbortedState<'_>) -> Result<(), ActorError>;
     /// A forward-phase transition (SAC, and RND on the rendered BEV).
     fn forward_transition(&mut self, t: &Step<'_>) -> Result<(), ActorError>;
     /// Where the runner renders the BEV of a state the rule-based agent passes after an abort.
@@ -149,6 +166,10 @@ pub struct RunCounters {
     pub forward_successes: u64,
     /// Episodes aborted (by novelty, or under LNT by the reset-Q rule).
     pub aborts: u64,
+    /// Aborted episodes that still ended in a manual reset within
+    /// [`LATE_ABORT_STEPS`] steps of the way back: the abort came too late.
+    #[serde(default)]
+    pub late_aborts: u64,
     /// Manual resets of every cause.
     pub manual_resets: u64,
     /// … of which collisions.
@@ -165,11 +186,23 @@ pub struct RunCounters {
     pub visits: Vec<u64>,
 }
 
+/// An aborted episode whose way back ends in a manual reset within this many steps counts
+/// as a late abort ([`RunCounters::late_aborts`]).
+pub const LATE_ABORT_STEPS: u32 = 20;
+
+impl EpisodeOutcome {
+    /// Aborted, and the way back ended in a manual reset within [`LATE_ABORT_STEPS`] steps.
+    pub fn late_abort(&self) -> bool {
+        self.aborted && self.manual_reset.is_some() && self.reset_steps <= LATE_ABORT_STEPS
+    }
+}
+
 impl RunCounters {
     fn record(&mut self, o: &EpisodeOutcome) {
         self.episodes += 1;
         self.forward_successes += u64::from(o.reached_goal);
         self.aborts += u64::from(o.aborted);
+        self.late_aborts += u64::from(o.late_abort());
         self.forward_steps += u64::from(o.forward_steps);
         self.reset_steps += u64::from(o.reset_steps);
         if let Some(v) = self.visits.get_mut(o.initial_state) {
@@ -283,6 +316,12 @@ impl EpisodeRunner {
                 self.env.write_bev(brain.forward_bev()?)?;
                 if novelty && brain.should_abort()? {
                     out.aborted = true;
+                    brain.aborted_state(&AbortedState {
+                        obs: &self.obs,
+                        episode: self.episode,
+                        step: out.forward_steps,
+                        initial_state: i,
+                    })?;
                     break;
                 }
             }
@@ -505,7 +544,7 @@ impl Scenarios {
 }
 
 /// What an evaluation measured (external resets, never manual resets of training).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, serde::Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, serde::Deserialize)]
 pub struct Evaluation {
     /// Episodes driven.
     pub episodes: u32,
@@ -517,6 +556,10 @@ pub struct Evaluation {
     pub avg_steps: f64,
     /// Mean steps over the successful episodes only (`None` without any).
     pub avg_steps_success: Option<f64>,
+    /// Per initial state: `[episodes, successes]` (the ablation reads its informative starts
+    /// apart from the rest).
+    #[serde(default)]
+    pub by_initial_state: Vec<[u32; 2]>,
 }
 
 impl Evaluation {
@@ -525,8 +568,27 @@ impl Evaluation {
         f64::from(self.successes) / f64::from(self.episodes.max(1))
     }
 
-    /// Counts one episode that ended with the events `end` after `steps` steps.
-    pub fn record(&mut self, end: Events, steps: u32) {
+    /// Success rate over the episodes that started from the initial states `keep` selects
+    /// (`None` when none did).
+    pub fn success_rate_of(&self, keep: impl Fn(usize) -> bool) -> Option<f64> {
+        let (n, ok) = self
+            .by_initial_state
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| keep(*i))
+            .fold((0, 0), |(n, ok), (_, c)| (n + c[0], ok + c[1]));
+        (n > 0).then(|| f64::from(ok) / f64::from(n))
+    }
+
+    /// Counts one episode from initial state `initial_state` that ended with the events
+    /// `end` after `steps` steps.
+    pub fn record(&mut self, initial_state: usize, end: Events, steps: u32) {
+        if self.by_initial_state.len() <= initial_state {
+            self.by_initial_state.resize(initial_state + 1, [0, 0]);
+        }
+        let c = &mut self.by_initial_state[initial_state];
+        c[0] += 1;
+        c[1] += u32::from(end.is_success());
         let n = f64::from(steps);
         self.episodes += 1;
         self.avg_steps += (n - self.avg_steps) / f64::from(self.episodes);
@@ -554,12 +616,10 @@ pub fn evaluate(
     let mut obs = vec![0.0f32; POLICY_OBS_LEN];
     let mut e = Evaluation::default();
     for ep in 0..episodes {
-        env.reset(
-            ep % env.num_initial_states(),
-            mix_seed(&[seed, scenarios.namespace(), ep as u64]),
-        )?;
+        let i = ep % env.num_initial_states();
+        env.reset(i, mix_seed(&[seed, scenarios.namespace(), ep as u64]))?;
         let (end, n) = evaluation_episode(&mut env, &mut obs, &mut act)?;
-        e.record(end, n);
+        e.record(i, end, n);
     }
     Ok(e)
 }

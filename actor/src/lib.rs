@@ -45,6 +45,8 @@ pub mod lnt;
 pub mod local;
 /// Methods as strategy combinations.
 pub mod method;
+/// Rule-based drives that prime the RND normaliser and fix its novelty unit.
+pub mod priming;
 /// The experiment harness behind `reproduce`.
 pub mod reproduce;
 /// The distributed runtime: actor, learner and curriculum processes, and `spawn-actors`.
@@ -60,8 +62,8 @@ pub mod transport;
 pub const ACTOR_VERSION: u32 = 2;
 
 pub use episode::{
-    Brain, EpisodeOutcome, EpisodeRunner, Evaluation, ManualReset, ResetStep, RunCounters,
-    Scenarios, Step, evaluate, evaluation_episode,
+    AbortedState, Brain, EpisodeOutcome, EpisodeRunner, Evaluation, LATE_ABORT_STEPS, ManualReset,
+    ResetStep, RunCounters, Scenarios, Step, evaluate, evaluation_episode,
 };
 pub use error::{ActorError, TransportError};
 pub use lnt::{LntConfig, LntStats, ResetAgent, ResetRewardConfig};

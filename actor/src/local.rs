@@ -4,9 +4,12 @@
 //! them from the learner's weight blobs every `sync-every` updates — the same data flow as
 //! the distributed runtime, without the transport.
 
-use crate::curves::{CurveConfig, Curves, EvalPoint, NoveltyMap, NoveltyState, novelty_map};
+use crate::curves::{
+    CurriculumPoint, CurveConfig, Curves, EvalPoint, NoveltyMap, NoveltyState, novelty_map,
+};
 use crate::episode::{
-    Brain, EpisodeRunner, Evaluation, ResetStep, RunCounters, Scenarios, Step, evaluate,
+    AbortedState, Brain, EpisodeRunner, Evaluation, ResetStep, RunCounters, Scenarios, Step,
+    evaluate,
 };
 use crate::error::ActorError;
 use crate::lnt::{LntConfig, LntStats, ResetAgent};
@@ -99,10 +102,15 @@ impl Default for LocalConfig {
     }
 }
 
-/// The learner of run `seed` for `method`: SAC on the simulator's policy vector, with the
-/// RND predictor attached for methods that abort on novelty. Every process of a run builds
-/// it the same way, so seeds (and the RND target network) agree.
-pub fn build_trainer(method: Method, cfg: &LocalConfig, seed: u64) -> Result<Trainer, ActorError> {
+/// The learner of run `seed` for `method` on `task`: SAC on the simulator's policy vector,
+/// with the RND predictor attached for methods that abort on novelty. Every process of a run
+/// builds it the same way, so seeds (and the RND target network) agree.
+pub fn build_trainer(
+    task: Task,
+    method: Method,
+    cfg: &LocalConfig,
+    seed: u64,
+) -> Result<Trainer, ActorError> {
     let mut tcfg = cfg.learner.clone();
     tcfg.sac.net.obs_dim = POLICY_OBS_LEN;
     tcfg.replay.bev_len = 0;
@@ -112,17 +120,26 @@ pub fn build_trainer(method: Method, cfg: &LocalConfig, seed: u64) -> Result<Tra
     if method.strategies().abort != AbortRule::Novelty {
         return Ok(trainer);
     }
-    Ok(trainer.with_predictor(Box::new(build_predictor(cfg, seed)?))?)
+    Ok(trainer.with_predictor(Box::new(build_predictor(task, cfg, seed)?))?)
 }
 
-/// The RND predictor trainer of run `seed`.
-pub fn build_predictor(cfg: &LocalConfig, seed: u64) -> Result<RndPredictor, ActorError> {
-    Ok(RndPredictor::new(
+/// The RND predictor trainer of run `seed` on `task`; under `primed` novelty units its input
+/// normaliser is primed and frozen and its unit fixed ([`crate::priming`]) before training.
+pub fn build_predictor(
+    task: Task,
+    cfg: &LocalConfig,
+    seed: u64,
+) -> Result<RndPredictor, ActorError> {
+    let mut p = RndPredictor::new(
         rnd_config(cfg, seed),
         cfg.rnd_train.clone(),
         BEV_CHANNELS,
         mix_seed(&[seed, 4]),
-    )?)
+    )?;
+    if cfg.rnd.calibration_source == novelty::Source::Primed {
+        crate::priming::prime(p.rnd_mut(), task, &cfg.env, &cfg.rnd_train, seed)?;
+    }
+    Ok(p)
 }
 
 /// An inference copy of run `seed`'s RND (same target network as the learner's).
@@ -151,9 +168,11 @@ pub struct LocalBrain {
     e_samples: usize,
     /// `curriculum.uniform-mix`
     uniform_mix: f32,
+    /// `curriculum.units`
+    units: novelty::Units,
     bev: Vec<u8>,
     sync_every: u64,
-    synced_at: u64,
+    synced_at: learner::WeightsMark,
     hidden: usize,
     lnt: Option<ResetAgent>,
 }
@@ -172,20 +191,27 @@ impl LocalBrain {
         }
     }
 
-    /// Builds learner, RND (for methods that abort on novelty) and curriculum for a task
-    /// with `num_initial_states` initial states.
+    /// Builds learner, RND (for methods that abort on novelty) and curriculum for `task`.
     pub fn new(
+        task: Task,
         method: Method,
         cfg: &LocalConfig,
-        num_initial_states: usize,
         seed: u64,
     ) -> Result<Self, ActorError> {
+        let num_initial_states = sim::tasks::TaskSpec::build(task).initial_states.len();
         let s = method.strategies();
-        let trainer = build_trainer(method, cfg, seed)?;
+        let trainer = build_trainer(task, method, cfg, seed)?;
         let hidden = trainer.config().sac.net.hidden;
         let (mut rnd, mut resets) = (None, None);
         if s.abort == AbortRule::Novelty {
-            let local = build_rnd(cfg, seed)?;
+            let mut local = build_rnd(cfg, seed)?;
+            // The actor's copy starts from the learner's (primed normaliser, fixed unit).
+            let mut blob = Vec::new();
+            if trainer.export_predictor(&mut blob) {
+                local
+                    .import(&blob)
+                    .map_err(|e| ActorError::Blob(e.to_string()))?;
+            }
             resets = Some(ResetBuffers::new(
                 &local,
                 num_initial_states,
@@ -218,20 +244,21 @@ impl LocalBrain {
             rng: SplitMix64::new(mix_seed(&[seed, 5])),
             e_samples: cfg.curriculum.e_samples,
             uniform_mix: cfg.curriculum.uniform_mix,
+            units: cfg.curriculum.units,
             bev: vec![0; sim::BEV_LEN],
             sync_every: cfg.sync_every.max(1),
-            synced_at: 0,
+            synced_at: learner::WeightsMark::default(),
             hidden,
             lnt,
         })
     }
 
     fn sync(&mut self) -> Result<(), ActorError> {
-        let updates = self.trainer.agent().updates();
-        if updates < self.synced_at + self.sync_every {
+        if !self.trainer.weights_due(&self.synced_at, self.sync_every) {
             return Ok(());
         }
-        self.synced_at = updates;
+        self.synced_at = self.trainer.weights_mark();
+        let updates = self.synced_at.sac;
         self.trainer.export_policy(updates, &mut self.blob);
         self.policy
             .load_blob(&self.blob)
@@ -258,6 +285,32 @@ impl LocalBrain {
     /// Hidden width of the policy.
     pub fn hidden(&self) -> usize {
         self.hidden
+    }
+
+    /// The curriculum after `episode` episodes: every initial state's `e_i` of the last
+    /// refresh, buffer size and the informative set (`None` without reset buffers).
+    pub fn curriculum_point(&self, episode: u64) -> Option<CurriculumPoint> {
+        let (resets, rnd) = (self.resets.as_ref()?, self.rnd.as_ref()?);
+        let units = self
+            .sampler
+            .as_ref()
+            .map_or(novelty::Units::Calibrated, |_| self.units);
+        let e = resets.informativeness();
+        let _ = rnd;
+        Some(CurriculumPoint {
+            episode,
+            e_raw: e.iter().map(|x| x.map(|n| n.raw)).collect(),
+            e: e.iter().map(|x| x.map(|n| n.get(units))).collect(),
+            len: (0..resets.num_initial_states())
+                .map(|i| resets.len(i).map_or(0, |l| l as u32))
+                .collect(),
+            set: self
+                .set
+                .members()
+                .iter()
+                .map(|&i| u16::try_from(i).unwrap_or(u16::MAX))
+                .collect(),
+        })
     }
 
     /// The actor's RND copy (methods with novelty aborts).
@@ -294,6 +347,12 @@ impl Brain for LocalBrain {
             Some(r) => Ok(r.should_abort(&self.bev)?),
             None => Ok(false),
         }
+    }
+
+    fn aborted_state(&mut self, _s: &AbortedState<'_>) -> Result<(), ActorError> {
+        self.trainer.observe_state(&self.bev)?;
+        self.trainer.train_pending()?;
+        self.sync()
     }
 
     fn forward_transition(&mut self, t: &Step<'_>) -> Result<(), ActorError> {
@@ -411,8 +470,7 @@ pub fn train_local(
     cfg: &LocalConfig,
     mut progress: impl FnMut(&RunCounters),
 ) -> Result<LocalSummary, ActorError> {
-    let n = sim::tasks::TaskSpec::build(task).initial_states.len();
-    let mut brain = LocalBrain::new(method, cfg, n, seed)?;
+    let mut brain = LocalBrain::new(task, method, cfg, seed)?;
     let mut runner = EpisodeRunner::new(task, cfg.env.clone(), method, seed, &mut brain)?;
     let mut curves = Curves::default();
     let cc = &cfg.curves;
@@ -432,6 +490,12 @@ pub fn train_local(
                 &mut brain,
             )?;
             curves.evals.push(EvalPoint::new(done, &e));
+        }
+        if cc.curriculum_every > 0
+            && done % cc.curriculum_every == 0
+            && let Some(c) = brain.curriculum_point(done)
+        {
+            curves.curriculum.push(c);
         }
         if cc.novelty_maps_at.contains(&done)
             && let Some(rnd) = brain.rnd()

@@ -282,7 +282,7 @@ fn run_one(
         manual_resets: s.counters.manual_resets,
         success_rate: s.success_rate,
         avg_steps: s.avg_steps,
-        eval: Some(s.eval),
+        eval: Some(s.eval.clone()),
         env_steps: s.env_steps,
         wall_s: clock() - t0,
         eval_wall_s,
@@ -488,7 +488,7 @@ pub fn success_steps_table(records: &[RunRecord]) -> String {
         |rs| {
             let v: Vec<f64> = rs
                 .iter()
-                .filter_map(|r| r.eval.and_then(|e| e.avg_steps_success))
+                .filter_map(|r| r.eval.as_ref().and_then(|e| e.avg_steps_success))
                 .collect();
             if v.is_empty() {
                 return "–".into();
@@ -522,6 +522,7 @@ pub fn time_to_success(r: &RunRecord, sr: f64) -> Option<f64> {
     }
     let final_big = r
         .eval
+        .as_ref()
         .is_some_and(|e| u64::from(e.episodes) >= TIME_TO_SR_MIN_EPISODES);
     (final_big && r.success_rate >= sr).then_some(r.wall_s)
 }
@@ -750,6 +751,7 @@ mod tests {
             collisions: 1,
             avg_steps: 300.0,
             avg_steps_success: Some(200.0),
+            by_initial_state: Vec::new(),
         });
         let mut b = rec("four-way", "oracle", 1, 600, 0.0);
         b.eval = Some(Evaluation {

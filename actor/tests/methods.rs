@@ -103,6 +103,9 @@ impl Brain for Counting {
     fn forward_bev(&mut self) -> Result<&mut [u8], ActorError> {
         self.inner.forward_bev()
     }
+    fn aborted_state(&mut self, s: &actor::AbortedState<'_>) -> Result<(), ActorError> {
+        self.inner.aborted_state(s)
+    }
     fn should_abort(&mut self) -> Result<bool, ActorError> {
         panic!("LNT never asks for the novelty rule")
     }
@@ -137,11 +140,8 @@ fn run_lnt(
     episodes: usize,
     seed: u64,
 ) -> Result<(Counting, Vec<EpisodeOutcome>), ActorError> {
-    let n = sim::tasks::TaskSpec::build(Task::ThreeWay)
-        .initial_states
-        .len();
     let mut brain = Counting {
-        inner: LocalBrain::new(Method::Lnt, cfg, n, seed)?,
+        inner: LocalBrain::new(Task::ThreeWay, Method::Lnt, cfg, seed)?,
         reset_acts: 0,
         reset_transitions: 0,
         q_checks: 0,
@@ -329,7 +329,7 @@ fn collision_on_the_goal_step_is_not_a_success() {
             env.place_traffic(route - 2, s_goal + offset, 0.0).unwrap();
             let (end, n) = evaluation_episode(&mut env, &mut obs, &mut go).unwrap();
             let mut e = Evaluation::default();
-            e.record(end, n);
+            e.record(0, end, n);
             assert_eq!(
                 (e.successes, e.collisions),
                 (0, 1),
@@ -347,7 +347,7 @@ fn collision_on_the_goal_step_is_not_a_success() {
     env.place_traffic(route - 2, s_goal + 30.0, 0.0).unwrap();
     let (end, n) = evaluation_episode(&mut env, &mut obs, &mut go).unwrap();
     let mut e = Evaluation::default();
-    e.record(end, n);
+    e.record(0, end, n);
     assert_eq!(e.successes, 1);
     assert_eq!(e.avg_steps_success, Some(f64::from(n)));
 }

@@ -80,4 +80,4 @@ pub use replay::{Batch, ReplayBuffer, RingState, Transition};
 pub use rnd::RndPredictor;
 pub use rng::Rng;
 pub use sac::{NamedTensor, SacAgent, UpdateStats};
-pub use trainer::Trainer;
+pub use trainer::{Trainer, WeightsMark};

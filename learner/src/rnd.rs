@@ -47,6 +47,12 @@ impl RndPredictor {
         &self.rnd
     }
 
+    /// The networks, mutably (to prime the normaliser and fix the novelty unit before
+    /// training).
+    pub fn rnd_mut(&mut self) -> &mut Rnd {
+        &mut self.rnd
+    }
+
     /// The forward-state buffer.
     pub fn buffer(&self) -> &ForwardBuffer {
         &self.buffer

@@ -9,6 +9,15 @@ use crate::replay::{Batch, ReplayBuffer, Transition};
 use crate::rng::Rng;
 use crate::sac::{SacAgent, UpdateStats};
 
+/// The SAC and predictor update counts at a weight refresh ([`Trainer::weights_due`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct WeightsMark {
+    /// SAC updates.
+    pub sac: u64,
+    /// Predictor updates.
+    pub predictor: u64,
+}
+
 /// An agent, its replay buffer and its schedule.
 #[derive(Debug)]
 pub struct Trainer {
@@ -84,10 +93,37 @@ impl Trainer {
         }
         if self.ready() {
             self.credit += self.cfg.updates_per_insert;
-            if self.predictor.is_some() {
-                self.predictor_credit += self.cfg.predictor.updates_per_insert;
-            }
         }
+        // The predictor's schedule runs from its first state on: it does not wait for SAC's
+        // warm-up (an RND run that aborts early has few forward transitions to offer).
+        if self.predictor.is_some() {
+            self.predictor_credit += self.cfg.predictor.updates_per_insert;
+        }
+        Ok(())
+    }
+
+    /// A forward-phase state without a transition — the state a novelty abort stopped at,
+    /// where no action was taken: the predictor learns it (the car got there) and is
+    /// credited as for an inserted transition; SAC and the replay are untouched. A no-op
+    /// without a predictor.
+    pub fn observe_state(&mut self, bev: &[u8]) -> Result<(), Error> {
+        self.check_halted()?;
+        let Some(p) = self.predictor.as_mut() else {
+            return Ok(());
+        };
+        if bev.len() != p.bev_len() {
+            return Err(crate::error::ReplayError::FieldLength {
+                field: "bev",
+                expected: p.bev_len(),
+                found: bev.len(),
+            }
+            .into());
+        }
+        if let Err(e) = p.observe(bev) {
+            self.halted = Some(e.to_string());
+            return Err(TrainError::Predictor(e).into());
+        }
+        self.predictor_credit += self.cfg.predictor.updates_per_insert;
         Ok(())
     }
 
@@ -160,6 +196,30 @@ impl Trainer {
                 Err(TrainError::Predictor(e).into())
             }
         }
+    }
+
+    /// Where the weights stood when they were last given to the actors.
+    pub fn weights_mark(&self) -> WeightsMark {
+        WeightsMark {
+            sac: self.agent.updates(),
+            predictor: self.predictor_updates,
+        }
+    }
+
+    /// Whether the actors' copies are due a refresh since `mark`: `sync_every` SAC updates,
+    /// or — for the predictor, which trains when no SAC update does (an RND run that aborts
+    /// every episode early inserts few transitions) — as many predictor updates as its
+    /// schedule takes over the same inserted states (at least one).
+    pub fn weights_due(&self, mark: &WeightsMark, sync_every: u64) -> bool {
+        if self.agent.updates() >= mark.sac + sync_every {
+            return true;
+        }
+        if self.predictor.is_none() {
+            return false;
+        }
+        let ratio = self.cfg.predictor.updates_per_insert / self.cfg.updates_per_insert.max(1e-9);
+        let every = ((sync_every as f64 * ratio).round() as u64).max(1);
+        self.predictor_updates >= mark.predictor + every
     }
 
     /// Writes the current policy blob (see [`crate::blob`]).

@@ -104,10 +104,7 @@ impl Rnd {
         let var: Vec<f32> = floats.by_ref().take(l).collect();
         self.normaliser = Normaliser::from_snapshot(count, &mean, &var);
         let scale = floats.next().unwrap_or(0.0);
-        if self
-            .calibration
-            .follows_training(self.cfg.calibration_source)
-        {
+        if self.calibration.takes_imported(self.cfg.calibration_source) {
             let mut calibration = Calibration::new(self.cfg.calibration_rate);
             calibration.scale = scale;
             self.calibration = calibration;

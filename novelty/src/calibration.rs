@@ -30,6 +30,13 @@ pub enum Source {
     /// README has the measurement behind this default.
     #[default]
     ResetStates,
+    /// One fixed unit, set once before training and never moved: the novelty of a state
+    /// the predictor has been trained on as much as a forward state will be
+    /// (`Rnd::calibrate_unit`: a throwaway copy of the predictor trained on drives through
+    /// the task, the 90th percentile of its error on held-out drives). Training lowers
+    /// novelty in these units, so the abort frontier moves out as the predictor learns, and
+    /// `e_i` is an absolute level, not a ratio to the other initial states'.
+    Primed,
     /// An EMA of a quantile of each training batch's raw novelty (the first design). The
     /// predictor fits its own training states far better than anything else — on FOUR-WAY the
     /// scale fell 15× while reset-state novelty stayed put — so the threshold closes in on the
@@ -97,9 +104,19 @@ impl Calibration {
         }
     }
 
-    /// Whether training batches and imported blobs set the scale under `source`.
+    /// Whether training batches move the scale under `source`.
     pub(crate) fn follows_training(&self, source: Source) -> bool {
-        source == Source::TrainingStates || !self.anchored
+        match source {
+            Source::TrainingStates => true,
+            Source::ResetStates => !self.anchored,
+            Source::Primed => false,
+        }
+    }
+
+    /// Whether an imported blob's scale replaces this one under `source` (under `primed`
+    /// the learner fixes the unit and every copy takes it).
+    pub(crate) fn takes_imported(&self, source: Source) -> bool {
+        source == Source::Primed || self.follows_training(source)
     }
 
     /// Folds in the raw-novelty quantile of one training batch.

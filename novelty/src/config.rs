@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 use crate::adam::AdamConfig;
 use crate::calibration::{Source, Units};
 use crate::error::{Error, Result};
+use crate::rnd::init::Init;
 
 /// Everything the crate can be configured with, as one TOML/JSON table.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -25,6 +26,9 @@ pub struct NoveltyConfig {
 pub struct RndConfig {
     /// Seed of the frozen target and of the predictor's initial weights.
     pub seed: u64,
+    /// How both networks' weights are drawn (default orthogonal with gain √2, zero biases,
+    /// as Burda et al.'s RND).
+    pub init: Init,
     /// Threads for batched inference and training (inference of one state always runs on the
     /// calling thread). Default 2, the machine's core count.
     pub threads: usize,
@@ -37,8 +41,17 @@ pub struct RndConfig {
     /// freezing makes every cache entry written afterwards exact; default 50 000, one forward
     /// buffer's worth.
     pub normaliser_freeze_after: u64,
-    /// What the calibration scale is anchored to (default the reset-buffer states).
+    /// What the calibration scale is anchored to (default `primed`: one unit fixed before
+    /// training, [`Source::Primed`]).
     pub calibration_source: Source,
+    /// Rule-based drives per initial state, from it to the goal, whose BEVs prime (and
+    /// freeze) the input normaliser and measure the `primed` unit before training.
+    pub prime_drives: usize,
+    /// Updates of the throwaway training on priming drives that measures the `primed` unit:
+    /// enough that the predictor knows those states well (the first updates only remove the
+    /// networks' initial offset, which lowers novelty everywhere), so 1.0 is the novelty of a
+    /// well-known state and λ₀ = 1.4 aborts where the car is clearly beyond what it knows.
+    pub unit_updates: u64,
     /// EMA weight of each training batch in the calibration scale (`training-states` only).
     pub calibration_rate: f32,
     /// Quantile of each training batch's raw novelty that the calibration scale tracks
@@ -60,10 +73,13 @@ impl Default for RndConfig {
     fn default() -> Self {
         Self {
             seed: 0x5EED,
+            init: Init::Orthogonal,
             threads: 2,
             infer_chunk: 8,
             normaliser_freeze_after: 50_000,
-            calibration_source: Source::ResetStates,
+            calibration_source: Source::Primed,
+            prime_drives: 2,
+            unit_updates: 400,
             calibration_rate: 0.05,
             calibration_quantile: 0.9,
             calibration_freeze_after: 0,
@@ -96,6 +112,14 @@ impl RndConfig {
                 "calibration-quantile must be in [0, 1], got {}",
                 self.calibration_quantile
             )));
+        }
+        if self.unit_updates == 0 {
+            return Err(Error::Config("unit-updates must be at least 1".into()));
+        }
+        if self.calibration_source == Source::Primed && self.prime_drives == 0 {
+            return Err(Error::Config(
+                "calibration-source primed needs prime-drives of at least 1".into(),
+            ));
         }
         if !self.lambda0.is_finite() {
             return Err(Error::Config("lambda0 must be finite".into()));

@@ -69,7 +69,10 @@ mod trainer;
 /// raised whenever a change makes the same inputs give other numbers, so that stored
 /// training results made under an older version are recognised as stale. 2: cached targets
 /// `f(s)` are recomputed when the input normaliser has moved since they were cached.
-pub const NOVELTY_VERSION: u32 = 2;
+/// 3: fixed novelty units (`primed`: normaliser primed on rule-based drives and frozen, one
+/// unit measured before training), orthogonal initialisation, the abort state trains the
+/// predictor, and the predictor's schedule does not wait for SAC's warm-up.
+pub const NOVELTY_VERSION: u32 = 3;
 
 pub use adam::AdamConfig;
 pub use blob::{BLOB_FORMAT_VERSION, BLOB_HEADER_LEN, BLOB_MAGIC, BlobHeader, parse_header};
@@ -82,6 +85,7 @@ pub use error::{BlobError, CheckpointError, Error, Result};
 pub use forward_buffer::ForwardBuffer;
 pub use reset_buffer::ResetBuffers;
 pub use rnd::Rnd;
+pub use rnd::init::Init;
 pub use rnd::layout::{BEV_SIZE, FEATURES, Layout, MAX_CHANNELS};
 pub use rng::{Rng64, SplitMix64};
 pub use trainer::{StepReport, Trainer};

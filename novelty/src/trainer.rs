@@ -344,6 +344,7 @@ mod tests {
     #[test]
     fn training_sets_the_scale_only_until_reset_states_anchor_it() {
         let (mut rnd, mut t, mut buf) = setup(1, 16);
+        rnd.cfg.calibration_source = crate::calibration::Source::ResetStates;
         let mut rng = SplitMix64::new(3);
         assert_eq!(rnd.calibration_scale(), 0.0);
         t.step(&mut rnd, &mut buf, &mut rng).unwrap();
@@ -364,7 +365,8 @@ mod tests {
             "training never moves a reset-state anchor"
         );
         // and a blob from a learner that was never anchored does not either
-        let (other, _, _) = setup(1, 16);
+        let (mut other, _, _) = setup(1, 16);
+        other.cfg.calibration_source = crate::calibration::Source::ResetStates;
         let mut blob = Vec::new();
         other.export(&mut blob);
         rnd.import(&blob).unwrap();

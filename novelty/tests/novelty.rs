@@ -80,6 +80,7 @@ fn small_rnd(threads: usize, channels: usize, seed: u64) -> Rnd {
     let cfg = RndConfig {
         threads,
         seed,
+        calibration_source: Source::ResetStates,
         ..RndConfig::default()
     };
     Rnd::new(cfg, channels).unwrap()

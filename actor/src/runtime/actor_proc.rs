@@ -19,7 +19,7 @@ use serde::Serialize;
 use sim::{Action, POLICY_OBS_LEN};
 
 use crate::clock::monotonic_ns;
-use crate::episode::{Brain, EpisodeRunner, Step};
+use crate::episode::{AbortedState, Brain, EpisodeRunner, Step};
 use crate::error::ActorError;
 use crate::local::build_rnd;
 use crate::method::MethodStrategies;
@@ -315,6 +315,22 @@ impl RemoteBrain {
         Ok(())
     }
 
+    /// Commits the forward record just written; sends the batch when it is full.
+    fn commit_forward(&mut self) -> Result<(), ActorError> {
+        let batch = self
+            .forward_batch
+            .as_mut()
+            .ok_or_else(|| invariant("no forward batch"))?;
+        batch.commit();
+        if batch.is_full()
+            && let Some(b) = self.forward_batch.take()
+        {
+            self.forward.send(b)?;
+            self.sync()?;
+        }
+        Ok(())
+    }
+
     fn forward_record(&mut self) -> Result<&mut proto::Transition, ActorError> {
         self.loan_forward()?;
         self.forward_batch
@@ -435,19 +451,29 @@ impl Brain for RemoteBrain {
             bits |= TransitionFlags::COLLISION;
         }
         rec.flags = TransitionFlags::new(Phase::Forward, bits);
-        let batch = self
-            .forward_batch
-            .as_mut()
-            .ok_or_else(|| invariant("no forward batch"))?;
-        batch.commit();
         self.forward_steps += 1;
-        if batch.is_full()
-            && let Some(b) = self.forward_batch.take()
-        {
-            self.forward.send(b)?;
-            self.sync()?;
+        self.commit_forward()
+    }
+
+    fn aborted_state(&mut self, s: &AbortedState<'_>) -> Result<(), ActorError> {
+        if signals::stop_requested() {
+            return Err(ActorError::Stopped);
         }
-        Ok(())
+        let (id, version, episode) = (self.id, self.policy_version, self.episode_base + s.episode);
+        let rec = self.forward_record()?;
+        rec.obs.copy_from_slice(s.obs);
+        rec.next_obs.copy_from_slice(s.obs);
+        rec.reward = 0.0;
+        rec.step = s.step;
+        rec.episode_id = episode;
+        rec.policy_version = version;
+        rec.stamp_ns = monotonic_ns();
+        rec.actor_id = id;
+        rec.initial_state = s.initial_state as u16;
+        rec.action = 0;
+        // A state, not a transition: the learner gives it to the RND predictor only.
+        rec.flags = TransitionFlags::new(Phase::Forward, TransitionFlags::ABORT);
+        self.commit_forward()
     }
 
     fn reset_bev(&mut self) -> Result<&mut [u8], ActorError> {

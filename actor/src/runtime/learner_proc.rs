@@ -14,7 +14,7 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::*;
-use learner::{Trainer, Transition as LearnerTransition, latest_checkpoint};
+use learner::{Trainer, Transition as LearnerTransition, WeightsMark, latest_checkpoint};
 use proto::{LearnerStatus, MAX_ACTORS};
 use serde::Serialize;
 
@@ -85,13 +85,14 @@ pub fn run_learner(spec: &RunSpec, resume: bool) -> Result<LearnerReport, ActorE
         Some(if novelty {
             Trainer::resume_with_predictor(
                 &ckpt_dir,
-                Box::new(build_predictor(&spec.training, spec.seed())?),
+                Box::new(build_predictor(spec.task, &spec.training, spec.seed())?),
             )?
         } else {
             Trainer::resume(&ckpt_dir)?
         })
     } else {
         Some(build_trainer(
+            spec.task,
             if spec.ingest_only() {
                 crate::method::Method::Oracle
             } else {
@@ -115,7 +116,7 @@ pub fn run_learner(spec: &RunSpec, resume: bool) -> Result<LearnerReport, ActorE
         ..LearnerStatus::default()
     };
     let mut blob = Vec::new();
-    let publish_weights = |t: &Trainer, blob: &mut Vec<u8>| -> Result<u64, ActorError> {
+    let publish_weights = |t: &Trainer, blob: &mut Vec<u8>| -> Result<WeightsMark, ActorError> {
         let v = t.agent().updates();
         blob.clear();
         t.export_policy(v, blob);
@@ -126,12 +127,12 @@ pub fn run_learner(spec: &RunSpec, resume: bool) -> Result<LearnerReport, ActorE
                 p.publish(v, 0, blob)?;
             }
         }
-        Ok(v)
+        Ok(t.weights_mark())
     };
-    let mut published_at = 0;
+    let mut published_at = WeightsMark::default();
     if let Some(t) = &trainer {
         published_at = publish_weights(t, &mut blob)?;
-        status.policy_version = published_at;
+        status.policy_version = published_at.sac;
         status.updates = t.agent().updates();
     }
     status.stamp_ns = monotonic_ns();
@@ -161,6 +162,17 @@ pub fn run_learner(spec: &RunSpec, resume: bool) -> Result<LearnerReport, ActorE
             let got = sub.receive_one(|h, recs| {
                 if let Some(t) = trainer.as_mut() {
                     for r in recs {
+                        if r.flags.abort() {
+                            // The state a novelty abort stopped at: RND only.
+                            let res = t
+                                .observe_state(&r.bev)
+                                .and_then(|()| t.train_pending().map(|_| ()));
+                            if let Err(e) = res {
+                                failure = Some(e);
+                                return;
+                            }
+                            continue;
+                        }
                         let res = t
                             .insert(&LearnerTransition {
                                 obs: &r.obs,
@@ -193,10 +205,10 @@ pub fn run_learner(spec: &RunSpec, resume: bool) -> Result<LearnerReport, ActorE
                 status.acked_incarnation[usize::from(id)] = inc;
             }
             if let Some(t) = &trainer
-                && t.agent().updates() >= published_at + sync_every
+                && t.weights_due(&published_at, sync_every)
             {
                 published_at = publish_weights(t, &mut blob)?;
-                status.policy_version = published_at;
+                status.policy_version = published_at.sac;
             }
             fill_status(&mut status, &sub, trainer.as_ref());
             status_pub.publish(&status)?;

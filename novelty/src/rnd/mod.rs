@@ -5,6 +5,7 @@
 pub(crate) mod backward;
 pub(crate) mod forward;
 pub(crate) mod im2col;
+pub(crate) mod init;
 pub(crate) mod layout;
 pub(crate) mod workspace;
 
@@ -38,6 +39,8 @@ pub struct Rnd {
     pub(crate) target: Vec<f32>,
     pub(crate) predictor: Vec<f32>,
     pub(crate) normaliser: Normaliser,
+    /// The normaliser was primed and is frozen.
+    pub(crate) normaliser_primed: bool,
     pub(crate) calibration: Calibration,
     pub(crate) version: u64,
     single: Mutex<Workspace>,
@@ -52,9 +55,9 @@ impl Rnd {
         cfg.validate()?;
         let layout = Layout::new(channels)?;
         let mut rng = SplitMix64::new(cfg.seed);
-        let target = layout.init(&mut rng);
+        let target = layout.init_with(cfg.init, &mut rng);
         let mut rng = SplitMix64::new(rng.next_u64() ^ 0xA5A5_A5A5_5A5A_5A5A);
-        let predictor = layout.init(&mut rng);
+        let predictor = layout.init_with(cfg.init, &mut rng);
         let shard_cap = cfg.infer_chunk;
         let shards = (0..cfg.threads)
             .map(|_| Mutex::new(Workspace::new(&layout, shard_cap, false)))
@@ -71,6 +74,7 @@ impl Rnd {
         };
         Ok(Self {
             normaliser: Normaliser::new(layout.bev_len()),
+            normaliser_primed: false,
             calibration: Calibration::new(cfg.calibration_rate),
             single: Mutex::new(Workspace::new(&layout, 1, false)),
             cfg,
@@ -298,9 +302,88 @@ impl Rnd {
     /// Folds a forward-phase state into the input statistics (until the freeze point).
     pub(crate) fn observe_forward_state(&mut self, bev: &[u8]) {
         let limit = self.cfg.normaliser_freeze_after;
-        if limit == 0 || self.normaliser.count() < limit as f64 {
+        if !self.normaliser_primed && (limit == 0 || self.normaliser.count() < limit as f64) {
             self.normaliser.update(bev);
         }
+    }
+
+    /// Primes the input normaliser with `bevs` (states of drives through the task, as Burda
+    /// et al. prime theirs with a random agent's) and freezes it: the networks' input, and so
+    /// raw novelty, is in fixed units from the first training step on, and every cached
+    /// target `f(s)` stays exact. Training states no longer move the statistics.
+    pub fn prime_normaliser(&mut self, bevs: &[u8]) -> Result<()> {
+        let len = self.bev_len();
+        let n = self.check_batch(bevs, bevs.len() / len.max(1))?;
+        for k in 0..n {
+            self.normaliser.update(&bevs[k * len..(k + 1) * len]);
+        }
+        self.normaliser_primed = true;
+        Ok(())
+    }
+
+    /// Fixes the novelty unit ([`crate::Source::Primed`]): calibrated novelty is raw divided
+    /// by `unit` from now on.
+    pub fn fix_unit(&mut self, unit: f32) -> Result<()> {
+        if !(unit.is_finite() && unit > 0.0) {
+            return Err(Error::Config(format!(
+                "novelty unit must be positive, got {unit}"
+            )));
+        }
+        self.calibration = Calibration::with_scale(unit);
+        Ok(())
+    }
+
+    /// Measures and fixes the novelty unit from drives through the task (`states`, BEVs in
+    /// drive order): a throwaway copy of this predictor takes `updates` updates on the first
+    /// half with `train`'s batch size and optimiser, and the unit is the 90th percentile of
+    /// its raw novelty on the second half — "a state of a kind the predictor knows well".
+    /// The networks themselves are left untrained. Returns the unit.
+    pub fn calibrate_unit(
+        &mut self,
+        states: &[u8],
+        train: &crate::TrainConfig,
+        updates: u64,
+        seed: u64,
+    ) -> Result<f32> {
+        let len = self.bev_len();
+        let n = self.check_batch(states, states.len() / len.max(1))?;
+        if n < 4 {
+            return Err(Error::Config(format!(
+                "need at least 4 priming states to measure the novelty unit, got {n}"
+            )));
+        }
+        let half = n / 2;
+        let mut copy = Rnd::new(
+            RndConfig {
+                threads: self.cfg.threads,
+                ..self.cfg.clone()
+            },
+            self.channels(),
+        )?;
+        copy.target.copy_from_slice(&self.target);
+        copy.predictor.copy_from_slice(&self.predictor);
+        copy.normaliser = self.normaliser.clone();
+        copy.normaliser_primed = true;
+        let mut buf = crate::ForwardBuffer::new(&copy, half)?;
+        buf.push_batch(&mut copy, &states[..half * len])?;
+        let mut trainer = crate::Trainer::new(&copy, train.clone())?;
+        let mut rng = SplitMix64::new(seed);
+        for _ in 0..updates {
+            trainer.step(&mut copy, &mut buf, &mut rng)?;
+        }
+        let held = &states[half * len..n * len];
+        let mut out = vec![Novelty::default(); n - half];
+        copy.novelty_batch(held, &mut out)?;
+        let mut raw: Vec<f32> = out.iter().map(|x| x.raw).collect();
+        raw.sort_by(f32::total_cmp);
+        let unit = raw[((raw.len() - 1) as f64 * 0.9).round() as usize];
+        self.fix_unit(unit)?;
+        Ok(unit)
+    }
+
+    /// Whether the normaliser was primed and frozen ([`Rnd::prime_normaliser`]).
+    pub fn normaliser_primed(&self) -> bool {
+        self.normaliser_primed
     }
 
     pub(crate) fn check_bev(&self, bev: &[u8]) -> Result<()> {
