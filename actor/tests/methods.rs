@@ -40,8 +40,12 @@ fn teleport_methods_reset_after_every_episode_and_never_drive_back() {
 
 #[test]
 fn rule_based_methods_drive_back_and_reset_only_on_failures() {
+    // Early `ours` episodes may all abort at their first state: one predictor update per
+    // state they leave makes sure the predictor is trained within these six episodes.
+    let mut cfg = small();
+    cfg.learner.predictor.updates_per_insert = 1.0;
     for m in [Method::OursWoCurr, Method::Ours] {
-        let s = train_local(Task::ThreeWay, m, 6, 2, &small(), |_| {}).unwrap();
+        let s = train_local(Task::ThreeWay, m, 6, 2, &cfg, |_| {}).unwrap();
         let c = &s.counters;
         assert_eq!(c.episodes, 6);
         assert!(c.reset_steps > 0, "{m}: the rule-based agent drove back");
@@ -57,7 +61,7 @@ fn rule_based_methods_drive_back_and_reset_only_on_failures() {
         } else {
             assert!(
                 s.rnd_updates > 0,
-                "ours trains the RND predictor on forward states"
+                "ours trains the RND predictor on forward states (and abort states)"
             );
         }
     }
