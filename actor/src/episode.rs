@@ -9,9 +9,8 @@
 //! business, so the same machine runs in-process or over a transport.
 
 use crate::error::ActorError;
-use crate::method::MethodStrategies;
-use crate::method::{AbortRule, Driver, Method, NextInitialState, Strategies, WayBack};
-use serde::Serialize;
+use crate::method::{AbortRule, Driver, Strategies, WayBack};
+pub use proto::{EpisodeOutcome, Evaluation, LATE_ABORT_STEPS, ManualReset, RunCounters};
 use sim::math::{Rng, mix_seed};
 use sim::{Action, Env, EnvConfig, Events, POLICY_OBS_LEN, Task};
 
@@ -81,19 +80,11 @@ pub struct ResetStep<'a> {
     pub to_goal: bool,
 }
 
-fn no_reset_agent() -> ActorError {
-    ActorError::Config("this brain has no reset agent (LNT runs locally only)".into())
-}
-
 /// The learning side of an actor. The runner renders BEV masks into buffers the brain owns
 /// (for a remote brain: the next transition record in shared memory), so nothing is copied.
 pub trait Brain {
     /// The forward policy's action for `obs`.
     fn act(&mut self, obs: &[f32]) -> Result<Action, ActorError>;
-    /// Render forward BEVs even when the method does not abort on novelty.
-    fn wants_forward_bev(&self) -> bool {
-        false
-    }
     /// Where the runner renders the BEV of the current forward state (`BEV_LEN` bytes).
     fn forward_bev(&mut self) -> Result<&mut [u8], ActorError>;
     /// Whether the state whose BEV is in [`Self::forward_bev`] is novel enough to abort.
@@ -111,112 +102,15 @@ pub trait Brain {
     fn next_initial_state(&mut self, n: usize) -> Result<usize, ActorError>;
     /// LNT: whether the reset agent's Q of taking `action` in `obs` is below `q-min`.
     fn reset_q_abort(&mut self, _obs: &[f32], _action: Action) -> Result<bool, ActorError> {
-        Err(no_reset_agent())
+        Err(ActorError::NoResetAgent)
     }
     /// LNT: the reset policy's action for `obs`.
     fn reset_act(&mut self, _obs: &[f32]) -> Result<Action, ActorError> {
-        Err(no_reset_agent())
+        Err(ActorError::NoResetAgent)
     }
     /// LNT: a reset-phase transition for the reset agent.
     fn reset_transition(&mut self, _t: &ResetStep<'_>) -> Result<(), ActorError> {
-        Err(no_reset_agent())
-    }
-}
-
-/// Why a person had to reset the car.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum ManualReset {
-    /// The method teleports after every episode.
-    Teleport,
-    /// A collision (forward, rule-based or reset policy).
-    Collision,
-    /// The rule-based agent (or LNT's reset policy) did not reach the goal in time.
-    GoalFailure,
-    /// The rule-based agent (or LNT's reset policy) did not get back to the next initial
-    /// state in time; for LNT also: it stopped too far from it.
-    ReturnFailure,
-}
-
-/// What one episode did.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct EpisodeOutcome {
-    /// Initial state it started from.
-    pub initial_state: usize,
-    /// Steps under the forward policy.
-    pub forward_steps: u32,
-    /// Steps under the rule-based agent or the reset policy (to the goal and back).
-    pub reset_steps: u32,
-    /// The forward policy itself reached the goal.
-    pub reached_goal: bool,
-    /// The episode was aborted by the novelty rule (LNT: the reset-Q rule).
-    pub aborted: bool,
-    /// The manual reset it ended in, if any.
-    pub manual_reset: Option<ManualReset>,
-    /// Initial state of the next episode.
-    pub next_initial_state: usize,
-}
-
-/// Counters over a run.
-#[derive(Clone, Debug, Default, PartialEq, Serialize)]
-pub struct RunCounters {
-    /// Episodes run.
-    pub episodes: u64,
-    /// Episodes whose forward policy reached the goal.
-    pub forward_successes: u64,
-    /// Episodes aborted (by novelty, or under LNT by the reset-Q rule).
-    pub aborts: u64,
-    /// Aborted episodes that still ended in a manual reset within
-    /// [`LATE_ABORT_STEPS`] steps of the way back: the abort came too late.
-    #[serde(default)]
-    pub late_aborts: u64,
-    /// Manual resets of every cause.
-    pub manual_resets: u64,
-    /// … of which collisions.
-    pub mr_collisions: u64,
-    /// … of which failures to reach the goal.
-    pub mr_goal_failures: u64,
-    /// … of which failures to return.
-    pub mr_return_failures: u64,
-    /// Forward-policy steps.
-    pub forward_steps: u64,
-    /// Rule-based (LNT: reset-policy) steps.
-    pub reset_steps: u64,
-    /// Episodes started from each initial state.
-    pub visits: Vec<u64>,
-}
-
-/// An aborted episode whose way back ends in a manual reset within this many steps counts
-/// as a late abort ([`RunCounters::late_aborts`]).
-pub const LATE_ABORT_STEPS: u32 = 20;
-
-impl EpisodeOutcome {
-    /// Aborted, and the way back ended in a manual reset within [`LATE_ABORT_STEPS`] steps.
-    pub fn late_abort(&self) -> bool {
-        self.aborted && self.manual_reset.is_some() && self.reset_steps <= LATE_ABORT_STEPS
-    }
-}
-
-impl RunCounters {
-    fn record(&mut self, o: &EpisodeOutcome) {
-        self.episodes += 1;
-        self.forward_successes += u64::from(o.reached_goal);
-        self.aborts += u64::from(o.aborted);
-        self.late_aborts += u64::from(o.late_abort());
-        self.forward_steps += u64::from(o.forward_steps);
-        self.reset_steps += u64::from(o.reset_steps);
-        if let Some(v) = self.visits.get_mut(o.initial_state) {
-            *v += 1;
-        }
-        if let Some(m) = o.manual_reset {
-            self.manual_resets += 1;
-            match m {
-                ManualReset::Collision => self.mr_collisions += 1,
-                ManualReset::GoalFailure => self.mr_goal_failures += 1,
-                ManualReset::ReturnFailure => self.mr_return_failures += 1,
-                ManualReset::Teleport => {}
-            }
-        }
+        Err(ActorError::NoResetAgent)
     }
 }
 
@@ -235,12 +129,13 @@ pub struct EpisodeRunner {
 }
 
 impl EpisodeRunner {
-    /// A simulator of `task` for `method`; the first initial state comes from `brain` and the
-    /// car is placed there (the initial setup, not a manual reset).
+    /// A simulator of `task` running episodes under `strategies` (a method's, or
+    /// [`Strategies::INGEST`]); the first initial state comes from `brain` and the car is
+    /// placed there (the initial setup, not a manual reset).
     pub fn new(
         task: Task,
         env: EnvConfig,
-        method: Method,
+        strategies: Strategies,
         seed: u64,
         brain: &mut dyn Brain,
     ) -> Result<Self, ActorError> {
@@ -248,17 +143,14 @@ impl EpisodeRunner {
         let n = env.num_initial_states();
         let mut r = Self {
             env,
-            strategies: method.strategies(),
+            strategies,
             obs: vec![0.0; POLICY_OBS_LEN],
             next_obs: vec![0.0; POLICY_OBS_LEN],
             rng: Rng::new(mix_seed(&[seed, 0xac70])),
             seed,
             episode: 0,
             current: 0,
-            counters: RunCounters {
-                visits: vec![0; n],
-                ..RunCounters::default()
-            },
+            counters: RunCounters::new(n),
         };
         r.current = brain.next_initial_state(n)?;
         r.env.reset(r.current, r.episode_seed())?;
@@ -308,7 +200,7 @@ impl EpisodeRunner {
         // RND needs the BEV of every forward state (abort check and predictor training).
         let novelty = s.abort == AbortRule::Novelty;
         let reset_q = s.abort == AbortRule::ResetQ;
-        let needs_bev = novelty || brain.wants_forward_bev();
+        let needs_bev = s.forward_bev || novelty;
         self.env.write_policy_obs(&mut self.obs)?;
         let mut collided = false;
         loop {
@@ -379,7 +271,7 @@ impl EpisodeRunner {
             self.env.continue_to_goal();
             // Reset states feed e_i and, for every method that aborts on novelty, the
             // calibration anchor (ours-uniform included).
-            let collect = s.next == NextInitialState::Informative || novelty;
+            let collect = s.uses_reset_buffers();
             loop {
                 if collect {
                     self.env.write_bev(brain.reset_bev()?)?;
@@ -543,63 +435,16 @@ impl Scenarios {
     }
 }
 
-/// What an evaluation measured (external resets, never manual resets of training).
-#[derive(Clone, Debug, Default, PartialEq, Serialize, serde::Deserialize)]
-pub struct Evaluation {
-    /// Episodes driven.
-    pub episodes: u32,
-    /// Episodes that reached the goal without a collision.
-    pub successes: u32,
-    /// Episodes that ended in a collision.
-    pub collisions: u32,
-    /// Mean steps over every episode (the paper's AS: failures count with their steps).
-    pub avg_steps: f64,
-    /// Mean steps over the successful episodes only (`None` without any).
-    pub avg_steps_success: Option<f64>,
-    /// Per initial state: `[episodes, successes]` (the ablation reads its informative starts
-    /// apart from the rest).
-    #[serde(default)]
-    pub by_initial_state: Vec<[u32; 2]>,
-}
-
-impl Evaluation {
-    /// Share of successful episodes (0 for an empty evaluation).
-    pub fn success_rate(&self) -> f64 {
-        f64::from(self.successes) / f64::from(self.episodes.max(1))
-    }
-
-    /// Success rate over the episodes that started from the initial states `keep` selects
-    /// (`None` when none did).
-    pub fn success_rate_of(&self, keep: impl Fn(usize) -> bool) -> Option<f64> {
-        let (n, ok) = self
-            .by_initial_state
-            .iter()
-            .enumerate()
-            .filter(|(i, _)| keep(*i))
-            .fold((0, 0), |(n, ok), (_, c)| (n + c[0], ok + c[1]));
-        (n > 0).then(|| f64::from(ok) / f64::from(n))
-    }
-
-    /// Counts one episode from initial state `initial_state` that ended with the events
-    /// `end` after `steps` steps.
-    pub fn record(&mut self, initial_state: usize, end: Events, steps: u32) {
-        if self.by_initial_state.len() <= initial_state {
-            self.by_initial_state.resize(initial_state + 1, [0, 0]);
-        }
-        let c = &mut self.by_initial_state[initial_state];
-        c[0] += 1;
-        c[1] += u32::from(end.is_success());
-        let n = f64::from(steps);
-        self.episodes += 1;
-        self.avg_steps += (n - self.avg_steps) / f64::from(self.episodes);
-        if end.is_success() {
-            self.successes += 1;
-            let m = self.avg_steps_success.unwrap_or(0.0);
-            self.avg_steps_success = Some(m + (n - m) / f64::from(self.successes));
-        } else if end.contains(Events::COLLISION) {
-            self.collisions += 1;
-        }
-    }
+/// Counts one evaluation episode from initial state `initial_state` that ended with the
+/// events `end` after `steps` steps: a success is [`Events::is_success`] (the goal without a
+/// collision).
+pub fn record_evaluation(e: &mut Evaluation, initial_state: usize, end: Events, steps: u32) {
+    e.record(
+        initial_state,
+        end.is_success(),
+        end.contains(Events::COLLISION),
+        steps,
+    );
 }
 
 /// Evaluates `act` over `episodes` episodes with external resets, initial states in turn,
@@ -619,7 +464,7 @@ pub fn evaluate(
         let i = ep % env.num_initial_states();
         env.reset(i, mix_seed(&[seed, scenarios.namespace(), ep as u64]))?;
         let (end, n) = evaluation_episode(&mut env, &mut obs, &mut act)?;
-        e.record(i, end, n);
+        record_evaluation(&mut e, i, end, n);
     }
     Ok(e)
 }

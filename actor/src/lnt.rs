@@ -21,6 +21,7 @@ use crate::episode::ResetStep;
 use crate::error::ActorError;
 use learner::{InferenceCritic, InferencePolicy, Trainer, TrainerConfig, Transition};
 use novelty::{Rng64, SplitMix64};
+pub use proto::LntStats;
 use serde::{Deserialize, Serialize};
 use sim::math::mix_seed;
 use sim::{Action, Events, POLICY_OBS_LEN};
@@ -80,27 +81,6 @@ impl Default for LntConfig {
     }
 }
 
-/// What the reset agent did over a run.
-#[derive(Clone, Debug, Default, PartialEq, Serialize)]
-pub struct LntStats {
-    /// Reset-phase transitions it learned from.
-    pub reset_transitions: u64,
-    /// Its SAC updates.
-    pub reset_updates: u64,
-    /// Reset drives that ended at the next initial state.
-    pub arrivals: u64,
-    /// Abort checks (one per forward step).
-    pub q_checks: u64,
-    /// Checks below `q-min` (aborts).
-    pub q_below: u64,
-    /// Mean of the checked `Q(s, a)`.
-    pub q_mean: f64,
-    /// Smallest checked `Q(s, a)`.
-    pub q_lowest: f64,
-    /// Largest checked `Q(s, a)`.
-    pub q_highest: f64,
-}
-
 /// The reset agent: its learner and the actor's inference copies of its policy and critics.
 #[derive(Debug)]
 pub struct ResetAgent {
@@ -128,17 +108,18 @@ impl ResetAgent {
         tcfg.sample_seed = mix_seed(&[seed, 0x1a7, 1]);
         tcfg.sac.init_seed = mix_seed(&[seed, 0x1a7, 2]);
         if cfg.q_min.is_nan() {
-            return Err(ActorError::Config("lnt.q-min must not be NaN".into()));
+            return Err(ActorError::Config {
+                key: "lnt.q-min",
+                why: "must not be NaN",
+            });
         }
         let hidden = tcfg.sac.net.hidden;
         let trainer = Trainer::new(tcfg)?;
         let mut blob = Vec::new();
         trainer.export_policy(0, &mut blob);
-        let policy = InferencePolicy::from_blob(POLICY_OBS_LEN, hidden, &blob)
-            .map_err(|e| ActorError::Blob(e.to_string()))?;
+        let policy = InferencePolicy::from_blob(POLICY_OBS_LEN, hidden, &blob)?;
         trainer.export_critics(0, &mut blob);
-        let critic = InferenceCritic::from_blob(POLICY_OBS_LEN, hidden, &blob)
-            .map_err(|e| ActorError::Blob(e.to_string()))?;
+        let critic = InferenceCritic::from_blob(POLICY_OBS_LEN, hidden, &blob)?;
         Ok(Self {
             trainer,
             policy,
@@ -185,9 +166,8 @@ impl ResetAgent {
 
     /// The reset policy's action (sampled, as SAC explores).
     pub fn act(&mut self, obs: &[f32]) -> Result<Action, ActorError> {
-        let a = self.policy.sample(obs, self.rng.next_f32())?;
-        Action::from_index(a)
-            .ok_or_else(|| ActorError::Config(format!("reset policy returned action {a}")))
+        let u = self.rng.next_f32();
+        crate::policy::sample_action("reset", &mut self.policy, obs, u)
     }
 
     /// Learns from one reset-phase transition (reward from [`Self::reward`]).
@@ -209,13 +189,9 @@ impl ResetAgent {
         if updates >= self.synced_at + self.sync_every {
             self.synced_at = updates;
             self.trainer.export_policy(updates, &mut self.blob);
-            self.policy
-                .load_blob(&self.blob)
-                .map_err(|e| ActorError::Blob(e.to_string()))?;
+            self.policy.load_blob(&self.blob)?;
             self.trainer.export_critics(updates, &mut self.blob);
-            self.critic
-                .load_blob(&self.blob)
-                .map_err(|e| ActorError::Blob(e.to_string()))?;
+            self.critic.load_blob(&self.blob)?;
         }
         Ok(())
     }

@@ -11,15 +11,17 @@ use crate::episode::{
     AbortedState, Brain, EpisodeRunner, Evaluation, ResetStep, RunCounters, Scenarios, Step,
     evaluate,
 };
-use crate::error::ActorError;
-use crate::lnt::{LntConfig, LntStats, ResetAgent};
-use crate::method::MethodStrategies;
-use crate::method::{AbortRule, Method, NextInitialState};
+use crate::error::{ActorError, ConfigFileError};
+use crate::lnt::{LntConfig, ResetAgent};
+use crate::method::{AbortRule, Driver, Method, MethodStrategies, NextInitialState, Strategies};
+use crate::policy::{action_of, sample_action};
+use crate::priming::Unit;
 use learner::{InferencePolicy, RndPredictor, Trainer, TrainerConfig, Transition};
 use novelty::{
     CurriculumConfig, InitialStateSampler, InitialStateSet, ResetBuffers, Rnd, RndConfig, Rng64,
     SplitMix64, TrainConfig,
 };
+pub use proto::LocalSummary;
 use serde::{Deserialize, Serialize};
 use sim::math::mix_seed;
 use sim::{Action, BEV_CHANNELS, EnvConfig, POLICY_OBS_LEN, Task};
@@ -84,6 +86,21 @@ impl Default for RuntimeConfig {
     }
 }
 
+impl LocalConfig {
+    /// Reads a configuration from a TOML file (`deploy/profile-*.toml`); unknown keys and
+    /// wrong types are refused, naming the file and the place.
+    pub fn from_file(path: &std::path::Path) -> Result<Self, ConfigFileError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigFileError::Read {
+            path: path.to_owned(),
+            source,
+        })?;
+        toml::from_str(&text).map_err(|e| ConfigFileError::Parse {
+            path: path.to_owned(),
+            source: Box::new(e),
+        })
+    }
+}
+
 impl Default for LocalConfig {
     fn default() -> Self {
         Self {
@@ -102,14 +119,16 @@ impl Default for LocalConfig {
     }
 }
 
-/// The learner of run `seed` for `method` on `task`: SAC on the simulator's policy vector,
-/// with the RND predictor attached for methods that abort on novelty. Every process of a run
-/// builds it the same way, so seeds (and the RND target network) agree.
+/// The learner of run `seed` on `task` under `strategies`: SAC on the simulator's policy
+/// vector, with the RND predictor attached where the strategies train one. Every process of
+/// a run builds it the same way, so seeds (and the RND target network) agree. Measuring
+/// the novelty unit gives up with [`ActorError::Stopped`] once `stop` returns true.
 pub fn build_trainer(
     task: Task,
-    method: Method,
+    strategies: Strategies,
     cfg: &LocalConfig,
     seed: u64,
+    stop: &dyn Fn() -> bool,
 ) -> Result<Trainer, ActorError> {
     let mut tcfg = cfg.learner.clone();
     tcfg.sac.net.obs_dim = POLICY_OBS_LEN;
@@ -117,10 +136,15 @@ pub fn build_trainer(
     tcfg.sample_seed = mix_seed(&[seed, 1]);
     tcfg.sac.init_seed = mix_seed(&[seed, 2]);
     let trainer = Trainer::new(tcfg)?;
-    if method.strategies().abort != AbortRule::Novelty {
+    if !strategies.trains_predictor() {
         return Ok(trainer);
     }
-    Ok(trainer.with_predictor(Box::new(build_predictor(task, cfg, seed)?))?)
+    Ok(trainer.with_predictor(Box::new(build_predictor(
+        task,
+        cfg,
+        seed,
+        Unit::Measure(stop),
+    )?))?)
 }
 
 /// The RND predictor trainer of run `seed` on `task`; under `primed` novelty units its input
@@ -129,6 +153,7 @@ pub fn build_predictor(
     task: Task,
     cfg: &LocalConfig,
     seed: u64,
+    unit: Unit<'_>,
 ) -> Result<RndPredictor, ActorError> {
     let mut p = RndPredictor::new(
         rnd_config(cfg, seed),
@@ -137,7 +162,7 @@ pub fn build_predictor(
         mix_seed(&[seed, 4]),
     )?;
     if cfg.rnd.calibration_source == novelty::Source::Primed {
-        crate::priming::prime(p.rnd_mut(), task, &cfg.env, &cfg.rnd_train, seed)?;
+        crate::priming::prime(p.rnd_mut(), task, &cfg.env, &cfg.rnd_train, seed, unit)?;
     }
     Ok(p)
 }
@@ -153,6 +178,12 @@ fn rnd_config(cfg: &LocalConfig, seed: u64) -> RndConfig {
         ..cfg.rnd.clone()
     }
 }
+
+/// The informative set is scored from reset buffers, which only novelty-aborting methods keep.
+const INFORMATIVE_WITHOUT_NOVELTY: ActorError = ActorError::Config {
+    key: "method",
+    why: "draws from the informative set without novelty aborts (no reset buffers to score it)",
+};
 
 /// The learning side of a local run.
 #[derive(Debug)]
@@ -191,16 +222,15 @@ impl LocalBrain {
         }
     }
 
-    /// Builds learner, RND (for methods that abort on novelty) and curriculum for `task`.
+    /// Builds learner, RND (where the strategies abort on novelty) and curriculum for `task`.
     pub fn new(
         task: Task,
-        method: Method,
+        s: Strategies,
         cfg: &LocalConfig,
         seed: u64,
     ) -> Result<Self, ActorError> {
         let num_initial_states = sim::tasks::TaskSpec::build(task).initial_states.len();
-        let s = method.strategies();
-        let trainer = build_trainer(task, method, cfg, seed)?;
+        let trainer = build_trainer(task, s, cfg, seed, &|| false)?;
         let hidden = trainer.config().sac.net.hidden;
         let (mut rnd, mut resets) = (None, None);
         if s.abort == AbortRule::Novelty {
@@ -208,9 +238,7 @@ impl LocalBrain {
             // The actor's copy starts from the learner's (primed normaliser, fixed unit).
             let mut blob = Vec::new();
             if trainer.export_predictor(&mut blob) {
-                local
-                    .import(&blob)
-                    .map_err(|e| ActorError::Blob(e.to_string()))?;
+                local.import(&blob)?;
             }
             resets = Some(ResetBuffers::new(
                 &local,
@@ -219,20 +247,22 @@ impl LocalBrain {
             )?);
             rnd = Some(local);
         }
-        let lnt = if s.abort == AbortRule::ResetQ {
+        let lnt = if s.uses_reset_agent() {
             Some(ResetAgent::new(&cfg.lnt, cfg.sync_every, seed)?)
         } else {
             None
         };
         let sampler = if s.next == NextInitialState::Informative {
+            if rnd.is_none() {
+                return Err(INFORMATIVE_WITHOUT_NOVELTY);
+            }
             Some(novelty::sampler(&cfg.curriculum)?)
         } else {
             None
         };
         let mut blob = Vec::new();
         trainer.export_policy(0, &mut blob);
-        let policy = InferencePolicy::from_blob(POLICY_OBS_LEN, hidden, &blob)
-            .map_err(|e| ActorError::Blob(e.to_string()))?;
+        let policy = InferencePolicy::from_blob(POLICY_OBS_LEN, hidden, &blob)?;
         Ok(Self {
             trainer,
             policy,
@@ -260,14 +290,11 @@ impl LocalBrain {
         self.synced_at = self.trainer.weights_mark();
         let updates = self.synced_at.sac;
         self.trainer.export_policy(updates, &mut self.blob);
-        self.policy
-            .load_blob(&self.blob)
-            .map_err(|e| ActorError::Blob(e.to_string()))?;
+        self.policy.load_blob(&self.blob)?;
         if let Some(rnd) = self.rnd.as_mut()
             && self.trainer.export_predictor(&mut self.blob)
         {
-            rnd.import(&self.blob)
-                .map_err(|e| ActorError::Blob(e.to_string()))?;
+            rnd.import(&self.blob)?;
         }
         Ok(())
     }
@@ -324,18 +351,14 @@ impl LocalBrain {
     }
 
     fn reset_agent_mut(&mut self) -> Result<&mut ResetAgent, ActorError> {
-        self.lnt
-            .as_mut()
-            .ok_or_else(|| ActorError::Config("reset agent used by a method other than lnt".into()))
+        self.lnt.as_mut().ok_or(ActorError::NoResetAgent)
     }
 }
 
 impl Brain for LocalBrain {
     fn act(&mut self, obs: &[f32]) -> Result<Action, ActorError> {
         let u = self.rng.next_f32();
-        let a = self.policy.sample(obs, u)?;
-        Action::from_index(a)
-            .ok_or_else(|| ActorError::Config(format!("policy returned action {a}")))
+        sample_action("forward", &mut self.policy, obs, u)
     }
 
     fn forward_bev(&mut self) -> Result<&mut [u8], ActorError> {
@@ -409,9 +432,7 @@ impl Brain for LocalBrain {
                 return Ok(next);
             }
         } else if self.sampler.is_some() {
-            return Err(ActorError::Config(
-                "informative sampler without reset buffers".into(),
-            ));
+            return Err(INFORMATIVE_WITHOUT_NOVELTY);
         }
         Ok(self.rng.below(n))
     }
@@ -429,37 +450,6 @@ impl Brain for LocalBrain {
     }
 }
 
-/// What a local run reports.
-#[derive(Clone, Debug, Serialize)]
-pub struct LocalSummary {
-    /// Task.
-    pub task: String,
-    /// Method.
-    pub method: String,
-    /// Seed.
-    pub seed: u64,
-    /// Training counters (episodes, manual resets by cause, steps, visits).
-    #[serde(flatten)]
-    pub counters: RunCounters,
-    /// Environment steps (forward + rule-based).
-    pub env_steps: u64,
-    /// SAC updates.
-    pub updates: u64,
-    /// RND predictor updates.
-    pub rnd_updates: u64,
-    /// Success rate of the final evaluation.
-    pub success_rate: f64,
-    /// Average steps of the final evaluation.
-    pub avg_steps: f64,
-    /// The final evaluation in full (held-out scenarios).
-    pub eval: Evaluation,
-    /// Per-episode points, periodic evaluations, novelty maps.
-    pub curves: Curves,
-    /// LNT's reset agent (`lnt` only).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub lnt: Option<LntStats>,
-}
-
 /// Trains `method` on `task` for `episodes` episodes in this process, then evaluates.
 /// `progress` is called after every episode.
 pub fn train_local(
@@ -470,8 +460,9 @@ pub fn train_local(
     cfg: &LocalConfig,
     mut progress: impl FnMut(&RunCounters),
 ) -> Result<LocalSummary, ActorError> {
-    let mut brain = LocalBrain::new(task, method, cfg, seed)?;
-    let mut runner = EpisodeRunner::new(task, cfg.env.clone(), method, seed, &mut brain)?;
+    let s = method.strategies();
+    let mut brain = LocalBrain::new(task, s, cfg, seed)?;
+    let mut runner = EpisodeRunner::new(task, cfg.env.clone(), s, seed, &mut brain)?;
     let mut curves = Curves::default();
     let cc = &cfg.curves;
     for _ in 0..episodes {
@@ -482,7 +473,7 @@ pub fn train_local(
         if cc.eval_every > 0 && done % cc.eval_every == 0 && done < episodes {
             let e = evaluate_brain(
                 task,
-                method,
+                s,
                 cfg,
                 cc.eval_episodes,
                 seed,
@@ -512,7 +503,7 @@ pub fn train_local(
     let counters = runner.counters().clone();
     let eval = evaluate_brain(
         task,
-        method,
+        s,
         cfg,
         cfg.eval_episodes,
         seed,
@@ -521,10 +512,10 @@ pub fn train_local(
     )?;
     curves.evals.push(EvalPoint::new(counters.episodes, &eval));
     Ok(LocalSummary {
-        task: task.name().into(),
-        method: method.name().into(),
+        task: crate::task::to_proto(task),
+        method,
         seed,
-        env_steps: counters.forward_steps + counters.reset_steps,
+        env_steps: counters.env_steps(),
         updates: brain.trainer().agent().updates(),
         rnd_updates: brain.trainer().predictor_updates(),
         lnt: brain.reset_agent().map(ResetAgent::stats),
@@ -533,21 +524,23 @@ pub fn train_local(
         avg_steps: eval.avg_steps,
         eval,
         curves,
+        wall_s: None,
     })
 }
 
-/// `episodes` evaluation episodes of the brain's current policy (random actions for
-/// `random`), greedy or sampled as configured.
+/// Success rate and average steps of `episodes` evaluation episodes of the brain's current
+/// policy (random actions where the forward driver is random), greedy or sampled as
+/// configured.
 fn evaluate_brain(
     task: Task,
-    method: Method,
+    s: Strategies,
     cfg: &LocalConfig,
     episodes: usize,
     seed: u64,
     scenarios: Scenarios,
     brain: &mut LocalBrain,
 ) -> Result<Evaluation, ActorError> {
-    let policy = (method != Method::Random).then(|| brain.policy_mut());
+    let policy = (s.driver == Driver::Sac).then(|| brain.policy_mut());
     evaluate_policy(task, cfg, episodes, seed, scenarios, policy)
 }
 
@@ -576,7 +569,6 @@ pub fn evaluate_policy(
         } else {
             policy.sample(obs, rng.next_f32())?
         };
-        Action::from_index(a)
-            .ok_or_else(|| ActorError::Config(format!("policy returned action {a}")))
+        action_of("forward", a)
     })
 }

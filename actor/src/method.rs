@@ -1,5 +1,7 @@
-//! Methods as combinations of three strategies (DESIGN's method table): when to abort, how
-//! the car gets back, and where the next episode starts. Baselines are configuration.
+//! Methods as combinations of strategies (DESIGN's method table): when to abort, how the car
+//! gets back, where the next episode starts, and who drives forward. Baselines are
+//! configuration: everything downstream (the episode loop, the brains, the runtime's
+//! processes, the harness's figures) asks the [`Strategies`], never the method's name.
 
 pub use proto::{Method, UnknownMethod};
 
@@ -44,7 +46,7 @@ pub enum Driver {
     Sac,
 }
 
-/// The strategies of one method.
+/// The strategies of one method (or of the ingest benchmark, [`Strategies::INGEST`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Strategies {
     /// Abort rule.
@@ -55,6 +57,39 @@ pub struct Strategies {
     pub next: NextInitialState,
     /// Forward driver.
     pub driver: Driver,
+    /// Render the BEV of every forward state into the brain's buffer (novelty aborts read
+    /// it; the ingest benchmark sends it with every record).
+    pub forward_bev: bool,
+}
+
+impl Strategies {
+    /// The ingest benchmark's episodes (not a method): random actions, a teleport after
+    /// every episode, uniform initial states, and every forward BEV rendered, so that each
+    /// step is a full record.
+    pub const INGEST: Strategies = Strategies {
+        abort: AbortRule::Never,
+        way_back: WayBack::Teleport,
+        next: NextInitialState::Uniform,
+        driver: Driver::Random,
+        forward_bev: true,
+    };
+
+    /// Whether the states the rule-based agent passes after an abort go into per-initial-
+    /// state reset buffers: they score `e_i` for an informative curriculum and anchor the
+    /// novelty scale of every method that aborts on novelty.
+    pub fn uses_reset_buffers(self) -> bool {
+        self.next == NextInitialState::Informative || self.abort == AbortRule::Novelty
+    }
+
+    /// Whether the learner trains an RND predictor (and publishes its weights).
+    pub fn trains_predictor(self) -> bool {
+        self.abort == AbortRule::Novelty
+    }
+
+    /// Whether a learned reset agent (LNT) judges forward actions or drives back.
+    pub fn uses_reset_agent(self) -> bool {
+        self.abort == AbortRule::ResetQ || self.way_back == WayBack::ResetPolicy
+    }
 }
 
 /// The method table: which strategies each [`Method`] combines.
@@ -81,6 +116,7 @@ impl MethodStrategies for Method {
             way_back,
             next,
             driver,
+            forward_bev: abort == A::Novelty,
         }
     }
 }
@@ -124,5 +160,16 @@ mod tests {
             )
         );
         assert!("leave-no-trace".parse::<Method>().is_err());
+        let uses = |m: Method| m.strategies().uses_reset_buffers();
+        assert!(uses(Method::Ours) && uses(Method::OursUniform));
+        assert!(!uses(Method::OursWoCurr) && !uses(Method::Oracle) && !uses(Method::Lnt));
+        assert!(Method::Lnt.strategies().uses_reset_agent());
+        assert!(
+            Method::ALL
+                .iter()
+                .all(|&m| m.strategies().forward_bev == m.strategies().trains_predictor())
+        );
+        let ingest = Strategies::INGEST;
+        assert!(ingest.forward_bev && !ingest.uses_reset_buffers() && !ingest.trains_predictor());
     }
 }

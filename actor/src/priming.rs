@@ -43,17 +43,51 @@ pub fn priming_states(
     Ok(out)
 }
 
+/// Where a primed predictor's novelty unit comes from.
+#[derive(Clone, Copy)]
+pub enum Unit<'a> {
+    /// Measured now ([`Rnd::calibrate_unit`]); the measurement gives up with
+    /// [`ActorError::Stopped`] as soon as the closure returns true.
+    Measure(&'a dyn Fn() -> bool),
+    /// Restored with the rest of the predictor from a checkpoint: only the normaliser is
+    /// primed (and frozen) here, the measurement is not repeated.
+    Restored,
+}
+
+impl std::fmt::Debug for Unit<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Unit::Measure(_) => "Measure",
+            Unit::Restored => "Restored",
+        })
+    }
+}
+
 /// Primes `rnd` for a run of `task` under `primed` units: normaliser primed and frozen on
-/// the priming drives, the novelty unit measured with `train`'s batch size. Returns the unit.
+/// the priming drives, the novelty unit measured with `train`'s batch size (or left to a
+/// checkpoint, `unit`). Returns the unit measured, if one was.
 pub fn prime(
     rnd: &mut Rnd,
     task: Task,
     env_cfg: &EnvConfig,
     train: &TrainConfig,
     seed: u64,
-) -> Result<f32, ActorError> {
+    unit: Unit<'_>,
+) -> Result<Option<f32>, ActorError> {
     let cfg = rnd.config().clone();
     let states = priming_states(task, env_cfg, cfg.prime_drives, seed)?;
     rnd.prime_normaliser(&states)?;
-    Ok(rnd.calibrate_unit(&states, train, cfg.unit_updates, mix_seed(&[seed, 0x9818]))?)
+    let Unit::Measure(stop) = unit else {
+        return Ok(None);
+    };
+    match rnd.calibrate_unit(
+        &states,
+        train,
+        cfg.unit_updates,
+        mix_seed(&[seed, 0x9818]),
+        stop,
+    )? {
+        Some(u) => Ok(Some(u)),
+        None => Err(ActorError::Stopped),
+    }
 }

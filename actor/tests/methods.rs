@@ -2,7 +2,7 @@
 
 use actor::{
     ActorError, Brain, EpisodeOutcome, EpisodeRunner, LocalBrain, LocalConfig, ManualReset, Method,
-    ResetStep, Step, train_local,
+    MethodStrategies, ResetStep, Step, train_local,
 };
 use sim::{Action, Task};
 
@@ -145,7 +145,7 @@ fn run_lnt(
     seed: u64,
 ) -> Result<(Counting, Vec<EpisodeOutcome>), ActorError> {
     let mut brain = Counting {
-        inner: LocalBrain::new(Task::ThreeWay, Method::Lnt, cfg, seed)?,
+        inner: LocalBrain::new(Task::ThreeWay, Method::Lnt.strategies(), cfg, seed)?,
         reset_acts: 0,
         reset_transitions: 0,
         q_checks: 0,
@@ -153,7 +153,7 @@ fn run_lnt(
     let mut runner = EpisodeRunner::new(
         Task::ThreeWay,
         cfg.env.clone(),
-        Method::Lnt,
+        Method::Lnt.strategies(),
         seed,
         &mut brain,
     )?;
@@ -250,7 +250,7 @@ fn lnt_failed_resets_are_manual_resets() {
 #[test]
 fn deploy_profiles_configure_lnt() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../deploy");
-    let cpu = actor::cli::load_config(&dir.join("profile-cpu.toml")).unwrap();
+    let cpu = LocalConfig::from_file(&dir.join("profile-cpu.toml")).unwrap();
     assert_eq!(cpu.lnt.q_min, -1.0);
     assert_eq!(cpu.lnt.reset.sac.net.hidden, cpu.learner.sac.net.hidden);
     assert_eq!(cpu.lnt.reset.sac.alpha, cpu.learner.sac.alpha);
@@ -259,14 +259,14 @@ fn deploy_profiles_configure_lnt() {
         cpu.learner.updates_per_insert
     );
     // The ablation and smoke profiles are the cpu profile plus their documented keys.
-    let mut ablation = actor::cli::load_config(&dir.join("profile-ablation.toml")).unwrap();
+    let mut ablation = LocalConfig::from_file(&dir.join("profile-ablation.toml")).unwrap();
     assert_eq!(ablation.env.non_informative, [0, 2, 4, 6]);
     ablation.env.non_informative.clear();
     assert_eq!(
         ablation, cpu,
         "profile-ablation.toml drifted from profile-cpu.toml"
     );
-    let mut smoke = actor::cli::load_config(&dir.join("profile-smoke.toml")).unwrap();
+    let mut smoke = LocalConfig::from_file(&dir.join("profile-smoke.toml")).unwrap();
     assert_eq!(smoke.curves.eval_every, 10);
     smoke.curves = cpu.curves.clone();
     smoke.eval_episodes = cpu.eval_episodes;
@@ -274,7 +274,7 @@ fn deploy_profiles_configure_lnt() {
         smoke, cpu,
         "profile-smoke.toml drifted from profile-cpu.toml"
     );
-    let paper = actor::cli::load_config(&dir.join("profile-paper.toml")).unwrap();
+    let paper = LocalConfig::from_file(&dir.join("profile-paper.toml")).unwrap();
     assert_eq!(
         paper,
         LocalConfig::default(),
@@ -289,6 +289,7 @@ fn deploy_profiles_configure_lnt() {
 /// a failure, and a placement far enough past the goal as a success.
 #[test]
 fn collision_on_the_goal_step_is_not_a_success() {
+    use actor::episode::record_evaluation;
     use actor::{Evaluation, evaluation_episode};
     use sim::{Env, EnvConfig, Events, POLICY_OBS_LEN};
     let task = Task::FourWay;
@@ -333,7 +334,7 @@ fn collision_on_the_goal_step_is_not_a_success() {
             env.place_traffic(route - 2, s_goal + offset, 0.0).unwrap();
             let (end, n) = evaluation_episode(&mut env, &mut obs, &mut go).unwrap();
             let mut e = Evaluation::default();
-            e.record(0, end, n);
+            record_evaluation(&mut e, 0, end, n);
             assert_eq!(
                 (e.successes, e.collisions),
                 (0, 1),
@@ -351,7 +352,18 @@ fn collision_on_the_goal_step_is_not_a_success() {
     env.place_traffic(route - 2, s_goal + 30.0, 0.0).unwrap();
     let (end, n) = evaluation_episode(&mut env, &mut obs, &mut go).unwrap();
     let mut e = Evaluation::default();
-    e.record(0, end, n);
+    record_evaluation(&mut e, 0, end, n);
     assert_eq!(e.successes, 1);
     assert_eq!(e.avg_steps_success, Some(f64::from(n)));
+}
+
+/// Guards against proto's copies of the simulator's sizes drifting from `sim`.
+#[test]
+fn proto_layout_constants_equal_sim() {
+    assert_eq!(proto::POLICY_OBS_LEN, sim::POLICY_OBS_LEN);
+    assert_eq!(proto::BEV_LEN, sim::BEV_LEN);
+    assert_eq!(proto::BEV_SIZE, sim::BEV_SIZE);
+    assert_eq!(proto::BEV_CHANNELS, sim::BEV_CHANNELS);
+    assert_eq!(proto::layout::ACTION_COUNT, sim::Action::COUNT);
+    assert_eq!(sim::Action::Stop as u8, 2);
 }

@@ -1,47 +1,17 @@
-//! The policy weight blob that the learner publishes and actors import: a 32-byte header
-//! (magic, version counter, layout hash, parameter count), then the actor's parameters as
-//! little-endian `f32` in the order `l1.weight [h, obs], l1.bias, l2.weight [h, h], l2.bias,
-//! l3.weight [3, h], l3.bias` (weights output-major).
+//! The policy weight blob that the learner publishes and actors import: `proto`'s 32-byte
+//! [`PolicyBlobHeader`] (magic, version counter, layout hash, parameter count), then the
+//! actor's parameters as little-endian `f32` in the order `l1.weight [h, obs], l1.bias,
+//! l2.weight [h, h], l2.bias, l3.weight [3, h], l3.bias` (weights output-major).
+
+pub use proto::weight_blob::{BLOB_HEADER_LEN, PolicyBlobHeader};
 
 use crate::error::{BlobError, LayoutId};
 use crate::layout::policy_len;
 use crate::sac::SacAgent;
 
-/// First 8 bytes of every policy blob.
-pub const BLOB_MAGIC: [u8; 8] = *b"SACPOL\x00\x01";
-/// Header length in bytes.
-pub const BLOB_HEADER_LEN: usize = 32;
-
-/// The decoded header of a policy blob.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct BlobHeader {
-    /// Publishing counter (monotonic per learner).
-    pub version: u64,
-    /// FNV-1a 64 of the network layout description.
-    pub layout_hash: u64,
-    /// Number of `f32` parameters that follow.
-    pub param_count: u64,
-}
-
-fn u64_at(bytes: &[u8], at: usize) -> u64 {
-    let mut b = [0u8; 8];
-    b.copy_from_slice(&bytes[at..at + 8]);
-    u64::from_le_bytes(b)
-}
-
 /// Reads the header (checks the magic and the minimum length only).
-pub fn decode_header(bytes: &[u8]) -> Result<BlobHeader, BlobError> {
-    if bytes.len() < BLOB_HEADER_LEN {
-        return Err(BlobError::TooShort(bytes.len()));
-    }
-    if bytes[..8] != BLOB_MAGIC {
-        return Err(BlobError::BadMagic);
-    }
-    Ok(BlobHeader {
-        version: u64_at(bytes, 8),
-        layout_hash: u64_at(bytes, 16),
-        param_count: u64_at(bytes, 24),
-    })
+pub fn decode_header(bytes: &[u8]) -> Result<PolicyBlobHeader, BlobError> {
+    Ok(PolicyBlobHeader::read(bytes)?)
 }
 
 /// Checks a blob against a policy shape and returns its header and the parameter bytes.
@@ -49,7 +19,7 @@ pub(crate) fn check_blob<'a>(
     bytes: &'a [u8],
     id: &LayoutId,
     expected: usize,
-) -> Result<(BlobHeader, &'a [u8]), BlobError> {
+) -> Result<(PolicyBlobHeader, &'a [u8]), BlobError> {
     let h = decode_header(bytes)?;
     if h.layout_hash != id.hash {
         return Err(BlobError::LayoutMismatch {
@@ -78,10 +48,12 @@ impl SacAgent {
         let n = policy_len(l.obs, l.hidden);
         out.clear();
         out.reserve(BLOB_HEADER_LEN + 4 * n);
-        out.extend_from_slice(&BLOB_MAGIC);
-        out.extend_from_slice(&version.to_le_bytes());
-        out.extend_from_slice(&l.policy.hash.to_le_bytes());
-        out.extend_from_slice(&(n as u64).to_le_bytes());
+        PolicyBlobHeader {
+            version,
+            layout_hash: l.policy.hash,
+            param_count: n as u64,
+        }
+        .write(out);
         let s = self.state();
         let a = &l.actor;
         for x in s.params[a.w1..a.w1 + l.w1_len]
@@ -102,10 +74,12 @@ impl SacAgent {
         let n = 2 * policy_len(l.obs, l.hidden);
         out.clear();
         out.reserve(BLOB_HEADER_LEN + 4 * n);
-        out.extend_from_slice(&BLOB_MAGIC);
-        out.extend_from_slice(&version.to_le_bytes());
-        out.extend_from_slice(&l.critic.hash.to_le_bytes());
-        out.extend_from_slice(&(n as u64).to_le_bytes());
+        PolicyBlobHeader {
+            version,
+            layout_hash: l.critic.hash,
+            param_count: n as u64,
+        }
+        .write(out);
         let s = self.state();
         for q in [&l.q1, &l.q2] {
             for x in s.params[q.w1..q.w1 + l.w1_len]
@@ -125,12 +99,22 @@ mod tests {
 
     #[test]
     fn header_errors() {
-        assert_eq!(decode_header(&[0; 4]), Err(BlobError::TooShort(4)));
-        assert_eq!(decode_header(&[0; 40]), Err(BlobError::BadMagic));
-        let mut b = BLOB_MAGIC.to_vec();
-        b.extend_from_slice(&7u64.to_le_bytes());
-        b.extend_from_slice(&policy_id(2, 3).hash.to_le_bytes());
-        b.extend_from_slice(&(policy_len(2, 3) as u64).to_le_bytes());
+        use proto::BlobHeaderError;
+        assert_eq!(
+            decode_header(&[0; 4]),
+            Err(BlobError::Header(BlobHeaderError::TooShort { got: 4 }))
+        );
+        assert!(matches!(
+            decode_header(&[0; 40]),
+            Err(BlobError::Header(BlobHeaderError::Magic { .. }))
+        ));
+        let mut b = Vec::new();
+        PolicyBlobHeader {
+            version: 7,
+            layout_hash: policy_id(2, 3).hash,
+            param_count: policy_len(2, 3) as u64,
+        }
+        .write(&mut b);
         b.extend(std::iter::repeat_n(0u8, 4 * policy_len(2, 3)));
         assert_eq!(decode_header(&b).map(|h| h.version), Ok(7));
         assert!(check_blob(&b, &policy_id(2, 3), policy_len(2, 3)).is_ok());

@@ -116,12 +116,9 @@ pub enum TrainError {
 /// Why a policy weight blob was refused.
 #[derive(Debug, thiserror::Error, PartialEq, Eq)]
 pub enum BlobError {
-    /// Shorter than the header.
-    #[error("blob of {0} bytes is shorter than its header")]
-    TooShort(usize),
-    /// Wrong magic bytes.
-    #[error("not a policy blob (bad magic)")]
-    BadMagic,
+    /// The header is unreadable (too short, or not a policy blob).
+    #[error("policy blob header")]
+    Header(#[from] proto::BlobHeaderError),
     /// Written for another network shape.
     #[error("policy layout mismatch: blob has {found:#018x}, this policy is {expected}")]
     LayoutMismatch {

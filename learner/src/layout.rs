@@ -16,15 +16,8 @@
 use crate::config::{NUM_ACTIONS, NetConfig};
 use crate::error::LayoutId;
 
-/// FNV-1a, 64 bit.
-pub(crate) fn fnv1a64(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
-}
+/// FNV-1a, 64 bit (the workspace's one implementation, `proto`'s).
+pub(crate) use proto::layout_hash::fnv1a as fnv1a64;
 
 /// Absolute offsets of one network's tensors in the flat buffer.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -60,7 +60,9 @@ fn main() -> anyhow::Result<()> {
             .flatten()
             .copied()
             .collect();
-        let unit = rnd.calibrate_unit(&every4, &tc, unit_updates, 7)?;
+        let unit = rnd
+            .calibrate_unit(&every4, &tc, unit_updates, 7, &|| false)?
+            .unwrap_or(f32::NAN);
         let mut states = Vec::new();
         for d in &train {
             let n = (d.len() / BEV_LEN).min(k);

@@ -3,11 +3,9 @@
 //!
 //! ```text
 //! offset  size  field
-//!      0     4  magic "RNDW"
-//!      4     4  format version (u32, currently 1)
-//!      8     8  weights version counter (u64: predictor updates applied)
-//!     16     8  layout hash (u64, FNV-1a of Layout::description)
-//!     24     8  normaliser state count (f64 bits)
+//!      0    32  proto::RndBlobHeader: magic "RNDW", format version (u32, currently 1),
+//!               weights version counter (u64: predictor updates applied), layout hash
+//!               (u64, FNV-1a of Layout::description), normaliser state count (f64 bits)
 //!     32   4·n  f32 payload: target params, predictor params,
 //!               normaliser mean (84·84·C), normaliser variance (84·84·C), calibration scale
 //! ```
@@ -19,12 +17,7 @@ use crate::error::BlobError;
 use crate::normaliser::Normaliser;
 use crate::rnd::Rnd;
 
-/// First four bytes of every blob.
-pub const BLOB_MAGIC: [u8; 4] = *b"RNDW";
-/// Blob format version this build writes and reads.
-pub const BLOB_FORMAT_VERSION: u32 = 1;
-/// Header length in bytes.
-pub const BLOB_HEADER_LEN: usize = 32;
+pub use proto::weight_blob::{BLOB_HEADER_LEN, RndBlobHeader};
 
 impl Rnd {
     /// Length in bytes of [`Rnd::export`]'s blob.
@@ -40,11 +33,12 @@ impl Rnd {
     pub fn export(&self, out: &mut Vec<u8>) {
         out.clear();
         out.reserve(self.blob_len());
-        out.extend_from_slice(&BLOB_MAGIC);
-        out.extend_from_slice(&BLOB_FORMAT_VERSION.to_le_bytes());
-        out.extend_from_slice(&self.version.to_le_bytes());
-        out.extend_from_slice(&self.layout.hash().to_le_bytes());
-        out.extend_from_slice(&self.normaliser.count().to_bits().to_le_bytes());
+        RndBlobHeader {
+            version: self.version,
+            layout_hash: self.layout.hash(),
+            norm_count: self.normaliser.count().to_bits(),
+        }
+        .write(out);
         let (mean, var) = self.normaliser.snapshot();
         for part in [
             &self.target[..],
@@ -64,7 +58,7 @@ impl Rnd {
     /// calibration scale is not the predictor owner's to give (it comes from whoever holds the
     /// reset buffers, [`Rnd::set_reset_anchor`]), so the local scale is kept.
     pub fn import(&mut self, blob: &[u8]) -> Result<(), BlobError> {
-        let header = parse_header(blob)?;
+        let header = RndBlobHeader::read(blob)?;
         let expected_hash = self.layout.hash();
         if header.layout_hash != expected_hash {
             return Err(BlobError::LayoutHash {
@@ -116,7 +110,7 @@ impl Rnd {
     /// [`Rnd::import`], but only a blob with a strictly newer weights version than the one
     /// loaded ([`BlobError::Stale`] otherwise).
     pub fn import_newer(&mut self, blob: &[u8]) -> Result<(), BlobError> {
-        let header = parse_header(blob)?;
+        let header = RndBlobHeader::read(blob)?;
         if header.version <= self.version {
             return Err(BlobError::Stale {
                 current: self.version,
@@ -125,50 +119,4 @@ impl Rnd {
         }
         self.import(blob)
     }
-}
-
-/// The fixed header fields of a blob.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct BlobHeader {
-    /// weights version counter
-    pub version: u64,
-    /// layout hash
-    pub layout_hash: u64,
-    /// normaliser count as f64 bits
-    pub norm_count: u64,
-}
-
-/// Reads and checks magic and format version.
-pub fn parse_header(blob: &[u8]) -> Result<BlobHeader, BlobError> {
-    let head: &[u8; BLOB_HEADER_LEN] = blob
-        .get(..BLOB_HEADER_LEN)
-        .and_then(|h| h.try_into().ok())
-        .ok_or(BlobError::TooShort {
-            got: blob.len(),
-            header: BLOB_HEADER_LEN,
-        })?;
-    let word = |at: usize| {
-        let mut b = [0u8; 8];
-        b.copy_from_slice(&head[at..at + 8]);
-        u64::from_le_bytes(b)
-    };
-    let magic = [head[0], head[1], head[2], head[3]];
-    if magic != BLOB_MAGIC {
-        return Err(BlobError::Magic {
-            expected: BLOB_MAGIC,
-            found: magic,
-        });
-    }
-    let format = u32::from_le_bytes([head[4], head[5], head[6], head[7]]);
-    if format != BLOB_FORMAT_VERSION {
-        return Err(BlobError::FormatVersion {
-            expected: BLOB_FORMAT_VERSION,
-            found: format,
-        });
-    }
-    Ok(BlobHeader {
-        version: word(8),
-        layout_hash: word(16),
-        norm_count: word(24),
-    })
 }

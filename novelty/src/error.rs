@@ -65,30 +65,9 @@ pub enum Error {
 /// Why a flat weight blob was refused by [`crate::Rnd::import`].
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum BlobError {
-    /// Shorter than the fixed header.
-    #[error("blob has {got} bytes, shorter than the {header}-byte header")]
-    TooShort {
-        /// bytes received
-        got: usize,
-        /// header length
-        header: usize,
-    },
-    /// The first four bytes are not the blob magic.
-    #[error("blob does not start with the magic bytes {expected:?} (found {found:?})")]
-    Magic {
-        /// the magic expected
-        expected: [u8; 4],
-        /// the bytes found
-        found: [u8; 4],
-    },
-    /// Written by a different blob format version.
-    #[error("blob format version {found}, this build reads version {expected}")]
-    FormatVersion {
-        /// the version this build reads
-        expected: u32,
-        /// the version in the blob
-        found: u32,
-    },
+    /// The header is unreadable: too short, not an RND blob, or another format version.
+    #[error("RND blob header")]
+    Header(#[from] proto::BlobHeaderError),
     /// Written for a network of a different shape (layer sizes or channel count).
     #[error("layout hash mismatch: network {expected:#018x}, blob {found:#018x}")]
     LayoutHash {

@@ -75,7 +75,7 @@ mod trainer;
 pub const NOVELTY_VERSION: u32 = 3;
 
 pub use adam::AdamConfig;
-pub use blob::{BLOB_FORMAT_VERSION, BLOB_HEADER_LEN, BLOB_MAGIC, BlobHeader, parse_header};
+pub use blob::{BLOB_HEADER_LEN, RndBlobHeader};
 pub use calibration::{Novelty, Source, Units};
 pub use config::{CurriculumConfig, NoveltyConfig, RndConfig, SamplerKind, TrainConfig};
 pub use curriculum::{

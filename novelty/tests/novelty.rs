@@ -187,21 +187,25 @@ fn bad_blobs_are_refused_with_typed_errors() {
     let mut target = small_rnd(1, 1, 4);
     let before = target.novelty(&vec![255u8; target.bev_len()]).unwrap();
 
+    use proto::BlobHeaderError as H;
     assert!(matches!(
         target.import(&blob[..10]),
-        Err(BlobError::TooShort { got: 10, .. })
+        Err(BlobError::Header(H::TooShort { got: 10 }))
     ));
     let mut bad = blob.clone();
     bad[0] = b'X';
-    assert!(matches!(target.import(&bad), Err(BlobError::Magic { .. })));
+    assert!(matches!(
+        target.import(&bad),
+        Err(BlobError::Header(H::Magic { .. }))
+    ));
     let mut bad = blob.clone();
     bad[4] = 9;
     assert_eq!(
         target.import(&bad),
-        Err(BlobError::FormatVersion {
+        Err(BlobError::Header(H::FormatVersion {
             expected: 1,
             found: 9
-        })
+        }))
     );
     let mut bad = blob.clone();
     bad.push(0);

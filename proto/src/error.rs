@@ -81,3 +81,11 @@ pub enum InitialStateSetError {
         max: usize,
     },
 }
+
+/// A run configuration that does not say what to do.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Error)]
+pub enum RunConfigError {
+    /// A training run without a method.
+    #[error("a training run needs a method")]
+    NoMethod,
+}

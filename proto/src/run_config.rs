@@ -3,6 +3,9 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::error::RunConfigError;
+use crate::task::Task;
+
 /// A training method of the paper's Table II (the strategies each combines — abort rule,
 /// way back, next initial state — are the actor's method table).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -86,16 +89,27 @@ pub enum LearnerMode {
     IngestOnly,
 }
 
+/// What a run does, as every process reads it from the manifest.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum RunKind {
+    /// Train a method (its strategies decide the processes and the data flow).
+    Train(Method),
+    /// The ingest benchmark: actors drive randomly and send every record with its BEV, the
+    /// learner only receives and counts. No method is involved.
+    IngestOnly,
+}
+
 /// Configuration of one training run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields, rename_all = "kebab-case")]
 pub struct RunConfig {
     /// Run id, the prefix of every service name (see [`crate::RunId`]).
     pub run_id: String,
-    /// Task name as the simulator spells it (`four-way`, ...).
-    pub task: String,
-    /// The method.
-    pub method: Method,
+    /// The task.
+    pub task: Task,
+    /// The method of a training run (none in ingest-only mode; manifests written before
+    /// that mode stood on its own say `random` there, which is ignored).
+    pub method: Option<Method>,
     /// Number of actor processes.
     pub actors: u16,
     /// Base seed; actor `i` uses a seed derived from it.
@@ -125,8 +139,8 @@ impl Default for RunConfig {
     fn default() -> Self {
         RunConfig {
             run_id: "run".to_owned(),
-            task: "four-way".to_owned(),
-            method: Method::Ours,
+            task: Task::FourWay,
+            method: Some(Method::Ours),
             actors: 4,
             seed: 0,
             episodes: 600,
@@ -138,6 +152,17 @@ impl Default for RunConfig {
             max_weight_bytes: 4 << 20,
             out_dir: String::new(),
             training: String::new(),
+        }
+    }
+}
+
+impl RunConfig {
+    /// What the run does: [`RunKind::IngestOnly`] in that mode, else training its method.
+    pub fn kind(&self) -> Result<RunKind, RunConfigError> {
+        match (self.mode, self.method) {
+            (LearnerMode::IngestOnly, _) => Ok(RunKind::IngestOnly),
+            (LearnerMode::Train, Some(m)) => Ok(RunKind::Train(m)),
+            (LearnerMode::Train, None) => Err(RunConfigError::NoMethod),
         }
     }
 }

@@ -2,8 +2,8 @@
 
 use proptest::prelude::*;
 use proto::{
-    ActorEntry, BEV_LEN, EpisodeRecord, LearnerMode, Method, POLICY_OBS_LEN, RunConfig,
-    RunManifest, Transition, TransitionFlags, codec,
+    ActorEntry, BEV_LEN, EpisodeOutcome, EpisodeRecord, LearnerMode, ManualReset, Method,
+    POLICY_OBS_LEN, RunConfig, RunKind, RunManifest, Task, Transition, TransitionFlags, codec,
 };
 
 fn method() -> impl Strategy<Value = Method> {
@@ -19,8 +19,8 @@ fn method() -> impl Strategy<Value = Method> {
 prop_compose! {
     fn run_config()(
         run_id in "[a-z0-9][a-z0-9_-]{0,20}",
-        task in "[a-z-]{1,12}",
-        method in method(),
+        task in prop::sample::select(Task::ALL.to_vec()),
+        method in prop::option::of(method()),
         actors in any::<u16>(),
         seed in any::<u64>(),
         total_steps in any::<u64>(),
@@ -124,12 +124,15 @@ proptest! {
     fn episode_record_round_trips(
         actor in any::<u16>(), incarnation in any::<u16>(), episode in any::<u64>(),
         initial_state in 0usize..64, forward_steps in any::<u32>(), reset_steps in any::<u32>(),
-        reached_goal in any::<bool>(), aborted in any::<bool>(), lost in any::<bool>(),
+        reached_goal in any::<bool>(), aborted in any::<bool>(),
+        manual_reset in prop::option::of(prop::sample::select(vec![
+            ManualReset::Teleport, ManualReset::Collision, ManualReset::GoalFailure,
+            ManualReset::ReturnFailure, ManualReset::Lost,
+        ])),
     ) {
-        let e = EpisodeRecord { actor, incarnation, episode, initial_state, forward_steps,
-            reset_steps, reached_goal, aborted,
-            manual_reset: lost.then(|| EpisodeRecord::LOST.to_owned()),
-            next_initial_state: 3, policy_version: 9 };
+        let outcome = EpisodeOutcome { initial_state, forward_steps, reset_steps, reached_goal,
+            aborted, manual_reset, next_initial_state: 3 };
+        let e = EpisodeRecord { actor, incarnation, episode, outcome, policy_version: 9 };
         let line = serde_json::to_string(&e).unwrap();
         prop_assert!(!line.contains('\n'), "one line per record");
         let back: EpisodeRecord = serde_json::from_str(&line).unwrap();
@@ -152,7 +155,19 @@ fn config_keys_are_kebab_case_defaulted_and_closed() {
     assert!(serde_json::from_str::<RunConfig>(r#"{"batch_records":8}"#).is_err());
     assert!(serde_json::from_str::<RunConfig>(r#"{"colour":"red"}"#).is_err());
     let m: RunManifest = serde_json::from_str(r#"{"config":{"method":"ours-wo-curr"}}"#).unwrap();
-    assert_eq!(m.config.method, Method::OursWoCurr);
+    assert_eq!(m.config.kind(), Ok(RunKind::Train(Method::OursWoCurr)));
+    assert_eq!(m.config.task, Task::FourWay);
+    // An ingest-only manifest written before that mode stood on its own named `random`.
+    let old: RunConfig =
+        serde_json::from_str(r#"{"method":"random","mode":"ingest-only","task":"detour"}"#)
+            .unwrap();
+    assert_eq!(
+        (old.kind(), old.task),
+        (Ok(RunKind::IngestOnly), Task::Detour)
+    );
+    let none: RunConfig = serde_json::from_str(r#"{"method":null}"#).unwrap();
+    assert!(none.kind().is_err(), "training without a method");
+    assert!(serde_json::from_str::<RunConfig>(r#"{"task":"five-ways"}"#).is_err());
     assert!(m.check().is_ok());
     assert!(
         RunManifest {
@@ -183,4 +198,22 @@ fn wire_sizes_are_fixed() {
     ] {
         assert_eq!(a, 8);
     }
+}
+
+/// Guards the typed episode log against renamed causes: the lines actors wrote before the
+/// enum existed still read, and a lost episode is the string `lost`.
+#[test]
+fn episode_lines_keep_their_spelling() {
+    let old = r#"{"actor":3,"incarnation":2,"episode":7,"initial_state":4,"forward_steps":50,"reset_steps":120,"reached_goal":false,"aborted":true,"manual_reset":"goal-failure","next_initial_state":1,"policy_version":40}"#;
+    let r: EpisodeRecord = serde_json::from_str(old).unwrap();
+    assert_eq!(r.outcome.manual_reset, Some(ManualReset::GoalFailure));
+    assert_eq!((r.outcome.initial_state, r.policy_version), (4, 40));
+    assert_eq!(
+        serde_json::to_string(&r).unwrap(),
+        old,
+        "same keys, same order"
+    );
+    let lost = serde_json::to_value(EpisodeRecord::lost(1, 2, 3)).unwrap();
+    assert_eq!(lost["manual_reset"], "lost");
+    assert!(serde_json::from_str::<EpisodeRecord>(r#"{"manual_reset":"crash"}"#).is_err());
 }

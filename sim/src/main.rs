@@ -99,28 +99,11 @@ enum Cmd {
     },
 }
 
-fn main() {
-    let cli = match Cli::try_parse() {
-        Ok(c) => c,
-        Err(e) if !e.use_stderr() => {
-            let _ = e.print();
-            return;
-        }
-        Err(e) => {
-            let msg = e.to_string();
-            let first = msg
-                .lines()
-                .next()
-                .unwrap_or("invalid arguments")
-                .trim_start_matches("error: ");
-            eprintln!("sim: {first}");
-            std::process::exit(2);
-        }
-    };
-    if let Err(e) = run(cli) {
-        eprintln!("sim: {e:#}");
-        std::process::exit(2);
-    }
+fn main() -> std::process::ExitCode {
+    av_cli::main("sim", |cli: Cli| {
+        run(cli)?;
+        Ok(std::process::ExitCode::SUCCESS)
+    })
 }
 
 fn run(cli: Cli) -> Result<()> {
@@ -192,7 +175,7 @@ fn run(cli: Cli) -> Result<()> {
             out,
         } => {
             let mut env = Env::new(task, EnvConfig::default());
-            env.reset(initial_state, seed)?;
+            env.reset(initial_state, seed).map_err(av_cli::bad_input)?;
             for _ in 0..steps {
                 let a = env.rule_based_action();
                 if env.step(a).done {

@@ -384,6 +384,15 @@ fn assert_refused(out: &Output, needle: &str) {
     assert!(err.contains(needle), "{needle:?} not in {err:?}");
 }
 
+/// A command-line error is clap's message in full, naming the argument (a missing `--task`
+/// included, which the message's first line alone does not name).
+fn assert_refused_by_clap(out: &Output, needle: &str) {
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "stderr: {err}");
+    assert!(err.starts_with("error:"), "{err:?}");
+    assert!(err.contains(needle), "{needle:?} not in {err:?}");
+}
+
 #[test]
 fn bad_input_is_one_line_and_exit_2_with_nothing_started() {
     let root = scratch("bad");
@@ -395,7 +404,8 @@ fn bad_input_is_one_line_and_exit_2_with_nothing_started() {
     };
     let run = |args: Vec<String>| bad(&args.iter().map(String::as_str).collect::<Vec<_>>());
 
-    assert_refused(&run(with(&["--method", "bogus"])), "bogus");
+    assert_refused_by_clap(&run(with(&["--method", "bogus"])), "bogus");
+    assert_refused_by_clap(&bad(&["--method", "oracle", "--out", d]), "--task");
     assert_refused(&run(with(&["--method", "lnt"])), "lnt");
     assert_refused(&run(with(&["--method", "oracle", "-n", "0"])), "-n");
     assert_refused(&run(with(&["--method", "oracle", "-n", "65"])), "-n");

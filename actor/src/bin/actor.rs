@@ -1,9 +1,12 @@
 //! `actor`: runs the training loop. `actor local` trains one method on one task in this
 //! process (learner and curriculum in the same address space) and writes a summary.
 
-use anyhow::{Context, Result, bail};
-use clap::{Parser, Subcommand};
 use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Context, Result, bail};
+use av_cli::bad_input;
+use clap::{Parser, Subcommand};
 
 /// Reset-free training of a driving policy.
 #[derive(Parser, Debug)]
@@ -37,12 +40,11 @@ enum Cmd {
     },
 }
 
-fn main() {
-    let cli: Cli = actor::cli::parse_or_exit("actor");
-    actor::cli::exit_on_error("actor", run(cli));
+fn main() -> ExitCode {
+    av_cli::main("actor", run)
 }
 
-fn run(cli: Cli) -> Result<()> {
+fn run(cli: Cli) -> Result<ExitCode> {
     let Cmd::Local {
         task,
         method,
@@ -53,15 +55,15 @@ fn run(cli: Cli) -> Result<()> {
         json,
     } = cli.cmd;
     let cfg = match &config {
-        Some(p) => actor::cli::load_config(p)?,
+        Some(p) => actor::LocalConfig::from_file(p).map_err(bad_input)?,
         None => actor::LocalConfig::default(),
     };
     let mut log = match &out {
         Some(dir) => {
-            std::fs::create_dir_all(dir)
-                .with_context(|| format!("cannot create {}", dir.display()))?;
-            let f = std::fs::File::create(dir.join("episodes.jsonl"))
-                .with_context(|| format!("cannot write into {}", dir.display()))?;
+            let f = std::fs::create_dir_all(dir)
+                .and_then(|()| std::fs::File::create(dir.join("episodes.jsonl")))
+                .with_context(|| format!("cannot write into {}", dir.display()))
+                .map_err(bad_input)?;
             Some(std::io::BufWriter::new(f))
         }
         None => None,
@@ -71,9 +73,19 @@ fn run(cli: Cli) -> Result<()> {
     let summary = actor::train_local(task, method, episodes, seed, &cfg, |c| {
         if let Some(w) = log.as_mut() {
             use std::io::Write;
-            let line = serde_json::json!({"episode": c.episodes, "manual_resets": c.manual_resets, "aborts": c.aborts,
-                "forward_steps": c.forward_steps, "reset_steps": c.reset_steps, "wall_s": t0.elapsed().as_secs_f64()});
-            if let Err(e) = writeln!(w, "{line}").and_then(|()| w.flush()) {
+            let line = proto::LocalEpisodeLine {
+                episode: c.episodes,
+                manual_resets: c.manual_resets,
+                aborts: c.aborts,
+                forward_steps: c.forward_steps,
+                reset_steps: c.reset_steps,
+                wall_s: t0.elapsed().as_secs_f64(),
+            };
+            let text = serde_json::to_string(&line).map_err(std::io::Error::other);
+            if let Err(e) = text
+                .and_then(|t| writeln!(w, "{t}"))
+                .and_then(|()| w.flush())
+            {
                 io_err.get_or_insert(e);
             }
         }
@@ -91,14 +103,15 @@ fn run(cli: Cli) -> Result<()> {
     if let Some(e) = io_err {
         bail!("writing episodes.jsonl: {e}");
     }
-    let mut v = serde_json::to_value(&summary)?;
-    v["wall_s"] = serde_json::json!(t0.elapsed().as_secs_f64());
+    let summary = actor::LocalSummary {
+        wall_s: Some(t0.elapsed().as_secs_f64()),
+        ..summary
+    };
     if let Some(dir) = &out {
-        std::fs::write(dir.join("summary.json"), format!("{v}\n"))
-            .with_context(|| format!("cannot write into {}", dir.display()))?;
+        proto::json_file::write(&dir.join("summary.json"), &summary)?;
     }
     if json {
-        println!("{v}");
+        println!("{}", serde_json::to_string(&summary)?);
     } else {
         eprintln!();
         println!(
@@ -111,5 +124,5 @@ fn run(cli: Cli) -> Result<()> {
             summary.avg_steps
         );
     }
-    Ok(())
+    Ok(ExitCode::SUCCESS)
 }

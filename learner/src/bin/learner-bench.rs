@@ -25,26 +25,18 @@ struct Cli {
 }
 
 fn main() -> std::process::ExitCode {
-    let cli = Cli::parse();
-    let opts = BenchOptions {
-        obs: cli.obs,
-        reps: cli.reps,
-        updates_per_rep: cli.updates,
-        bev_channels: cli.bev_channels,
-        ..BenchOptions::default()
-    };
-    match run(&opts) {
-        Ok(r) if cli.json => match serde_json::to_string(&r) {
-            Ok(s) => {
-                println!("{s}");
-                std::process::ExitCode::SUCCESS
-            }
-            Err(e) => {
-                eprintln!("error: {e}");
-                std::process::ExitCode::FAILURE
-            }
-        },
-        Ok(r) => {
+    av_cli::main("learner-bench", |cli: Cli| {
+        let opts = BenchOptions {
+            obs: cli.obs,
+            reps: cli.reps,
+            updates_per_rep: cli.updates,
+            bev_channels: cli.bev_channels,
+            ..BenchOptions::default()
+        };
+        let r = run(&opts)?;
+        if cli.json {
+            println!("{}", serde_json::to_string(&r)?);
+        } else {
             println!(
                 "SAC updates/s: {:.1} (1 thread), {:.1} (2 threads); policy batch-1: {:.1} us; RND predictor updates/s: {:.1} ({} channels, 2 threads)",
                 r.sac_updates_per_s_t1,
@@ -53,18 +45,7 @@ fn main() -> std::process::ExitCode {
                 r.rnd_updates_per_s,
                 r.rnd_bev_channels
             );
-            std::process::ExitCode::SUCCESS
         }
-        Err(e) => {
-            eprintln!(
-                "error: {}",
-                anyhow::Error::from(e)
-                    .chain()
-                    .map(ToString::to_string)
-                    .collect::<Vec<_>>()
-                    .join(": ")
-            );
-            std::process::ExitCode::FAILURE
-        }
-    }
+        Ok(std::process::ExitCode::SUCCESS)
+    })
 }

@@ -31,25 +31,17 @@ struct Cli {
 
 fn main() -> std::process::ExitCode {
     ALLOC.enable();
-    let cli = Cli::parse();
-    let opts = novelty::bench::BenchOptions {
-        threads: cli.threads,
-        updates: cli.updates,
-        infer_reps: cli.infer_reps,
-        batch_reps: cli.batch_reps,
-        infer_chunk: cli.infer_chunk,
-        ..Default::default()
-    };
-    match novelty::bench::run(&opts)
-        .and_then(|r| novelty::bench::render(&r, opts.threads, cli.json))
-    {
-        Ok(text) => {
-            println!("{text}");
-            std::process::ExitCode::SUCCESS
-        }
-        Err(e) => {
-            eprintln!("novelty-bench: {:#}", anyhow::Error::from(e));
-            std::process::ExitCode::FAILURE
-        }
-    }
+    av_cli::main("novelty-bench", |cli: Cli| {
+        let opts = novelty::bench::BenchOptions {
+            threads: cli.threads,
+            updates: cli.updates,
+            infer_reps: cli.infer_reps,
+            batch_reps: cli.batch_reps,
+            infer_chunk: cli.infer_chunk,
+            ..Default::default()
+        };
+        let r = novelty::bench::run(&opts)?;
+        println!("{}", novelty::bench::render(&r, opts.threads, cli.json)?);
+        Ok(std::process::ExitCode::SUCCESS)
+    })
 }

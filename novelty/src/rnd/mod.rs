@@ -337,14 +337,17 @@ impl Rnd {
     /// drive order): a throwaway copy of this predictor takes `updates` updates on the first
     /// half with `train`'s batch size and optimiser, and the unit is the 90th percentile of
     /// its raw novelty on the second half — "a state of a kind the predictor knows well".
-    /// The networks themselves are left untrained. Returns the unit.
+    /// The networks themselves are left untrained. Returns the unit, or `None` (and nothing
+    /// changed) when `stop` turned true between two updates: at Table I sizes the
+    /// measurement takes tens of seconds, and a process asked to stop must not wait for it.
     pub fn calibrate_unit(
         &mut self,
         states: &[u8],
         train: &crate::TrainConfig,
         updates: u64,
         seed: u64,
-    ) -> Result<f32> {
+        stop: &dyn Fn() -> bool,
+    ) -> Result<Option<f32>> {
         let len = self.bev_len();
         let n = self.check_batch(states, states.len() / len.max(1))?;
         if n < 4 {
@@ -369,6 +372,9 @@ impl Rnd {
         let mut trainer = crate::Trainer::new(&copy, train.clone())?;
         let mut rng = SplitMix64::new(seed);
         for _ in 0..updates {
+            if stop() {
+                return Ok(None);
+            }
             trainer.step(&mut copy, &mut buf, &mut rng)?;
         }
         let held = &states[half * len..n * len];
@@ -378,7 +384,7 @@ impl Rnd {
         raw.sort_by(f32::total_cmp);
         let unit = raw[((raw.len() - 1) as f64 * 0.9).round() as usize];
         self.fix_unit(unit)?;
-        Ok(unit)
+        Ok(Some(unit))
     }
 
     /// Whether the normaliser was primed and frozen ([`Rnd::prime_normaliser`]).

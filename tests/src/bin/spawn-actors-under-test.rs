@@ -1,5 +1,5 @@
 //! `spawn-actors` for the cross-process tests of this crate.
 
-fn main() {
-    actor::runtime::cli::main();
+fn main() -> std::process::ExitCode {
+    runtime::cli::main()
 }

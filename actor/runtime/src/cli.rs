@@ -1,0 +1,207 @@
+//! The `spawn-actors` command line: a distributed training run on this host — the learner,
+//! the curriculum daemon and N actor processes over shared memory — with live progress,
+//! restarts, and a summary at the end. The hidden subcommands are the child processes it
+//! starts (it re-executes itself), so any binary that calls [`main`] is a complete runtime.
+
+use std::process::ExitCode;
+
+use anyhow::{Context, Result};
+use av_cli::bad_input;
+use clap::{Parser, Subcommand};
+use proto::RunKind;
+use std::path::PathBuf;
+
+/// Reset-free training with N actor processes, a learner and a curriculum daemon.
+#[derive(Parser, Debug)]
+#[command(name = "spawn-actors", version, about, subcommand_negates_reqs = true)]
+struct Cli {
+    #[command(subcommand)]
+    role: Option<Role>,
+    /// Actor processes.
+    #[arg(short = 'n', long = "actors", default_value_t = 8)]
+    n: u16,
+    /// Task (detour, three-way, four-way, five-way, roundabout).
+    #[arg(long, required_unless_present = "resume")]
+    task: Option<sim::Task>,
+    /// Method (random, oracle, ours-wo-curr, ours, ours-uniform; lnt runs only in
+    /// `actor local` and `reproduce`).
+    #[arg(long)]
+    method: Option<actor::Method>,
+    /// Episodes over all actors.
+    #[arg(long, default_value_t = 600)]
+    episodes: u64,
+    /// Base seed.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Run folder (summary.json, metrics.jsonl, episode logs, checkpoints, logs/).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// A TOML file of training keys (see deploy/); unknown keys are refused.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Benchmark: the learner only receives (no training); actors drive randomly and render
+    /// every BEV, for `--steps` forward steps over all actors.
+    #[arg(long)]
+    ingest_only: bool,
+    /// Forward steps over all actors (with --ingest-only).
+    #[arg(long, default_value_t = 0)]
+    steps: u64,
+    /// Let the transport drop (and count) what the learner has no room for, instead of
+    /// throttling actors.
+    #[arg(long)]
+    lossy: bool,
+    /// Continue the run already in --out (its manifest; the learner from its checkpoint).
+    #[arg(long)]
+    resume: bool,
+    /// Print the result as one JSON object (no terminal progress).
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Subcommand, Debug)]
+enum Role {
+    /// (child) The learner process.
+    #[command(hide = true)]
+    Learner {
+        #[arg(long)]
+        manifest: PathBuf,
+        #[arg(long)]
+        resume: bool,
+    },
+    /// (child) The curriculum daemon.
+    #[command(hide = true)]
+    Curriculum {
+        #[arg(long)]
+        manifest: PathBuf,
+    },
+    /// (child) One actor process.
+    #[command(hide = true)]
+    Actor {
+        #[arg(long)]
+        manifest: PathBuf,
+        #[arg(long)]
+        id: u16,
+        #[arg(long, default_value_t = 1)]
+        incarnation: u16,
+    },
+}
+
+/// Parses the command line and runs: exit status 0, 130 when interrupted by Ctrl-C, 2 for
+/// bad input (nothing started), 1 for a failure of the run ([`av_cli`]'s convention).
+pub fn main() -> ExitCode {
+    iceoryx2::prelude::set_log_level(iceoryx2::prelude::LogLevel::Error);
+    av_cli::main("spawn-actors", run)
+}
+
+fn run(cli: Cli) -> Result<ExitCode> {
+    use crate::RunSpec;
+    if let Some(role) = cli.role {
+        match role {
+            Role::Learner { manifest, resume } => {
+                crate::run_learner(&RunSpec::load(&manifest)?, resume)?;
+            }
+            Role::Curriculum { manifest } => {
+                crate::run_curriculum(&RunSpec::load(&manifest)?)?;
+            }
+            Role::Actor {
+                manifest,
+                id,
+                incarnation,
+            } => {
+                crate::run_actor(&RunSpec::load(&manifest)?, id, incarnation)?;
+            }
+        }
+        return Ok(ExitCode::SUCCESS);
+    }
+    let resumed = match (&cli.out, cli.resume) {
+        (Some(out), true) => {
+            Some(RunSpec::load(&out.join(crate::spec::MANIFEST)).map_err(bad_input)?)
+        }
+        (None, true) => {
+            return Err(bad_input(
+                "--resume needs --out (the folder of the run to continue)",
+            ));
+        }
+        _ => None,
+    };
+    let Some(task) = cli.task.or(resumed.as_ref().map(|s| s.task)) else {
+        return Err(bad_input("--task is required (or --resume --out DIR)"));
+    };
+    let kind = match (cli.ingest_only, cli.method, &resumed) {
+        (true, _, _) => RunKind::IngestOnly,
+        (false, Some(m), _) => RunKind::Train(m),
+        (false, None, Some(s)) => s.kind,
+        (false, None, None) => {
+            return Err(bad_input(
+                "--method is required (random, oracle, ours-wo-curr, ours, ours-uniform)",
+            ));
+        }
+    };
+    let mut config = match &cli.config {
+        Some(p) => actor::LocalConfig::from_file(p).map_err(bad_input)?,
+        None => actor::LocalConfig::default(),
+    };
+    if cli.lossy {
+        config.runtime.lossless = false;
+    }
+    let (out, scratch) = match (&cli.out, cli.ingest_only) {
+        (Some(o), _) => (o.clone(), false),
+        (None, true) => (
+            std::env::temp_dir().join(format!("spawn-actors-ingest-{}", std::process::id())),
+            true,
+        ),
+        (None, false) => return Err(bad_input("--out is required (the run folder)")),
+    };
+    let opts = crate::SpawnOptions {
+        actors: cli.n,
+        task,
+        kind,
+        episodes: cli.episodes,
+        steps: cli.steps,
+        seed: cli.seed,
+        out: out.clone(),
+        config,
+        resume: cli.resume,
+        quiet: cli.json,
+        exe: std::env::current_exe()?,
+    };
+    let spec = crate::prepare(&opts).map_err(bad_input)?;
+    let summary = crate::spawn_actors(&opts, &spec)
+        .with_context(|| format!("run folder {}", out.display()))?;
+    if cli.ingest_only {
+        let r = crate::ingest_result(&spec, &summary)?;
+        if cli.json {
+            println!("{}", serde_json::to_string(&r)?);
+        } else {
+            println!(
+                "ingest-only, {} actors: {} env steps at {:.0} steps/s, {} dropped",
+                r.n, r.env_steps, r.env_steps_per_s, r.dropped_samples
+            );
+        }
+        if scratch {
+            let _ = std::fs::remove_dir_all(&out);
+        }
+    } else if cli.json {
+        println!("{}", serde_json::to_string(&summary)?);
+    } else {
+        eprintln!();
+        println!(
+            "{} on {} with {} actors: {} episodes, {} manual resets, success rate {}, {:.0} s ({})",
+            spec.method().map_or("ingest", |m| m.name()),
+            spec.task,
+            summary.n,
+            summary.counters.episodes,
+            summary.counters.manual_resets,
+            summary
+                .success_rate
+                .map_or("n/a".to_owned(), |s| format!("{s:.2}")),
+            summary.wall_s,
+            out.join("summary.json").display()
+        );
+    }
+    Ok(if summary.interrupted {
+        ExitCode::from(av_cli::INTERRUPTED)
+    } else {
+        ExitCode::SUCCESS
+    })
+}

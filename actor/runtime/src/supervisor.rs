@@ -1,0 +1,608 @@
+//! `spawn-actors`: starts the learner, the curriculum daemon (for methods with novelty aborts or informative
+//! initial states) and N actors as child processes of this executable, restarts any that
+//! die, shows live progress, stops everything on Ctrl-C or when the budget is done, then
+//! evaluates the final policy and writes `DIR/summary.json` and `DIR/metrics.jsonl`.
+//!
+//! Exact counts under crashes come from the per-actor episode logs (one complete line per
+//! finished episode): an actor killed mid-episode has that episode recorded once, as lost
+//! (a manual reset: a person has to put the car back), and its restart runs the rest of
+//! its quota.
+
+use std::io::{IsTerminal, Write};
+use std::os::unix::process::CommandExt;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use iceoryx2::prelude::*;
+use learner::InferencePolicy;
+use proto::{LearnerMode, RunConfig, RunManifest};
+use sim::math::mix_seed;
+use sim::{POLICY_OBS_LEN, Task};
+
+use actor::LocalConfig;
+use actor::local::evaluate_policy;
+use actor::method::Driver;
+use actor::{Evaluation, Scenarios};
+use proto::{ChildPid, ProgressLine, RunKind, SpawnSummary};
+use transport::{LearnerStatusSubscriber, remove_dead_nodes};
+
+use crate::episode_log::{EpisodeLog, EpisodeRecord, log_path, open_append, repair_and_read};
+use crate::error::RuntimeError;
+use crate::signals;
+use crate::spec::{MANIFEST, RunSpec, strategies_of};
+use crate::summary::{Accounting, actor_report, learner_report, read_all_logs};
+
+/// Restarts allowed per process before the run is given up.
+pub const MAX_RESTARTS: u32 = 10;
+
+/// What `spawn-actors` was asked to do.
+#[derive(Clone, Debug)]
+pub struct SpawnOptions {
+    /// Actor processes.
+    pub actors: u16,
+    /// Task.
+    pub task: Task,
+    /// Train a method, or only measure ingest.
+    pub kind: RunKind,
+    /// Episode budget over all actors (training).
+    pub episodes: u64,
+    /// Step budget over all actors (ingest-only).
+    pub steps: u64,
+    /// Base seed.
+    pub seed: u64,
+    /// Run folder.
+    pub out: PathBuf,
+    /// Training configuration.
+    pub config: LocalConfig,
+    /// Continue the run already in `out`.
+    pub resume: bool,
+    /// No terminal progress (machine-readable output only).
+    pub quiet: bool,
+    /// The executable whose hidden subcommands run the child processes.
+    pub exe: PathBuf,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Role {
+    Learner,
+    Curriculum,
+    Actor(u16),
+}
+
+impl Role {
+    fn name(self) -> String {
+        match self {
+            Role::Learner => "learner".into(),
+            Role::Curriculum => "curriculum".into(),
+            Role::Actor(i) => format!("actor-{i}"),
+        }
+    }
+}
+
+#[derive(Debug)]
+struct Proc {
+    role: Role,
+    child: Option<Child>,
+    incarnation: u16,
+    restarts: u32,
+    finished: bool,
+}
+
+/// Spawns a child of `exe` in its own process group (Ctrl-C reaches only the supervisor,
+/// which then stops the children in order); it gets SIGTERM if the supervisor dies.
+fn spawn(
+    exe: &Path,
+    dir: &Path,
+    role: Role,
+    incarnation: u16,
+    resume: bool,
+) -> Result<Child, RuntimeError> {
+    let manifest = dir.join(MANIFEST);
+    let mut cmd = Command::new(exe);
+    match role {
+        Role::Learner => {
+            cmd.arg("learner");
+            if resume {
+                cmd.arg("--resume");
+            }
+        }
+        Role::Curriculum => {
+            cmd.arg("curriculum");
+        }
+        Role::Actor(id) => {
+            cmd.args(["actor", "--id", &id.to_string(), "--incarnation"])
+                .arg(incarnation.to_string());
+        }
+    }
+    cmd.arg("--manifest").arg(&manifest);
+    let logs = dir.join("logs");
+    std::fs::create_dir_all(&logs).map_err(RuntimeError::io("create", &logs))?;
+    let log = logs.join(format!("{}.log", role.name()));
+    let f = open_append(&log)?;
+    let f2 = f.try_clone().map_err(RuntimeError::io("open", &log))?;
+    cmd.stdin(Stdio::null())
+        .stdout(f)
+        .stderr(f2)
+        .process_group(0);
+    let parent = std::process::id();
+    // SAFETY: the closure runs in the forked child before exec and only calls `prctl`,
+    // `sigprocmask`, `getppid` and `_exit`, which are async-signal-safe; it reads one
+    // copied integer and touches no other memory of the parent.
+    unsafe {
+        cmd.pre_exec(move || {
+            // Stop requests wait (pending) until the child has its handlers.
+            signals::block_in_child();
+            libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM);
+            // The supervisor died before the line above: nobody would ever stop us.
+            if u32::try_from(libc::getppid()).ok() != Some(parent) {
+                libc::_exit(1);
+            }
+            Ok(())
+        });
+    }
+    cmd.spawn().map_err(|source| RuntimeError::Spawn {
+        role: role.name(),
+        exe: exe.to_owned(),
+        source,
+    })
+}
+
+fn signal(child: &Child, sig: libc::c_int) {
+    if let Ok(pid) = libc::pid_t::try_from(child.id()) {
+        // SAFETY: plain syscall on a pid we spawned and have not reaped.
+        unsafe {
+            libc::kill(pid, sig);
+        }
+    }
+}
+
+/// Sends SIGTERM, waits up to `grace`, then SIGKILL. Returns whether it exited by itself
+/// with success.
+fn stop(p: &mut Proc, grace: Duration) -> bool {
+    let Some(child) = p.child.as_mut() else {
+        return true;
+    };
+    signal(child, libc::SIGTERM);
+    let t0 = Instant::now();
+    loop {
+        match child.try_wait() {
+            Ok(Some(status)) => {
+                p.child = None;
+                return status.success();
+            }
+            Ok(None) if t0.elapsed() < grace => std::thread::sleep(Duration::from_millis(20)),
+            _ => {
+                let _ = child.kill();
+                let _ = child.wait();
+                p.child = None;
+                return false;
+            }
+        }
+    }
+}
+
+/// `DIR/pids.json`: the live children (role, process id, incarnation), rewritten on every
+/// start and restart.
+fn write_pids(dir: &Path, procs: &[Proc]) -> Result<(), RuntimeError> {
+    let v: Vec<ChildPid> = procs
+        .iter()
+        .filter_map(|p| {
+            p.child.as_ref().map(|c| ChildPid {
+                role: p.role.name(),
+                pid: c.id(),
+                incarnation: p.incarnation,
+            })
+        })
+        .collect();
+    Ok(proto::json_file::write(&dir.join("pids.json"), &v)?)
+}
+
+/// Checks the options and prepares the run folder; nothing is started and nothing already
+/// there is touched when this fails.
+pub fn prepare(opts: &SpawnOptions) -> Result<RunSpec, RuntimeError> {
+    if opts.actors == 0 || usize::from(opts.actors) > proto::MAX_ACTORS {
+        return Err(RuntimeError::ActorCount {
+            what: "-n",
+            got: opts.actors,
+            max: proto::MAX_ACTORS,
+        });
+    }
+    let ingest_only = opts.kind == RunKind::IngestOnly;
+    if ingest_only && opts.steps == 0 {
+        return Err(RuntimeError::NoBudget("--ingest-only needs --steps ≥ 1"));
+    }
+    if !ingest_only && opts.episodes == 0 {
+        return Err(RuntimeError::NoBudget("--episodes must be ≥ 1"));
+    }
+    strategies_of(opts.kind)?;
+    let manifest_path = opts.out.join(MANIFEST);
+    if opts.resume {
+        let mut spec = RunSpec::load(&manifest_path)?;
+        spec.manifest.config.run_id = fresh_run_id();
+        spec.manifest.config.out_dir = absolute(&opts.out)?.display().to_string();
+        return RunSpec::from_manifest(spec.manifest);
+    }
+    if manifest_path.exists() {
+        return Err(RuntimeError::RunExists(opts.out.clone()));
+    }
+    std::fs::create_dir_all(&opts.out).map_err(RuntimeError::io("create", &opts.out))?;
+    let probe = opts.out.join(".write-test");
+    std::fs::write(&probe, b"")
+        .and_then(|()| std::fs::remove_file(&probe))
+        .map_err(RuntimeError::io("write into", &opts.out))?;
+    let training =
+        toml::to_string(&opts.config).map_err(|e| RuntimeError::TrainingWrite(Box::new(e)))?;
+    let rt = &opts.config.runtime;
+    let config = RunConfig {
+        run_id: fresh_run_id(),
+        task: actor::task::to_proto(opts.task),
+        method: match opts.kind {
+            RunKind::Train(m) => Some(m),
+            RunKind::IngestOnly => None,
+        },
+        actors: opts.actors,
+        seed: opts.seed,
+        episodes: if ingest_only { 0 } else { opts.episodes },
+        total_steps: if ingest_only { opts.steps } else { 0 },
+        mode: if ingest_only {
+            LearnerMode::IngestOnly
+        } else {
+            LearnerMode::Train
+        },
+        lossless: rt.lossless,
+        batch_records: rt.batch_records.max(1),
+        window_batches: rt.window_batches.max(1),
+        max_weight_bytes: 4 << 20,
+        out_dir: absolute(&opts.out)?.display().to_string(),
+        training,
+    };
+    let manifest = RunManifest {
+        config,
+        actors: (0..opts.actors)
+            .map(|id| proto::ActorEntry {
+                id,
+                seed: mix_seed(&[opts.seed, 0xac7, u64::from(id)]),
+            })
+            .collect(),
+        created_unix_ms: std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_millis() as u64),
+        ..RunManifest::default()
+    };
+    let spec = RunSpec::from_manifest(manifest)?;
+    spec.save()?;
+    Ok(spec)
+}
+
+fn absolute(p: &Path) -> Result<PathBuf, RuntimeError> {
+    std::path::absolute(p).map_err(RuntimeError::io("resolve", p))
+}
+
+fn fresh_run_id() -> String {
+    let t = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos());
+    format!("av-{}-{:x}", std::process::id(), t % 0xffff_ffff)
+}
+
+/// Runs the whole thing; see the module docs.
+pub fn spawn_actors(opts: &SpawnOptions, spec: &RunSpec) -> Result<SpawnSummary, RuntimeError> {
+    signals::install();
+    let t0 = Instant::now();
+    let dir = spec.dir.clone();
+    let n = spec.actors();
+    remove_dead_nodes::<ipc::Service>();
+    let node = spec.node("supervisor")?;
+    let status = LearnerStatusSubscriber::open(&node, &spec.names, &spec.sizing)?;
+    // The daemon scores e_i (informative initial states) and measures the novelty scale
+    // (every method that aborts on novelty).
+    let informative = spec.strategies.uses_reset_buffers();
+    // Incarnations continue over a resumed run.
+    let mut first_inc = vec![1u16; usize::from(n)];
+    for id in 0..n {
+        if let Some(m) = repair_and_read(&log_path(&dir, id))?
+            .iter()
+            .map(|r| r.incarnation)
+            .max()
+        {
+            first_inc[usize::from(id)] = m.saturating_add(1);
+        }
+    }
+    let mut procs: Vec<Proc> = Vec::new();
+    procs.push(Proc {
+        role: Role::Learner,
+        child: Some(spawn(&opts.exe, &dir, Role::Learner, 1, opts.resume)?),
+        incarnation: 1,
+        restarts: 0,
+        finished: false,
+    });
+    if informative {
+        procs.push(Proc {
+            role: Role::Curriculum,
+            child: Some(spawn(&opts.exe, &dir, Role::Curriculum, 1, false)?),
+            incarnation: 1,
+            restarts: 0,
+            finished: false,
+        });
+    }
+    for id in 0..n {
+        let inc = first_inc[usize::from(id)];
+        procs.push(Proc {
+            role: Role::Actor(id),
+            child: Some(spawn(&opts.exe, &dir, Role::Actor(id), inc, false)?),
+            incarnation: inc,
+            restarts: 0,
+            finished: false,
+        });
+    }
+    write_pids(&dir, &procs)?;
+    let result = supervise(opts, spec, &mut procs, &status, t0);
+    // Whatever happened: actors first, then the daemon and the learner (final checkpoint).
+    for p in procs
+        .iter_mut()
+        .filter(|p| matches!(p.role, Role::Actor(_)))
+    {
+        stop(p, Duration::from_secs(5));
+    }
+    let mut learner_clean = true;
+    for p in procs
+        .iter_mut()
+        .filter(|p| !matches!(p.role, Role::Actor(_)))
+    {
+        let clean = stop(p, Duration::from_secs(120));
+        if p.role == Role::Learner {
+            learner_clean = clean;
+        }
+    }
+    remove_dead_nodes::<ipc::Service>();
+    let (interrupted, mut metrics) = result?;
+    if !learner_clean {
+        return Err(RuntimeError::LearnerUnclean {
+            log: dir.join("logs").join("learner.log"),
+        });
+    }
+    let tally = read_all_logs(&dir, n, spec.initial_states, true)?;
+    let mut s = SpawnSummary {
+        task: Some(spec.manifest.config.task),
+        method: spec.method(),
+        n,
+        seed: spec.seed(),
+        env_steps: tally.counters.env_steps(),
+        counters: tally.counters,
+        interrupted,
+        ..SpawnSummary::default()
+    };
+    for p in &procs {
+        match p.role {
+            Role::Actor(_) => s.actor_restarts += p.restarts,
+            Role::Learner => s.learner_restarts = p.restarts,
+            Role::Curriculum => s.curriculum_restarts = p.restarts,
+        }
+    }
+    account(&dir, &procs, &mut s)?;
+    if !interrupted && !spec.ingest_only() {
+        let e = final_evaluation(spec)?;
+        s.success_rate = Some(e.success_rate());
+        s.avg_steps = Some(e.avg_steps);
+        s.evaluation = Some(e);
+    }
+    s.wall_s = t0.elapsed().as_secs_f64();
+    metrics
+        .flush()
+        .map_err(RuntimeError::io("write", &dir.join("metrics.jsonl")))?;
+    proto::json_file::write(&dir.join("summary.json"), &s)?;
+    Ok(s)
+}
+
+/// The books: the learner's report against every actor process's (both read typed; a
+/// process killed before writing its report has none).
+fn account(dir: &Path, procs: &[Proc], s: &mut SpawnSummary) -> Result<(), RuntimeError> {
+    let learner = learner_report(dir)?;
+    s.updates = learner.updates;
+    s.predictor_updates = learner.predictor_updates;
+    s.transitions_received = learner.received;
+    for p in procs {
+        let Role::Actor(id) = p.role else { continue };
+        let first = p.incarnation.saturating_sub(p.restarts as u16);
+        for inc in first..=p.incarnation {
+            let rep = actor_report(dir, id, inc)?;
+            let published = rep.as_ref().map(|r| r.published);
+            let dropped = rep.as_ref().map(|r| r.dropped);
+            s.unacked_at_learner_restart +=
+                rep.as_ref().map_or(0, |r| r.unacked_at_learner_restart);
+            s.transitions_published += published.unwrap_or(0);
+            s.dropped_samples += dropped.unwrap_or(0);
+            let recv = learner.received_from(id, inc);
+            s.accounting.push(Accounting {
+                actor: id,
+                incarnation: inc,
+                published,
+                received: recv,
+                dropped,
+                balanced: published.zip(dropped).map(|(p, d)| p == recv + d),
+            });
+        }
+    }
+    Ok(())
+}
+
+fn final_evaluation(spec: &RunSpec) -> Result<Evaluation, RuntimeError> {
+    let cfg = &spec.training;
+    if spec.strategies.driver == Driver::Random {
+        return Ok(evaluate_policy(
+            spec.task,
+            cfg,
+            cfg.eval_episodes,
+            spec.seed(),
+            Scenarios::Final,
+            None,
+        )?);
+    }
+    let path = spec.policy_path();
+    let blob = std::fs::read(&path).map_err(RuntimeError::io("read", &path))?;
+    let mut policy = InferencePolicy::from_blob(POLICY_OBS_LEN, cfg.learner.sac.net.hidden, &blob)?;
+    Ok(evaluate_policy(
+        spec.task,
+        cfg,
+        cfg.eval_episodes,
+        spec.seed(),
+        Scenarios::Final,
+        Some(&mut policy),
+    )?)
+}
+
+/// The supervision loop; returns whether it was interrupted and the metrics file.
+fn supervise(
+    opts: &SpawnOptions,
+    spec: &RunSpec,
+    procs: &mut [Proc],
+    status: &LearnerStatusSubscriber<ipc::Service>,
+    t0: Instant,
+) -> Result<(bool, std::io::BufWriter<std::fs::File>), RuntimeError> {
+    let dir = &spec.dir;
+    let mpath = dir.join("metrics.jsonl");
+    let mut metrics = std::io::BufWriter::new(open_append(&mpath)?);
+    let every = Duration::from_secs_f64(spec.training.runtime.progress_every_s.max(0.1));
+    let tty = std::io::stderr().is_terminal();
+    let mut last_line = Instant::now();
+    let mut last_print = Instant::now();
+    // Rates over the last 10 s (episodes end in bursts, so shorter windows jitter).
+    let mut window: std::collections::VecDeque<(Instant, u64, u64)> = Default::default();
+    let mut learner = proto::LearnerStatus::default();
+    loop {
+        if signals::stop_requested() {
+            if !opts.quiet {
+                eprintln!("\ninterrupted: stopping actors, then the learner (final checkpoint)");
+            }
+            return Ok((true, metrics));
+        }
+        let mut restarted = false;
+        for p in procs.iter_mut() {
+            let Some(child) = p.child.as_mut() else {
+                continue;
+            };
+            let Some(exit) = child.try_wait().map_err(|source| RuntimeError::Wait {
+                role: p.role.name(),
+                source,
+            })?
+            else {
+                continue;
+            };
+            p.child = None;
+            if let Role::Actor(_) = p.role
+                && exit.success()
+            {
+                p.finished = true;
+                continue;
+            }
+            // A crash (or an unexpected exit of the learner/daemon): clean up and restart.
+            if p.restarts >= MAX_RESTARTS {
+                return Err(RuntimeError::GaveUp {
+                    role: p.role.name(),
+                    times: p.restarts + 1,
+                    status: exit,
+                    log: dir.join("logs").join(format!("{}.log", p.role.name())),
+                });
+            }
+            remove_dead_nodes::<ipc::Service>();
+            if let Role::Actor(id) = p.role {
+                let path = log_path(dir, id);
+                let done = repair_and_read(&path)?.len() as u64;
+                if spec.episode_quota(id) > 0 && done < spec.episode_quota(id) {
+                    EpisodeLog::open(&path)?.append(&EpisodeRecord::lost(
+                        id,
+                        p.incarnation,
+                        done,
+                    ))?;
+                }
+            }
+            p.restarts += 1;
+            p.incarnation += 1;
+            p.child = Some(spawn(&opts.exe, dir, p.role, p.incarnation, true)?);
+            restarted = true;
+            if !opts.quiet {
+                eprintln!("\n{} exited ({exit}); restarted", p.role.name());
+            }
+        }
+        if restarted {
+            write_pids(dir, procs)?;
+        }
+        if procs
+            .iter()
+            .filter(|p| matches!(p.role, Role::Actor(_)))
+            .all(|p| p.finished)
+        {
+            return Ok((false, metrics));
+        }
+        if let Some(st) = status.take_latest()? {
+            learner = st;
+        }
+        if last_line.elapsed() >= every {
+            last_line = Instant::now();
+            let tally = read_all_logs(dir, spec.actors(), spec.initial_states, false)?;
+            let c = &tally.counters;
+            let now = Instant::now();
+            window.push_back((now, c.env_steps(), learner.updates));
+            while window.len() > 2 && now.duration_since(window[0].0) > Duration::from_secs(10) {
+                window.pop_front();
+            }
+            let (steps_s, updates_s) = match window.front() {
+                Some(&(t, steps, upd)) if now > t => {
+                    let dt = now.duration_since(t).as_secs_f64();
+                    (
+                        c.env_steps().saturating_sub(steps) as f64 / dt,
+                        learner.updates.saturating_sub(upd) as f64 / dt,
+                    )
+                }
+                _ => (0.0, 0.0),
+            };
+            let restarts: u32 = procs.iter().map(|p| p.restarts).sum();
+            let line = ProgressLine {
+                t_s: t0.elapsed().as_secs_f64(),
+                episodes: c.episodes,
+                manual_resets: c.manual_resets,
+                aborts: c.aborts,
+                recent_success_rate: tally.recent_success_rate(),
+                env_steps: c.env_steps(),
+                env_steps_per_s: steps_s,
+                updates: learner.updates,
+                updates_per_s: updates_s,
+                predictor_updates: learner.predictor_updates,
+                received: learner.received,
+                lost_batches: learner.lost,
+                replay_len: learner.replay_len,
+                restarts,
+            };
+            let text = proto::json_file::line(&mpath, &line)?;
+            writeln!(metrics, "{text}")
+                .and_then(|()| metrics.flush())
+                .map_err(RuntimeError::io("write", &mpath))?;
+            if !opts.quiet && (tty || last_print.elapsed() >= Duration::from_secs(10)) {
+                last_print = Instant::now();
+                let budget = if spec.ingest_only() {
+                    format!("{} steps", spec.manifest.config.total_steps)
+                } else {
+                    format!("{}", spec.manifest.config.episodes)
+                };
+                let msg = format!(
+                    "episodes {}/{budget}  manual resets {}  recent SR {:.2}  env {:.0} steps/s  updates {} ({:.1}/s)  lost {}  restarts {restarts}  {:.0} s",
+                    c.episodes,
+                    c.manual_resets,
+                    tally.recent_success_rate(),
+                    steps_s,
+                    learner.updates,
+                    updates_s,
+                    learner.lost,
+                    t0.elapsed().as_secs_f64()
+                );
+                if tty {
+                    eprint!("\r{msg}  ");
+                } else {
+                    eprintln!("{msg}");
+                }
+            }
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}

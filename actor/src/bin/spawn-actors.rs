@@ -1,5 +1,0 @@
-//! `spawn-actors`: see [`actor::runtime::cli`].
-
-fn main() {
-    actor::runtime::cli::main();
-}

@@ -1,0 +1,86 @@
+//! `transport-bench`'s command line.
+
+use std::path::PathBuf;
+
+use clap::{Parser, Subcommand};
+
+use crate::iceoryx::Variant;
+
+/// Measures transition-record transport: iceoryx2 zero-copy between two processes, serde +
+/// bincode over a Unix socket, a crossbeam channel, and memcpy.
+#[derive(Debug, Parser)]
+#[command(name = "transport-bench")]
+pub struct Cli {
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    /// Records per throughput measurement.
+    #[arg(long, default_value_t = 100_000)]
+    pub messages: u64,
+    /// Records per iceoryx2 sample (1 to proto::BATCH_K).
+    #[arg(long, default_value_t = proto::BATCH_K)]
+    pub batch: usize,
+    /// Paced one-record messages for the latency percentiles.
+    #[arg(long, default_value_t = 2_000)]
+    pub latency_samples: u64,
+    /// Repetitions of every path (throughput: best; latency: median).
+    #[arg(long, default_value_t = 3)]
+    pub repeat: u32,
+    /// Seconds to wait on the receiving child before killing it.
+    #[arg(long, default_value_t = 60)]
+    pub child_timeout_s: u64,
+    /// Internal: the receiving side.
+    #[command(subcommand)]
+    pub child: Option<ChildCmd>,
+}
+
+/// The receiving roles (hidden).
+#[derive(Debug, Subcommand)]
+pub enum ChildCmd {
+    /// Receive over iceoryx2.
+    #[command(hide = true)]
+    ChildIceoryx {
+        #[arg(long)]
+        run_id: String,
+        #[arg(long, value_enum)]
+        variant: Variant,
+        #[arg(long)]
+        messages: u64,
+        #[arg(long)]
+        latency_samples: u64,
+        #[arg(long)]
+        batch: usize,
+    },
+    /// Receive over the Unix socket.
+    #[command(hide = true)]
+    ChildSocket {
+        #[arg(long)]
+        path: PathBuf,
+        #[arg(long)]
+        messages: u64,
+        #[arg(long)]
+        latency_samples: u64,
+    },
+}
+
+impl Cli {
+    /// Checks values clap cannot.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.messages == 0 || self.messages > u32::MAX as u64 {
+            return Err(format!("--messages must be in 1..={}", u32::MAX));
+        }
+        if self.batch == 0 || self.batch > proto::BATCH_K {
+            return Err(format!("--batch must be in 1..={}", proto::BATCH_K));
+        }
+        if self.latency_samples == 0 {
+            return Err("--latency-samples must be at least 1".to_owned());
+        }
+        if self.repeat == 0 {
+            return Err("--repeat must be at least 1".to_owned());
+        }
+        if self.child_timeout_s == 0 {
+            return Err("--child-timeout-s must be at least 1".to_owned());
+        }
+        Ok(())
+    }
+}
