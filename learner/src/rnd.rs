@@ -120,8 +120,12 @@ mod tests {
             forward_buffer_capacity: 64,
             ..TrainConfig::default()
         };
-        let p = RndPredictor::new(rnd_cfg, train, 1, 3).unwrap();
+        let p = RndPredictor::new(rnd_cfg.clone(), train, 1, 3).unwrap();
         let bev_len = p.bev_len();
+        let mut untrained = Rnd::new(rnd_cfg.clone(), 1).unwrap();
+        let mut blob = Vec::new();
+        p.export(&mut blob);
+        untrained.import(&blob).unwrap();
         let cfg = TrainerConfig {
             sac: SacConfig {
                 net: NetConfig {
@@ -165,9 +169,22 @@ mod tests {
         }
         assert_eq!(
             t.predictor_updates(),
-            41,
-            "one step per insert after the 8-insert warm-up"
+            48,
+            "one step per insert from the first (the predictor does not wait for SAC's warm-up)"
         );
+        // The predictor learned the observed masks: their novelty fell.
+        blob.clear();
+        assert!(t.export_predictor(&mut blob));
+        let mut trained = Rnd::new(rnd_cfg, 1).unwrap();
+        trained.import(&blob).unwrap();
+        for k in 0..4 {
+            let s = &states[k * bev_len..(k + 1) * bev_len];
+            let (before, after) = (
+                untrained.novelty(s).unwrap().raw,
+                trained.novelty(s).unwrap().raw,
+            );
+            assert!(after < 0.5 * before, "state {k}: {before} -> {after}");
+        }
         // A mask of the wrong length is refused before anything is stored.
         let bad = Transition {
             obs: &o,

@@ -348,10 +348,11 @@ mod tests {
             t.insert(&tr)?;
             steps += t.train_pending()?;
         }
-        // Ready from the 4th insert on: 7 credited inserts.
+        // SAC is ready from the 4th insert on: 7 credited inserts. The predictor's credit
+        // (0.5 per insert) runs from the first insert: it does not wait for SAC's warm-up.
         assert_eq!(steps, 7);
         assert_eq!(t.agent().updates(), 7);
-        assert_eq!(t.predictor_updates(), 3);
+        assert_eq!(t.predictor_updates(), 5);
         Ok(())
     }
 
