@@ -6,13 +6,13 @@ use std::time::Instant;
 
 use serde::Serialize;
 
+use crate::Rng;
 use crate::config::{NetConfig, ReplayConfig, SacConfig, TrainerConfig};
 use crate::error::{Error, TrainError};
 use crate::policy::InferencePolicy;
 use crate::predictor::ForwardStateTrainer;
 use crate::replay::Transition;
 use crate::rnd::RndPredictor;
-use crate::rng::Rng;
 use crate::trainer::Trainer;
 
 /// What to measure.

@@ -14,12 +14,12 @@ use std::path::{Path, PathBuf};
 use candle_core::{DType, Device, Tensor};
 use serde::{Deserialize, Serialize};
 
+use crate::Rng;
 use crate::config::TrainerConfig;
 use crate::error::{CheckpointError, Error, LayoutId};
 use crate::layout::{TensorSpec, fnv1a64};
 use crate::predictor::ForwardStateTrainer;
 use crate::replay::RingState;
-use crate::rng::Rng;
 use crate::sac::Temperature;
 use crate::trainer::Trainer;
 

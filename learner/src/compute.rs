@@ -1,6 +1,6 @@
 //! The learner's thread setting: gemm parallelism plus a private rayon pool.
 
-use novelty::linalg::Parallelism;
+use kernels::linalg::Parallelism;
 
 /// Thread setting of the hot path: the gemm parallelism and, for more than one thread, a
 /// private rayon pool (so the learner never competes with a global pool).

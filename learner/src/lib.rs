@@ -56,8 +56,6 @@ mod predictor;
 mod replay;
 /// The RND predictor of the `novelty` crate as the forward-state trainer.
 mod rnd;
-/// Seeded deterministic RNG.
-mod rng;
 /// The discrete SAC agent.
 mod sac;
 /// Agent + replay + schedule.
@@ -74,10 +72,10 @@ pub use config::{
 };
 pub use critic::InferenceCritic;
 pub use error::{BlobError, CheckpointError, Error, LayoutId, ReplayError, Result, TrainError};
+pub use kernels::Xoshiro256 as Rng;
 pub use policy::InferencePolicy;
 pub use predictor::{ForwardStateTrainer, PredictorError};
 pub use replay::{Batch, ReplayBuffer, RingState, Transition};
 pub use rnd::RndPredictor;
-pub use rng::Rng;
 pub use sac::{NamedTensor, SacAgent, UpdateStats};
 pub use trainer::{Trainer, WeightsMark};

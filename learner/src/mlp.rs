@@ -6,7 +6,7 @@
 
 use crate::config::NUM_ACTIONS;
 use crate::layout::NetOffsets;
-use novelty::linalg::{Mat, MatMut, Parallelism, matmul};
+use kernels::linalg::{Mat, MatMut, Parallelism, matmul};
 
 const A: usize = NUM_ACTIONS;
 

@@ -11,9 +11,9 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::Rng;
 use crate::config::{NUM_ACTIONS, ReplayConfig};
 use crate::error::ReplayError;
-use crate::rng::Rng;
 
 /// One transition to insert (borrowed; copied into the ring).
 #[derive(Clone, Copy, Debug)]

@@ -13,15 +13,15 @@
 //! layers of actor, Q1 and Q2 run as one `obs × 1536` product on `s`, and those of the actor
 //! and both target critics as one product on `s'`. No gradient is formed for the input.
 
+use crate::Rng;
 use crate::compute::Compute;
 use crate::config::{NUM_ACTIONS, SacConfig};
 use crate::error::{Error, TrainError};
 use crate::layout::{AgentLayout, NetOffsets, TensorSpec};
 use crate::mlp::{TailBackward, backward_tail, bias_relu, forward_tail, relu_mask_col_sum};
 use crate::replay::Batch;
-use crate::rng::Rng;
-use novelty::adam::{AdamCoef, Segment, adam_polyak, adam_scalar};
-use novelty::linalg::{Mat, MatMut, Parallelism, matmul};
+use kernels::adam::{AdamCoef, Segment, adam_polyak, adam_scalar};
+use kernels::linalg::{Mat, MatMut, Parallelism, matmul};
 
 const A: usize = NUM_ACTIONS;
 

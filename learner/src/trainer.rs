@@ -2,11 +2,11 @@
 //! optional forward-state predictor hook. It knows nothing about transports: the runtime feeds
 //! it transitions and asks it for weights.
 
+use crate::Rng;
 use crate::config::TrainerConfig;
 use crate::error::{Error, TrainError};
 use crate::predictor::ForwardStateTrainer;
 use crate::replay::{Batch, ReplayBuffer, Transition};
-use crate::rng::Rng;
 use crate::sac::{SacAgent, UpdateStats};
 
 /// The SAC and predictor update counts at a weight refresh ([`Trainer::weights_due`]).

@@ -1,8 +1,6 @@
 //! Throughput benchmark: predictor updates per second (targets cached), novelty inference of
 //! one state, and per-state inference cost at batch 256. Medians over repetitions.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 use serde::Serialize;
@@ -12,8 +10,8 @@ use crate::config::{RndConfig, TrainConfig};
 use crate::error::Result;
 use crate::forward_buffer::ForwardBuffer;
 use crate::rnd::Rnd;
-use crate::rng::{Rng64, SplitMix64};
 use crate::trainer::Trainer;
+use kernels::rng::{Rng64, SplitMix64};
 
 /// What to measure.
 #[derive(Clone, Debug)]
@@ -66,47 +64,10 @@ pub struct BenchResult {
     pub allocs_per_infer_b1: Option<f64>,
 }
 
-static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
-static COUNTING: AtomicU64 = AtomicU64::new(0);
-
-/// A global allocator that counts allocations, so the benchmark can report how many happen
-/// per hot-path call. Install it in a binary with `#[global_allocator]`.
-#[derive(Debug)]
-pub struct CountingAlloc;
-
-// SAFETY: every method forwards to the system allocator unchanged; counting is a relaxed
-// atomic increment with no effect on the memory handed out.
-unsafe impl GlobalAlloc for CountingAlloc {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-impl CountingAlloc {
-    /// Marks the allocator as installed (call once from `main`).
-    pub fn enable(&self) {
-        COUNTING.store(1, Ordering::Relaxed);
-    }
-}
+pub use kernels::CountingAlloc;
 
 fn allocations() -> Option<u64> {
-    (COUNTING.load(Ordering::Relaxed) == 1).then(|| ALLOCATIONS.load(Ordering::Relaxed))
+    CountingAlloc::total()
 }
 
 fn per_call(before: Option<u64>, calls: usize) -> Option<f64> {

@@ -3,10 +3,10 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::adam::AdamConfig;
 use crate::calibration::{Source, Units};
 use crate::error::{Error, Result};
 use crate::rnd::init::Init;
+use kernels::adam::AdamConfig;
 
 /// Everything the crate can be configured with, as one TOML/JSON table.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -91,10 +91,10 @@ impl Default for RndConfig {
 
 impl RndConfig {
     pub(crate) fn validate(&self) -> Result<()> {
-        if self.threads == 0 || self.threads > crate::adam::MAX_SHARDS {
+        if self.threads == 0 || self.threads > kernels::adam::MAX_SHARDS {
             return Err(Error::Config(format!(
                 "threads must be 1..={}, got {}",
-                crate::adam::MAX_SHARDS,
+                kernels::adam::MAX_SHARDS,
                 self.threads
             )));
         }

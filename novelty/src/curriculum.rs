@@ -13,7 +13,7 @@
 use crate::calibration::{Novelty, Units};
 use crate::config::{CurriculumConfig, SamplerKind};
 use crate::error::{Error, Result};
-use crate::rng::Rng64;
+use kernels::rng::Rng64;
 
 /// A set of initial-state indices (what a curriculum publishes as `I_k`).
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
@@ -208,7 +208,7 @@ pub fn sampler(cfg: &CurriculumConfig) -> Result<Box<dyn InitialStateSampler>> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rng::SplitMix64;
+    use kernels::rng::SplitMix64;
 
     fn n(c: f32) -> Option<Novelty> {
         Some(Novelty {

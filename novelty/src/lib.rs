@@ -33,9 +33,6 @@
 //! # use novelty::Rng64;
 //! ```
 
-/// Fused Adam (with optional Polyak blending), shared with the learner.
-pub mod adam;
-
 /// Benchmark of training and inference throughput (used by `novelty-bench`).
 pub mod bench;
 /// Flat little-endian weight blob export/import.
@@ -52,16 +49,12 @@ mod curriculum;
 mod error;
 /// Training buffer of forward-phase states with cached target features.
 mod forward_buffer;
-/// Strided matrix views and the one `gemm` call (shared with the learner).
-pub mod linalg;
 /// Per-pixel running mean/std input normalisation.
 mod normaliser;
 /// Per-initial-state reset buffers and `e_i`.
 mod reset_buffer;
 /// The RND networks: layout, forward and backward passes, workspaces.
 mod rnd;
-/// Deterministic random numbers.
-mod rng;
 /// Predictor training loop.
 mod trainer;
 
@@ -74,7 +67,6 @@ mod trainer;
 /// predictor, and the predictor's schedule does not wait for SAC's warm-up.
 pub const NOVELTY_VERSION: u32 = 3;
 
-pub use adam::AdamConfig;
 pub use blob::{BLOB_HEADER_LEN, RndBlobHeader};
 pub use calibration::{Novelty, Source, Units};
 pub use config::{CurriculumConfig, NoveltyConfig, RndConfig, SamplerKind, TrainConfig};
@@ -83,9 +75,9 @@ pub use curriculum::{
 };
 pub use error::{BlobError, CheckpointError, Error, Result};
 pub use forward_buffer::ForwardBuffer;
+pub use kernels::{AdamConfig, Rng64, SplitMix64};
 pub use reset_buffer::ResetBuffers;
 pub use rnd::Rnd;
 pub use rnd::init::Init;
 pub use rnd::layout::{BEV_SIZE, FEATURES, Layout, MAX_CHANNELS};
-pub use rng::{Rng64, SplitMix64};
 pub use trainer::{StepReport, Trainer};

@@ -8,7 +8,6 @@
 
 use rayon::prelude::*;
 
-use crate::adam::{Adam, MAX_SHARDS};
 use crate::config::TrainConfig;
 use crate::error::{Error, Result};
 use crate::forward_buffer::ForwardBuffer;
@@ -17,7 +16,8 @@ use crate::rnd::backward::backward;
 use crate::rnd::forward::{Net, forward_from_patches, novelty, patches};
 use crate::rnd::layout::FEATURES;
 use crate::rnd::workspace::Workspace;
-use crate::rng::Rng64;
+use kernels::adam::{Adam, MAX_SHARDS};
+use kernels::rng::Rng64;
 
 /// What one update measured (on the batch, before the update).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -282,7 +282,7 @@ mod tests {
     use crate::bench::synthetic_states;
     use crate::config::RndConfig;
     use crate::reset_buffer::ResetBuffers;
-    use crate::rng::SplitMix64;
+    use kernels::rng::SplitMix64;
 
     fn setup(threads: usize, batch: usize) -> (Rnd, Trainer, ForwardBuffer) {
         let cfg = RndConfig {

@@ -476,7 +476,10 @@ fn ctrl_c_stops_cleanly_and_resume_finishes_the_budget() {
     poll(Duration::from_secs(120), "two episodes", || {
         (lines(&log).len() >= 2).then_some(())
     });
+    // The live run holds its folder: a resume of it now is refused, naming the holder.
     let pid = run.child.as_ref().unwrap().id() as i32;
+    let out = bad(&["--resume", "--out", run.dir.to_str().unwrap()]);
+    assert_refused(&out, &format!("in use by another spawn-actors (pid {pid})"));
     // SAFETY: a plain syscall on the supervisor this test started.
     assert_eq!(unsafe { libc::kill(pid, libc::SIGINT) }, 0);
     let status = run.wait(Duration::from_secs(120));
@@ -494,6 +497,19 @@ fn ctrl_c_stops_cleanly_and_resume_finishes_the_budget() {
         "final checkpoint and policy"
     );
 
+    // Resume a copy: everything it writes goes into the copy, the source stays as it was.
+    let source = run.dir.clone();
+    let copy = run.root.join("copy");
+    let copied = Command::new("cp")
+        .arg("-a")
+        .arg(&source)
+        .arg(&copy)
+        .status()
+        .unwrap();
+    assert!(copied.success());
+    let source_log = std::fs::read(source.join("episodes").join("actor-0.jsonl")).unwrap();
+    run.dir = copy;
+    let log = run.dir.join("episodes").join("actor-0.jsonl");
     let out = Command::new(EXE)
         .args(["--resume", "--json", "--out"])
         .arg(&run.dir)
@@ -516,4 +532,40 @@ fn ctrl_c_stops_cleanly_and_resume_finishes_the_budget() {
         incarnations.contains(&1) && incarnations.contains(&2),
         "{incarnations:?}"
     );
+    // The folder the run was copied from: not written by the resume.
+    assert_eq!(
+        std::fs::read(source.join("episodes").join("actor-0.jsonl")).unwrap(),
+        source_log
+    );
+    assert_eq!(read_json(&source.join("summary.json"))["interrupted"], true);
+    let m = read_json(&run.dir.join("manifest.json"));
+    assert_eq!(
+        Path::new(m["config"]["out_dir"].as_str().unwrap()),
+        std::path::absolute(&run.dir).unwrap()
+    );
+}
+
+/// More actors than episodes: the actors without a share run none, and the run ends with
+/// exactly its budget.
+#[test]
+fn more_actors_than_episodes_run_exactly_the_budget() {
+    let mut run = Run::start(
+        "tiny-budget",
+        &[
+            "-n",
+            "3",
+            "--task",
+            "four-way",
+            "--method",
+            "random",
+            "--episodes",
+            "2",
+            "--seed",
+            "2",
+        ],
+    );
+    run.wait_success(Duration::from_secs(180));
+    let s = run.summary();
+    assert_eq!(s["episodes"], 2, "{s}");
+    assert!(lines(&run.dir.join("episodes").join("actor-2.jsonl")).is_empty());
 }

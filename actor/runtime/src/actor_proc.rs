@@ -524,13 +524,13 @@ fn run_episodes(
     spec: &RunSpec,
     id: u16,
     incarnation: u16,
-    quota: u64,
+    quota: Option<u64>,
     done: &mut u64,
     brain: &mut RemoteBrain,
     log: &mut EpisodeLog,
 ) -> Result<ActorReport, RuntimeError> {
     let mut report = ActorReport::default();
-    if quota > 0 && *done >= quota {
+    if quota.is_some_and(|q| *done >= q) {
         return Ok(report);
     }
     let seed = spec.actor_seed(id, incarnation);
@@ -545,7 +545,7 @@ fn run_episodes(
         Err(ActorError::Stopped) => return Ok(report),
         Err(e) => return Err(e.into()),
     };
-    while quota == 0 || *done < quota {
+    while quota.is_none_or(|q| *done < q) {
         match runner.run_episode(brain) {
             Ok(o) => {
                 log.append(&EpisodeRecord {

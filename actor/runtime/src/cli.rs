@@ -165,7 +165,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
         quiet: cli.json,
         exe: std::env::current_exe()?,
     };
-    let spec = crate::prepare(&opts).map_err(bad_input)?;
+    let (spec, _lock) = crate::prepare(&opts).map_err(bad_input)?;
     let summary = crate::spawn_actors(&opts, &spec)
         .with_context(|| format!("run folder {}", out.display()))?;
     if cli.ingest_only {

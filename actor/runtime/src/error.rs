@@ -57,6 +57,14 @@ pub enum RuntimeError {
     /// A run with neither an episode nor a step budget.
     #[error("{0}")]
     NoBudget(&'static str),
+    /// Another supervisor holds the run folder's lock.
+    #[error("{} is in use by another spawn-actors{} (wait for it, or stop it first)", .dir.display(), .holder.map(|p| format!(" (pid {p})")).unwrap_or_default())]
+    Locked {
+        /// The run folder.
+        dir: PathBuf,
+        /// The holder's pid, as it wrote it into the lock file.
+        holder: Option<u32>,
+    },
     /// The run folder already holds a run.
     #[error("{} already holds a run (pass --resume to continue it, or choose another --out)", .0.display())]
     RunExists(PathBuf),

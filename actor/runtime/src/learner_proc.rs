@@ -18,7 +18,6 @@ use proto::LearnerMetricsLine;
 pub use proto::LearnerReport;
 use proto::{LearnerStatus, MAX_ACTORS};
 
-use actor::ActorError;
 use actor::local::{build_predictor, build_trainer};
 use actor::priming::Unit;
 use transport::{
@@ -77,7 +76,7 @@ pub fn run_learner(spec: &RunSpec, resume: bool) -> Result<LearnerReport, Runtim
         .map_err(RuntimeError::from)
     };
     // Asked to stop while measuring the novelty unit: nothing trained, nothing to save.
-    if matches!(built, Err(RuntimeError::Actor(ActorError::Stopped))) {
+    if matches!(built, Err(RuntimeError::Stopped)) {
         report.wall_s = t0.elapsed().as_secs_f64();
         proto::json_file::write(&spec.dir.join("learner.json"), &report)?;
         return Ok(report);

@@ -24,6 +24,8 @@ pub mod episode_log;
 pub mod error;
 /// The learner process.
 pub mod learner_proc;
+/// The run folder's exclusive lock.
+pub mod run_lock;
 /// SIGINT/SIGTERM as a polled flag.
 pub mod signals;
 /// The run manifest every process reads.
@@ -37,6 +39,7 @@ pub use actor_proc::{ActorReport, RemoteBrain, run_actor};
 pub use curriculum_proc::{CurriculumReport, run_curriculum};
 pub use error::RuntimeError;
 pub use learner_proc::{LearnerReport, run_learner};
+pub use run_lock::RunLock;
 pub use spec::RunSpec;
 pub use summary::{Accounting, IngestResult, SpawnSummary, ingest_result};
 pub use supervisor::{SpawnOptions, prepare, spawn_actors};

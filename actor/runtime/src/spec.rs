@@ -138,9 +138,12 @@ impl RunSpec {
         total / n + u64::from(u64::from(id) < total % n)
     }
 
-    /// Episodes actor `id` runs over all its processes (0: no episode budget).
-    pub fn episode_quota(&self, id: u16) -> u64 {
-        self.share(self.manifest.config.episodes, id)
+    /// Episodes actor `id` runs over all its processes: its share of the run's budget (0
+    /// when there are more actors than episodes), `None` for a run without an episode
+    /// budget (ingest-only runs to a step budget).
+    pub fn episode_quota(&self, id: u16) -> Option<u64> {
+        let total = self.manifest.config.episodes;
+        (total > 0).then(|| self.share(total, id))
     }
 
     /// Forward steps actor `id` runs (0: no step budget).

@@ -29,6 +29,7 @@ use transport::{LearnerStatusSubscriber, remove_dead_nodes};
 
 use crate::episode_log::{EpisodeLog, EpisodeRecord, log_path, open_append, repair_and_read};
 use crate::error::RuntimeError;
+use crate::run_lock::RunLock;
 use crate::signals;
 use crate::spec::{MANIFEST, RunSpec, strategies_of};
 use crate::summary::{Accounting, actor_report, learner_report, read_all_logs};
@@ -198,9 +199,10 @@ fn write_pids(dir: &Path, procs: &[Proc]) -> Result<(), RuntimeError> {
     Ok(proto::json_file::write(&dir.join("pids.json"), &v)?)
 }
 
-/// Checks the options and prepares the run folder; nothing is started and nothing already
-/// there is touched when this fails.
-pub fn prepare(opts: &SpawnOptions) -> Result<RunSpec, RuntimeError> {
+/// Checks the options, takes the run folder's lock ([`RunLock`], hold it for the life of the
+/// run) and prepares the folder; nothing is started and nothing already there is touched
+/// when this fails.
+pub fn prepare(opts: &SpawnOptions) -> Result<(RunSpec, RunLock), RuntimeError> {
     if opts.actors == 0 || usize::from(opts.actors) > proto::MAX_ACTORS {
         return Err(RuntimeError::ActorCount {
             what: "-n",
@@ -219,14 +221,21 @@ pub fn prepare(opts: &SpawnOptions) -> Result<RunSpec, RuntimeError> {
     let manifest_path = opts.out.join(MANIFEST);
     if opts.resume {
         let mut spec = RunSpec::load(&manifest_path)?;
+        let lock = RunLock::acquire(&opts.out)?;
+        // The folder it runs in now (it may have been copied or moved) and a run id of its
+        // own, written back before any child reads the manifest: the children must write
+        // here, never into the folder the run came from.
         spec.manifest.config.run_id = fresh_run_id();
         spec.manifest.config.out_dir = absolute(&opts.out)?.display().to_string();
-        return RunSpec::from_manifest(spec.manifest);
+        let spec = RunSpec::from_manifest(spec.manifest)?;
+        spec.save()?;
+        return Ok((spec, lock));
     }
+    std::fs::create_dir_all(&opts.out).map_err(RuntimeError::io("create", &opts.out))?;
+    let lock = RunLock::acquire(&opts.out)?;
     if manifest_path.exists() {
         return Err(RuntimeError::RunExists(opts.out.clone()));
     }
-    std::fs::create_dir_all(&opts.out).map_err(RuntimeError::io("create", &opts.out))?;
     let probe = opts.out.join(".write-test");
     std::fs::write(&probe, b"")
         .and_then(|()| std::fs::remove_file(&probe))
@@ -272,7 +281,7 @@ pub fn prepare(opts: &SpawnOptions) -> Result<RunSpec, RuntimeError> {
     };
     let spec = RunSpec::from_manifest(manifest)?;
     spec.save()?;
-    Ok(spec)
+    Ok((spec, lock))
 }
 
 fn absolute(p: &Path) -> Result<PathBuf, RuntimeError> {
@@ -509,7 +518,7 @@ fn supervise(
             if let Role::Actor(id) = p.role {
                 let path = log_path(dir, id);
                 let done = repair_and_read(&path)?.len() as u64;
-                if spec.episode_quota(id) > 0 && done < spec.episode_quota(id) {
+                if spec.episode_quota(id).is_some_and(|q| done < q) {
                     EpisodeLog::open(&path)?.append(&EpisodeRecord::lost(
                         id,
                         p.incarnation,

@@ -7,7 +7,7 @@ use super::layout::{
     C1, C2, C3, FEATURES, FLAT, HIDDEN, Layout, P1, P2, P3, PATCH2, PATCH3, Params,
 };
 use super::workspace::{Backward, Workspace};
-use crate::linalg::{Mat, matmul_into};
+use kernels::linalg::{Mat, matmul_into};
 
 /// Writes into `ws.back.grads` the gradient of `Σ_shard (ŷ − f)² / (total · 256)` — this
 /// shard's share of the batch-mean MSE over `total` states — after [`super::forward::forward`]

@@ -7,7 +7,7 @@ use super::layout::{
     C1, C2, C3, FEATURES, FLAT, HIDDEN, Layout, P1, P2, P3, PATCH2, PATCH3, Params,
 };
 use super::workspace::Workspace;
-use crate::linalg::{Mat, matmul_into};
+use kernels::linalg::{Mat, matmul_into};
 
 /// Which feature buffer of the workspace the forward pass writes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -8,7 +8,7 @@ use super::backward::backward;
 use super::forward::{Net, forward};
 use super::layout::{C1, C2, C3, FEATURES, FLAT, K1, K2, K3, Layout, S1};
 use super::workspace::Workspace;
-use crate::rng::{Rng64, SplitMix64};
+use kernels::rng::{Rng64, SplitMix64};
 
 fn rel_err(ours: &[f32], theirs: &[f32]) -> f64 {
     let num: f64 = ours

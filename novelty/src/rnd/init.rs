@@ -13,7 +13,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::layout::Layout;
-use crate::rng::Rng64;
+use kernels::rng::Rng64;
 
 /// How the networks' weights are drawn.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -97,7 +97,7 @@ fn gaussian(rng: &mut impl Rng64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rng::SplitMix64;
+    use kernels::rng::SplitMix64;
 
     #[test]
     fn orthogonal_matrices_have_orthonormal_short_side_times_gain() {

@@ -5,7 +5,7 @@
 //! index runs `(kh, kw, c)`, so every convolution is `patches · W` with no reshuffling.
 
 use crate::error::{Error, Result};
-use crate::rng::Rng64;
+use kernels::rng::Rng64;
 
 /// BEV side length in pixels (the network needs exactly 84 × 84).
 pub const BEV_SIZE: usize = 84;
@@ -237,7 +237,7 @@ pub(crate) fn fnv1a64(bytes: &[u8]) -> u64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rng::SplitMix64;
+    use kernels::rng::SplitMix64;
 
     #[test]
     fn shapes_follow_the_paper_stack() {

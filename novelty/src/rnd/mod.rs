@@ -20,8 +20,8 @@ use crate::calibration::{Calibration, Novelty};
 use crate::config::RndConfig;
 use crate::error::{Error, Result};
 use crate::normaliser::Normaliser;
-use crate::rng::{Rng64, SplitMix64};
 use forward::{Net, forward};
+use kernels::rng::{Rng64, SplitMix64};
 use layout::{FEATURES, Layout};
 use workspace::Workspace;
 

@@ -1,27 +1,23 @@
-//! Small seeded RNG (xoshiro256++ seeded through SplitMix64): no global randomness anywhere,
-//! and its whole state is four `u64`s, so a checkpoint can store and restore it exactly.
+//! xoshiro256++ (Blackman & Vigna) seeded through [`SplitMix64`]: the SAC learner's
+//! generator (replay sampling, exploration noise, initialisation). Its whole state is four
+//! `u64`s, so a checkpoint can store and restore it exactly.
 
 use serde::{Deserialize, Serialize};
 
+use crate::rng::{Rng64, SplitMix64};
+
 /// Deterministic pseudo-random generator.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Rng {
+pub struct Xoshiro256 {
     s: [u64; 4],
 }
 
-impl Rng {
+impl Xoshiro256 {
     /// Generator seeded from one `u64` (any value, 0 included).
     pub fn new(seed: u64) -> Self {
-        let mut x = seed;
-        let mut next = || {
-            x = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = x;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            z ^ (z >> 31)
-        };
+        let mut sm = SplitMix64::new(seed);
         Self {
-            s: [next(), next(), next(), next()],
+            s: [sm.next_u64(), sm.next_u64(), sm.next_u64(), sm.next_u64()],
         }
     }
 
@@ -79,25 +75,31 @@ impl Rng {
     }
 }
 
+impl Rng64 for Xoshiro256 {
+    fn next_u64(&mut self) -> u64 {
+        Xoshiro256::next_u64(self)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
     fn same_seed_same_stream_and_state_round_trip() {
-        let mut a = Rng::new(7);
-        let mut b = Rng::new(7);
+        let mut a = Xoshiro256::new(7);
+        let mut b = Xoshiro256::new(7);
         for _ in 0..100 {
             assert_eq!(a.next_u64(), b.next_u64());
         }
-        let mut c = Rng::from_state(a.state());
+        let mut c = Xoshiro256::from_state(a.state());
         assert_eq!(a.next_u64(), c.next_u64());
-        assert_ne!(Rng::new(8).next_u64(), Rng::new(7).next_u64());
+        assert_ne!(Xoshiro256::new(8).next_u64(), Xoshiro256::new(7).next_u64());
     }
 
     #[test]
     fn below_is_in_range_and_roughly_uniform() {
-        let mut r = Rng::new(3);
+        let mut r = Xoshiro256::new(3);
         let mut counts = [0u32; 5];
         for _ in 0..50_000 {
             let i = usize::try_from(r.below(5)).unwrap_or(usize::MAX);
