@@ -33,20 +33,25 @@ impl Default for AdamConfig {
 }
 
 /// Most gradient shards one step can sum (the trainer uses one per thread).
-pub(crate) const MAX_SHARDS: usize = 16;
+pub const MAX_SHARDS: usize = 16;
 const CHUNK: usize = 1024;
 
 /// Moment estimates and step count.
 #[derive(Clone, Debug)]
-pub(crate) struct Adam {
-    pub(crate) cfg: AdamConfig,
-    pub(crate) m: Vec<f32>,
-    pub(crate) v: Vec<f32>,
-    pub(crate) t: u64,
+pub struct Adam {
+    /// Hyperparameters.
+    pub cfg: AdamConfig,
+    /// First moments, one per parameter.
+    pub m: Vec<f32>,
+    /// Second moments, one per parameter.
+    pub v: Vec<f32>,
+    /// Steps taken (for the bias corrections).
+    pub t: u64,
 }
 
 impl Adam {
-    pub(crate) fn new(cfg: AdamConfig, len: usize) -> Self {
+    /// Zero moments for `len` parameters.
+    pub fn new(cfg: AdamConfig, len: usize) -> Self {
         Self {
             cfg,
             m: vec![0.0; len],
@@ -56,7 +61,7 @@ impl Adam {
     }
 
     /// One step on `params` with gradient `Σ grads[s]` (all slices as long as `params`).
-    pub(crate) fn step(&mut self, params: &mut [f32], grads: &[&[f32]]) {
+    pub fn step(&mut self, params: &mut [f32], grads: &[&[f32]]) {
         debug_assert!(grads.iter().all(|g| g.len() == params.len()));
         self.t += 1;
         let AdamConfig {
