@@ -9,6 +9,7 @@
 pub use gemm::Parallelism;
 
 /// Number of elements a `rows x cols` view with these strides can touch (0 when empty).
+#[inline]
 fn extent(rows: usize, cols: usize, rs: usize, cs: usize) -> usize {
     if rows == 0 || cols == 0 {
         0
@@ -29,6 +30,7 @@ pub struct Mat<'a> {
 
 impl<'a> Mat<'a> {
     /// View with explicit strides; panics if it would reach past `data` (a shape bug).
+    #[inline]
     pub fn strided(data: &'a [f32], rows: usize, cols: usize, rs: usize, cs: usize) -> Self {
         assert!(
             extent(rows, cols, rs, cs) <= data.len(),
@@ -44,11 +46,13 @@ impl<'a> Mat<'a> {
     }
 
     /// Dense row-major `rows x cols` view of the start of `data`.
+    #[inline]
     pub fn rows(data: &'a [f32], rows: usize, cols: usize) -> Self {
         Self::strided(data, rows, cols, cols, 1)
     }
 
     /// The transpose (strides swapped).
+    #[inline]
     pub fn t(self) -> Self {
         Self {
             rows: self.cols,
@@ -60,6 +64,7 @@ impl<'a> Mat<'a> {
     }
 
     /// Columns `start..start + n`.
+    #[inline]
     pub fn cols(self, start: usize, n: usize) -> Self {
         assert!(start + n <= self.cols, "column block out of range");
         let data = if n == 0 {
@@ -83,6 +88,7 @@ pub struct MatMut<'a> {
 
 impl<'a> MatMut<'a> {
     /// View with explicit strides; panics if out of bounds or if two elements could alias.
+    #[inline]
     pub fn strided(data: &'a mut [f32], rows: usize, cols: usize, rs: usize, cs: usize) -> Self {
         assert!(
             extent(rows, cols, rs, cs) <= data.len(),
@@ -104,6 +110,7 @@ impl<'a> MatMut<'a> {
     }
 
     /// Dense row-major `rows x cols` view of the start of `data`.
+    #[inline]
     pub fn rows(data: &'a mut [f32], rows: usize, cols: usize) -> Self {
         Self::strided(data, rows, cols, cols, 1)
     }

@@ -49,12 +49,14 @@ pub struct SplitMix64 {
 
 impl SplitMix64 {
     /// A generator seeded with `seed`.
+    #[inline]
     pub fn new(seed: u64) -> Self {
         Self { state: seed }
     }
 }
 
 impl Rng64 for SplitMix64 {
+    #[inline]
     fn next_u64(&mut self) -> u64 {
         self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.state;
