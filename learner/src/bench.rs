@@ -14,6 +14,7 @@ use crate::predictor::ForwardStateTrainer;
 use crate::replay::Transition;
 use crate::rnd::RndPredictor;
 use crate::trainer::Trainer;
+use kernels::stats::median;
 
 /// What to measure.
 #[derive(Clone, Debug)]
@@ -62,11 +63,6 @@ pub struct BenchReport {
     pub rnd_bev_channels: usize,
     /// Policy inference latency at batch 1, microseconds.
     pub policy_infer_us_b1: f64,
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
 }
 
 fn filled_trainer(o: &BenchOptions, threads: usize) -> Result<Trainer, Error> {
@@ -122,7 +118,7 @@ pub fn sac_updates_per_s(o: &BenchOptions, threads: usize) -> Result<f64, Error>
         }
         rates.push(o.updates_per_rep as f64 / start.elapsed().as_secs_f64());
     }
-    Ok(median(rates))
+    Ok(median(&mut rates))
 }
 
 /// Median batch-1 policy latency in microseconds.
@@ -148,7 +144,7 @@ pub fn policy_infer_us(o: &BenchOptions) -> Result<f64, Error> {
         us.push(start.elapsed().as_secs_f64() * 1e6 / o.infer_calls as f64);
     }
     std::hint::black_box(sink);
-    Ok(median(us))
+    Ok(median(&mut us))
 }
 
 /// Median RND predictor updates per second through the learner's hook.
@@ -178,7 +174,7 @@ pub fn rnd_updates_per_s(o: &BenchOptions) -> Result<f64, Error> {
         }
         rates.push(per_rep as f64 / start.elapsed().as_secs_f64());
     }
-    Ok(median(rates))
+    Ok(median(&mut rates))
 }
 
 /// Runs every measurement.

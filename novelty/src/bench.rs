@@ -12,6 +12,7 @@ use crate::forward_buffer::ForwardBuffer;
 use crate::rnd::Rnd;
 use crate::trainer::Trainer;
 use kernels::rng::{Rng64, SplitMix64};
+use kernels::stats::median;
 
 /// What to measure.
 #[derive(Clone, Debug)]
@@ -192,19 +193,6 @@ pub fn synthetic_states(
         }
     }
     out
-}
-
-fn median(xs: &mut [f64]) -> f64 {
-    xs.sort_by(f64::total_cmp);
-    let n = xs.len();
-    if n == 0 {
-        return f64::NAN;
-    }
-    if n % 2 == 1 {
-        xs[n / 2]
-    } else {
-        0.5 * (xs[n / 2 - 1] + xs[n / 2])
-    }
 }
 
 /// Formats results: JSON with the unprefixed keys for the first channel count and

@@ -2,36 +2,15 @@
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
+use kernels::CountingAlloc;
+use kernels::stats::median;
 use serde_json::json;
 use sim::eval::{AgentKind, drive, roundtrip};
 use sim::{Action, BEV_LEN, Env, EnvConfig, POLICY_OBS_LEN, Task};
-use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 /// Counts allocations so that `sim bench` can report allocations per step.
-struct CountingAlloc;
-static ALLOCS: AtomicU64 = AtomicU64::new(0);
-
-// SAFETY: forwards to the system allocator unchanged; only counts calls.
-unsafe impl GlobalAlloc for CountingAlloc {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
 #[global_allocator]
 static GLOBAL: CountingAlloc = CountingAlloc;
 
@@ -100,6 +79,7 @@ enum Cmd {
 }
 
 fn main() -> std::process::ExitCode {
+    GLOBAL.enable();
     av_cli::main("sim", |cli: Cli| {
         run(cli)?;
         Ok(std::process::ExitCode::SUCCESS)
@@ -232,26 +212,12 @@ fn bench(task: Task, steps: u64, with_bev: bool) -> Result<(f64, f64)> {
         Ok(())
     };
     run(steps / 10 + 1, &mut env)?;
-    let a0 = ALLOCS.load(Ordering::Relaxed);
+    let a0 = CountingAlloc::total().unwrap_or(0);
     let t0 = Instant::now();
     run(steps, &mut env)?;
     let secs = t0.elapsed().as_secs_f64();
-    let allocs = ALLOCS.load(Ordering::Relaxed) - a0;
+    let allocs = CountingAlloc::total().unwrap_or(0) - a0;
     Ok((steps as f64 / secs, allocs as f64 / steps as f64))
-}
-
-/// The median of `xs` (the mean of the middle two for an even count).
-fn median(xs: &mut [f64]) -> f64 {
-    xs.sort_by(f64::total_cmp);
-    let n = xs.len();
-    if n == 0 {
-        return f64::NAN;
-    }
-    if n % 2 == 1 {
-        xs[n / 2]
-    } else {
-        0.5 * (xs[n / 2 - 1] + xs[n / 2])
-    }
 }
 
 fn bench_rule_based(task: Task, steps: u64) -> Result<f64> {
