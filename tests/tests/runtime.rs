@@ -540,7 +540,7 @@ fn ctrl_c_stops_cleanly_and_resume_finishes_the_budget() {
     assert_eq!(read_json(&source.join("summary.json"))["interrupted"], true);
     let m = read_json(&run.dir.join("manifest.json"));
     assert_eq!(
-        Path::new(m["config"]["out_dir"].as_str().unwrap()),
+        Path::new(m["config"]["out-dir"].as_str().unwrap()),
         std::path::absolute(&run.dir).unwrap()
     );
 }
