@@ -532,6 +532,16 @@ fn ctrl_c_stops_cleanly_and_resume_finishes_the_budget() {
         incarnations.contains(&1) && incarnations.contains(&2),
         "{incarnations:?}"
     );
+    // A finished run has nothing to resume; a flag that would change a run is refused.
+    let d = run.dir.to_str().unwrap();
+    assert_refused(
+        &bad(&["--resume", "--out", d]),
+        "already finished its budget of 200 episodes",
+    );
+    assert_refused(
+        &bad(&["--resume", "--out", d, "-n", "5", "--task", "detour"]),
+        "--task, -n would change it",
+    );
     // The folder the run was copied from: not written by the resume.
     assert_eq!(
         std::fs::read(source.join("episodes").join("actor-0.jsonl")).unwrap(),

@@ -17,9 +17,9 @@ use std::path::PathBuf;
 struct Cli {
     #[command(subcommand)]
     role: Option<Role>,
-    /// Actor processes.
-    #[arg(short = 'n', long = "actors", default_value_t = 8)]
-    n: u16,
+    /// Actor processes [default: 8].
+    #[arg(short = 'n', long = "actors")]
+    n: Option<u16>,
     /// Task (detour, three-way, four-way, five-way, roundabout).
     #[arg(long, required_unless_present = "resume")]
     task: Option<sim::Task>,
@@ -27,12 +27,12 @@ struct Cli {
     /// `actor local` and `reproduce`).
     #[arg(long)]
     method: Option<actor::Method>,
-    /// Episodes over all actors.
-    #[arg(long, default_value_t = 600)]
-    episodes: u64,
-    /// Base seed.
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
+    /// Episodes over all actors [default: 600].
+    #[arg(long)]
+    episodes: Option<u64>,
+    /// Base seed [default: 0].
+    #[arg(long)]
+    seed: Option<u64>,
     /// Run folder (summary.json, metrics.jsonl, episode logs, checkpoints, logs/).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -44,13 +44,14 @@ struct Cli {
     #[arg(long)]
     ingest_only: bool,
     /// Forward steps over all actors (with --ingest-only).
-    #[arg(long, default_value_t = 0)]
-    steps: u64,
+    #[arg(long)]
+    steps: Option<u64>,
     /// Let the transport drop (and count) what the learner has no room for, instead of
     /// throttling actors.
     #[arg(long)]
     lossy: bool,
-    /// Continue the run already in --out (its manifest; the learner from its checkpoint).
+    /// Continue the interrupted run in --out as its manifest says (the learner from its
+    /// checkpoint); flags that would change the run are refused.
     #[arg(long)]
     resume: bool,
     /// Print the result as one JSON object (no terminal progress).
@@ -124,6 +125,21 @@ fn run(cli: Cli) -> Result<ExitCode> {
         }
         _ => None,
     };
+    if let (Some(spec), Some(out)) = (&resumed, &cli.out) {
+        refuse_changes(&cli)?;
+        let summary = out.join("summary.json");
+        if summary.is_file() {
+            let s: proto::SpawnSummary = proto::json_file::read(&summary).map_err(bad_input)?;
+            if !s.interrupted {
+                return Err(bad_input(format!(
+                    "{} already finished its budget of {} episodes ({}); nothing to resume",
+                    out.display(),
+                    spec.manifest.config.episodes,
+                    summary.display()
+                )));
+            }
+        }
+    }
     let Some(task) = cli.task.or(resumed.as_ref().map(|s| s.task)) else {
         return Err(bad_input("--task is required (or --resume --out DIR)"));
     };
@@ -153,12 +169,12 @@ fn run(cli: Cli) -> Result<ExitCode> {
         (None, false) => return Err(bad_input("--out is required (the run folder)")),
     };
     let opts = crate::SpawnOptions {
-        actors: cli.n,
+        actors: cli.n.unwrap_or(8),
         task,
         kind,
-        episodes: cli.episodes,
-        steps: cli.steps,
-        seed: cli.seed,
+        episodes: cli.episodes.unwrap_or(600),
+        steps: cli.steps.unwrap_or(0),
+        seed: cli.seed.unwrap_or(0),
         out: out.clone(),
         config,
         resume: cli.resume,
@@ -204,4 +220,31 @@ fn run(cli: Cli) -> Result<ExitCode> {
     } else {
         ExitCode::SUCCESS
     })
+}
+
+/// A resumed run is the run its manifest describes: a flag that would change it is refused
+/// (all of them named) rather than silently ignored.
+fn refuse_changes(cli: &Cli) -> Result<()> {
+    let given: Vec<&str> = [
+        ("--task", cli.task.is_some()),
+        ("--method", cli.method.is_some()),
+        ("-n", cli.n.is_some()),
+        ("--episodes", cli.episodes.is_some()),
+        ("--seed", cli.seed.is_some()),
+        ("--config", cli.config.is_some()),
+        ("--ingest-only", cli.ingest_only),
+        ("--steps", cli.steps.is_some()),
+        ("--lossy", cli.lossy),
+    ]
+    .into_iter()
+    .filter_map(|(flag, set)| set.then_some(flag))
+    .collect();
+    if given.is_empty() {
+        return Ok(());
+    }
+    Err(bad_input(format!(
+        "--resume continues the run as its manifest says; {} would change it (start a new run \
+         in another --out instead)",
+        given.join(", ")
+    )))
 }

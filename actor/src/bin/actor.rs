@@ -31,7 +31,7 @@ enum Cmd {
         /// A TOML file of `LocalConfig` keys (unknown keys are refused).
         #[arg(long)]
         config: Option<PathBuf>,
-        /// Folder for `summary.json` and `episodes.jsonl`.
+        /// Folder for `summary.json` and `episodes.jsonl` (refused if it already holds a run).
         #[arg(long)]
         out: Option<PathBuf>,
         /// Print the summary as one JSON object.
@@ -60,6 +60,16 @@ fn run(cli: Cli) -> Result<ExitCode> {
     };
     let mut log = match &out {
         Some(dir) => {
+            // A folder that already holds a run (local or distributed) is never overwritten.
+            if let Some(f) = ["episodes.jsonl", "summary.json", "manifest.json"]
+                .iter()
+                .find(|f| dir.join(f).exists())
+            {
+                return Err(bad_input(format!(
+                    "{} already holds a run ({f}); choose another --out",
+                    dir.display()
+                )));
+            }
             let f = std::fs::create_dir_all(dir)
                 .and_then(|()| std::fs::File::create(dir.join("episodes.jsonl")))
                 .with_context(|| format!("cannot write into {}", dir.display()))

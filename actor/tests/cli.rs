@@ -1,0 +1,37 @@
+//! `actor local` as its users run it.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests fail loudly by design
+
+use std::process::Command;
+
+const EXE: &str = env!("CARGO_BIN_EXE_actor");
+
+/// A second `actor local` into the same folder is refused and leaves the first run's files
+/// as they were.
+#[test]
+fn a_folder_that_holds_a_run_is_never_overwritten() {
+    let dir = std::env::temp_dir().join(format!("av-actor-local-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let cfg = dir.with_extension("toml");
+    std::fs::write(&cfg, "eval-episodes = 2\n").unwrap();
+    let local = || {
+        Command::new(EXE)
+            .args(["local", "--task", "four-way", "--method", "random"])
+            .args(["--episodes", "1", "--json", "--config"])
+            .arg(&cfg)
+            .arg("--out")
+            .arg(&dir)
+            .output()
+            .unwrap()
+    };
+    let first = local();
+    assert!(first.status.success(), "{first:?}");
+    let summary = std::fs::read(dir.join("summary.json")).unwrap();
+    let second = local();
+    let err = String::from_utf8_lossy(&second.stderr);
+    assert_eq!(second.status.code(), Some(2), "{err}");
+    assert!(err.contains("already holds a run"), "{err}");
+    assert_eq!(std::fs::read(dir.join("summary.json")).unwrap(), summary);
+    let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_file(&cfg);
+}
