@@ -98,7 +98,7 @@ impl Trainer {
     /// replacement) from `buf`.
     ///
     /// Only a [`ForwardBuffer`] is accepted; reset buffers cannot be trained on:
-    /// ```compile_fail
+    /// ```compile_fail,E0308
     /// # use novelty::*;
     /// # let mut rnd = Rnd::new(RndConfig::default(), 1).unwrap();
     /// # let mut trainer = Trainer::new(&rnd, TrainConfig::default()).unwrap();

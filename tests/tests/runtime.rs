@@ -290,9 +290,10 @@ fn a_killed_learner_resumes_from_its_checkpoint() {
     assert!(during, "the kill landed before the last episode");
 }
 
-/// Ctrl-C as soon as the children are started ends every process cleanly. (The children
-/// start with the stop signals blocked, so a request that beats their handlers is pending,
-/// not fatal; this run only sometimes lands in that window.)
+/// Ctrl-C as soon as the children are started ends every process cleanly: exit 130, the
+/// learner's own report written (the learner of this `ours` run is typically still measuring
+/// its novelty unit when the request comes), and no child left running. (The children start with the stop signals
+/// blocked, so a request that beats their handlers is pending, not fatal.)
 #[test]
 fn an_immediate_ctrl_c_stops_every_process_cleanly() {
     let mut run = Run::start(
@@ -328,6 +329,16 @@ fn an_immediate_ctrl_c_stops_every_process_cleanly() {
         run.dir.join("learner.json").is_file(),
         "the learner stopped by itself and wrote its report"
     );
+    // Every child the supervisor started is gone.
+    let pids: Vec<Value> =
+        serde_json::from_str(&std::fs::read_to_string(run.dir.join("pids.json")).unwrap()).unwrap();
+    assert!(!pids.is_empty());
+    for p in &pids {
+        let pid = p["pid"].as_i64().unwrap() as i32;
+        // SAFETY: signal 0 only asks whether the process exists.
+        let alive = unsafe { libc::kill(pid, 0) } == 0;
+        assert!(!alive, "{} (pid {pid}) still runs", p["role"]);
+    }
 }
 
 #[test]

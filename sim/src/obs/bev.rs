@@ -241,6 +241,60 @@ mod tests {
         );
     }
 
+    /// The ablation's non-informative initial states: no traffic, and a BEV whose pixels are
+    /// the same as the informative mask's (whole pixels, every channel kept together) but in
+    /// an order that changes from step to step, so the predictor cannot learn it.
+    #[test]
+    fn non_informative_states_have_no_traffic_and_a_reshuffled_mask() {
+        let plain_cfg = EnvConfig::default();
+        let cfg = EnvConfig {
+            non_informative: vec![2],
+            ..EnvConfig::default()
+        };
+        let (mut plain, mut shuffled) = (
+            Env::new(Task::FiveWay, plain_cfg),
+            Env::new(Task::FiveWay, cfg),
+        );
+        plain.reset(2, 5).unwrap_or_default();
+        shuffled.reset(2, 5).unwrap_or_default();
+        assert_eq!(shuffled.traffic().count(), 0, "no surrounding vehicles");
+        let (mut a, mut b, mut c) = (vec![0u8; BEV_LEN], vec![0u8; BEV_LEN], vec![0u8; BEV_LEN]);
+        shuffled.write_bev(&mut b).unwrap_or_default();
+        // The same mask without the shuffle: the plain env with its traffic removed is not
+        // available, so compare the static channels (road, route, ego), which traffic does
+        // not touch, as multisets of whole pixels.
+        plain.write_bev(&mut a).unwrap_or_default();
+        let in_order = |m: &[u8]| -> Vec<[u8; 3]> {
+            m.chunks(BEV_CHANNELS)
+                .map(|p| [p[CH_ROAD], p[CH_ROUTE], p[CH_EGO]])
+                .collect()
+        };
+        let sorted = |mut v: Vec<[u8; 3]>| {
+            v.sort_unstable();
+            v
+        };
+        assert_eq!(
+            sorted(in_order(&a)),
+            sorted(in_order(&b)),
+            "the same pixels"
+        );
+        assert_ne!(in_order(&a), in_order(&b), "in another order");
+        let mid = BEV_SIZE / 2;
+        let ego_at_centre = |m: &[u8]| m[(mid * BEV_SIZE + mid) * BEV_CHANNELS + CH_EGO] == 255;
+        assert!(ego_at_centre(&a) && !ego_at_centre(&b));
+        // Another step, another order.
+        shuffled.step(crate::Action::Stop);
+        shuffled.write_bev(&mut c).unwrap_or_default();
+        assert_ne!(b, c, "reshuffled every step");
+        // Informative states of the same env are untouched.
+        shuffled.reset(3, 5).unwrap_or_default();
+        shuffled.write_bev(&mut c).unwrap_or_default();
+        assert!(
+            ego_at_centre(&c),
+            "an informative state's mask is not shuffled"
+        );
+    }
+
     #[test]
     fn box_rasterisation_area_matches_geometry() {
         let mut out = vec![0u8; BEV_LEN];
