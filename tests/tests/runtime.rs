@@ -292,8 +292,9 @@ fn a_killed_learner_resumes_from_its_checkpoint() {
 
 /// Ctrl-C as soon as the children are started ends every process cleanly: exit 130, the
 /// learner's own report written (the learner of this `ours` run is typically still measuring
-/// its novelty unit when the request comes), and no child left running. (The children start with the stop signals
-/// blocked, so a request that beats their handlers is pending, not fatal.)
+/// its novelty unit when the request comes), and no child left running. (The children start
+/// with the stop signals blocked, so a request that beats their handlers is pending, not
+/// fatal.)
 #[test]
 fn an_immediate_ctrl_c_stops_every_process_cleanly() {
     let mut run = Run::start(
