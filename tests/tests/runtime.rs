@@ -246,7 +246,7 @@ fn a_killed_actor_is_restarted_and_every_count_adds_up() {
 
 #[test]
 fn a_killed_learner_resumes_from_its_checkpoint() {
-    let episodes = 120;
+    let episodes = 1000;
     let mut run = Run::start(
         "learner",
         &[
@@ -479,7 +479,7 @@ fn ctrl_c_stops_cleanly_and_resume_finishes_the_budget() {
             "--method",
             "ours-wo-curr",
             "--episodes",
-            "200",
+            "600",
             "--seed",
             "5",
         ],
@@ -499,7 +499,7 @@ fn ctrl_c_stops_cleanly_and_resume_finishes_the_budget() {
     let s = run.summary();
     assert_eq!(s["interrupted"], true);
     let done = s["episodes"].as_u64().unwrap();
-    assert!(done < 200, "stopped early: {s}");
+    assert!(done < 600, "stopped early: {s}");
     assert!(
         s["success_rate"].is_null(),
         "no evaluation of an interrupted run"
@@ -532,7 +532,7 @@ fn ctrl_c_stops_cleanly_and_resume_finishes_the_budget() {
     run.child = Some(out);
     run.wait_success(Duration::from_secs(300));
     let s = run.summary();
-    assert_eq!(s["episodes"], 200, "{s}");
+    assert_eq!(s["episodes"], 600, "{s}");
     assert_eq!(s["interrupted"], false);
     assert!(s["success_rate"].is_number());
     assert_eq!(read_json(&run.dir.join("learner.json"))["resumed"], true);
@@ -548,7 +548,7 @@ fn ctrl_c_stops_cleanly_and_resume_finishes_the_budget() {
     let d = run.dir.to_str().unwrap();
     assert_refused(
         &bad(&["--resume", "--out", d]),
-        "already finished its budget of 200 episodes",
+        "already finished its budget of 600 episodes",
     );
     assert_refused(
         &bad(&["--resume", "--out", d, "-n", "5", "--task", "detour"]),
