@@ -206,6 +206,8 @@ pub struct LocalBrain {
     synced_at: learner::WeightsMark,
     hidden: usize,
     lnt: Option<ResetAgent>,
+    /// [`Strategies::trains_policy`]: forward transitions are trained on.
+    learns: bool,
 }
 
 impl LocalBrain {
@@ -280,6 +282,7 @@ impl LocalBrain {
             synced_at: learner::WeightsMark::default(),
             hidden,
             lnt,
+            learns: s.trains_policy(),
         })
     }
 
@@ -379,6 +382,9 @@ impl Brain for LocalBrain {
     }
 
     fn forward_transition(&mut self, t: &Step<'_>) -> Result<(), ActorError> {
+        if !self.learns {
+            return Ok(());
+        }
         let bev: &[u8] = if t.bev_rendered && self.rnd.is_some() {
             &self.bev
         } else {

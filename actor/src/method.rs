@@ -86,6 +86,12 @@ impl Strategies {
         self.abort == AbortRule::Novelty
     }
 
+    /// Whether the forward policy is learned (SAC trains on the forward transitions); a
+    /// random driver never reads a policy, so nothing is trained for it.
+    pub fn trains_policy(self) -> bool {
+        self.driver == Driver::Sac
+    }
+
     /// Whether a learned reset agent (LNT) judges forward actions or drives back.
     pub fn uses_reset_agent(self) -> bool {
         self.abort == AbortRule::ResetQ || self.way_back == WayBack::ResetPolicy

@@ -27,6 +27,9 @@ fn small() -> LocalConfig {
 fn teleport_methods_reset_after_every_episode_and_never_drive_back() {
     for m in [Method::Random, Method::Oracle] {
         let s = train_local(Task::ThreeWay, m, 4, 1, &small(), |_| {}).unwrap();
+        if m == Method::Random {
+            assert_eq!(s.updates, 0, "a random driver trains nothing");
+        }
         assert_eq!(s.counters.episodes, 4);
         assert_eq!(s.counters.manual_resets, 4, "{m}: one teleport per episode");
         assert_eq!(s.counters.reset_steps, 0, "{m}: no rule-based driving");

@@ -53,6 +53,10 @@ pub fn profile_digest(cfg: &LocalConfig, method: Method) -> String {
     if s.abort != AbortRule::ResetQ {
         unused.push("lnt");
     }
+    // A random driver trains nothing: the learner's settings cannot change its runs.
+    if !s.trains_policy() {
+        unused.push("learner");
+    }
     if let Some(o) = v.as_object_mut() {
         for k in unused {
             o.remove(k);
@@ -321,12 +325,17 @@ mod tests {
         let mut unused = cfg.clone();
         unused.rnd.lambda0 = 2.0;
         unused.lnt.q_min = -3.0;
+        unused.learner.sac.alpha = 0.5;
         heard.lock().unwrap().clear();
         run_missing(&plan(&unused), &clock, &on).unwrap();
         assert!(heard.lock().unwrap().iter().all(|&(_, kept)| kept));
         assert_ne!(
             profile_digest(cfg, Method::Ours),
             profile_digest(&unused, Method::Ours)
+        );
+        assert_ne!(
+            profile_digest(cfg, Method::Oracle),
+            profile_digest(&unused, Method::Oracle)
         );
         let mut changed = cfg.clone();
         changed.eval_episodes = 3;
