@@ -75,4 +75,12 @@ pub enum ConfigFileError {
         #[source]
         source: Box<toml::de::Error>,
     },
+    /// The file's `extends` key does not name a usable base profile.
+    #[error("bad config {path}: extends {why}")]
+    Extends {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        why: &'static str,
+    },
 }

@@ -88,16 +88,60 @@ impl Default for RuntimeConfig {
 
 impl LocalConfig {
     /// Reads a configuration from a TOML file (`deploy/profile-*.toml`); unknown keys and
-    /// wrong types are refused, naming the file and the place.
+    /// wrong types are refused, naming the file and the place. A file may start from another
+    /// profile with a top-level `extends = "profile-cpu.toml"` (a path relative to the file's
+    /// folder): its keys are laid over the base's, table by table, so a variant profile holds
+    /// only what it changes.
     pub fn from_file(path: &std::path::Path) -> Result<Self, ConfigFileError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigFileError::Read {
-            path: path.to_owned(),
-            source,
-        })?;
-        toml::from_str(&text).map_err(|e| ConfigFileError::Parse {
+        let table = read_profile(path, 0)?;
+        table.try_into().map_err(|e| ConfigFileError::Parse {
             path: path.to_owned(),
             source: Box::new(e),
         })
+    }
+}
+
+/// Base profiles one file may stack (a chain longer than this is taken for a cycle).
+const MAX_EXTENDS: usize = 4;
+
+/// `path`'s TOML table with its `extends` chain resolved.
+fn read_profile(path: &std::path::Path, depth: usize) -> Result<toml::Table, ConfigFileError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ConfigFileError::Read {
+        path: path.to_owned(),
+        source,
+    })?;
+    let mut table: toml::Table = toml::from_str(&text).map_err(|e| ConfigFileError::Parse {
+        path: path.to_owned(),
+        source: Box::new(e),
+    })?;
+    let Some(base) = table.remove("extends") else {
+        return Ok(table);
+    };
+    let bad = |why| ConfigFileError::Extends {
+        path: path.to_owned(),
+        why,
+    };
+    let toml::Value::String(base) = base else {
+        return Err(bad("must be a file name"));
+    };
+    if depth >= MAX_EXTENDS {
+        return Err(bad("chain is too long (a cycle?)"));
+    }
+    let dir = path.parent().unwrap_or(std::path::Path::new("."));
+    let mut merged = read_profile(&dir.join(base), depth + 1)?;
+    overlay(&mut merged, table);
+    Ok(merged)
+}
+
+/// Lays `top`'s keys over `base`'s: tables merge key by key, anything else replaces.
+fn overlay(base: &mut toml::Table, top: toml::Table) {
+    for (k, v) in top {
+        match (base.get_mut(&k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(t)) => overlay(b, t),
+            (_, v) => {
+                base.insert(k, v);
+            }
+        }
     }
 }
 

@@ -261,7 +261,7 @@ fn deploy_profiles_configure_lnt() {
         cpu.lnt.reset.updates_per_insert,
         cpu.learner.updates_per_insert
     );
-    // The ablation and smoke profiles are the cpu profile plus their documented keys.
+    // The ablation and smoke profiles are the cpu profile (`extends`) plus their own keys.
     let mut ablation = LocalConfig::from_file(&dir.join("profile-ablation.toml")).unwrap();
     assert_eq!(ablation.env.non_informative, [0, 2, 4, 6]);
     ablation.env.non_informative.clear();

@@ -1,0 +1,60 @@
+//! Profiles read from files: `extends` chains, and what they refuse.
+
+use actor::{ConfigFileError, LocalConfig};
+use std::path::PathBuf;
+
+fn dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("av-config-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn extends_lays_the_variant_over_its_base_table_by_table() {
+    let d = dir("overlay");
+    std::fs::write(
+        d.join("base.toml"),
+        "sync-every = 7\neval-episodes = 30\n[learner.sac]\nalpha = 0.2\nbatch-size = 32\n",
+    )
+    .unwrap();
+    std::fs::write(
+        d.join("mid.toml"),
+        "extends = \"base.toml\"\n[learner.sac]\nalpha = 0.05\n",
+    )
+    .unwrap();
+    std::fs::write(
+        d.join("top.toml"),
+        "extends = \"mid.toml\"\neval-episodes = 5\n",
+    )
+    .unwrap();
+    let c = LocalConfig::from_file(&d.join("top.toml")).unwrap();
+    assert_eq!(c.sync_every, 7, "from the base");
+    assert_eq!(c.eval_episodes, 5, "the variant wins");
+    assert_eq!(
+        c.learner.sac.alpha, 0.05,
+        "the middle layer wins over the base"
+    );
+    assert_eq!(c.learner.sac.batch_size, 32, "a table merges key by key");
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn extends_refuses_cycles_wrong_types_missing_bases_and_unknown_keys() {
+    let d = dir("refuse");
+    std::fs::write(d.join("a.toml"), "extends = \"b.toml\"\n").unwrap();
+    std::fs::write(d.join("b.toml"), "extends = \"a.toml\"\n").unwrap();
+    let e = LocalConfig::from_file(&d.join("a.toml")).unwrap_err();
+    assert!(matches!(e, ConfigFileError::Extends { .. }), "{e}");
+    std::fs::write(d.join("n.toml"), "extends = 3\n").unwrap();
+    let e = LocalConfig::from_file(&d.join("n.toml")).unwrap_err();
+    assert!(e.to_string().contains("must be a file name"), "{e}");
+    std::fs::write(d.join("m.toml"), "extends = \"missing.toml\"\n").unwrap();
+    let e = LocalConfig::from_file(&d.join("m.toml")).unwrap_err();
+    assert!(matches!(e, ConfigFileError::Read { ref path, .. } if path.ends_with("missing.toml")));
+    std::fs::write(d.join("base.toml"), "sync-every = 7\n").unwrap();
+    std::fs::write(d.join("u.toml"), "extends = \"base.toml\"\nsync-evry = 3\n").unwrap();
+    let e = LocalConfig::from_file(&d.join("u.toml")).unwrap_err();
+    assert!(matches!(e, ConfigFileError::Parse { .. }), "{e}");
+    std::fs::remove_dir_all(&d).unwrap();
+}
