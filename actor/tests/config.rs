@@ -1,5 +1,7 @@
 //! Profiles read from files: `extends` chains, and what they refuse.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests fail loudly by design
+
 use actor::{ConfigFileError, LocalConfig};
 use std::path::PathBuf;
 
