@@ -60,3 +60,33 @@ fn extends_refuses_cycles_wrong_types_missing_bases_and_unknown_keys() {
     assert!(matches!(e, ConfigFileError::Parse { .. }), "{e}");
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// The benchmarks' named shapes are the profiles' (so `learner-bench` and `novelty-bench`
+/// time what training runs): `table1` is the paper profile, `cpu` the cpu profile.
+#[test]
+fn benchmark_shapes_are_the_profiles_shapes() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../deploy");
+    for s in learner::bench::SHAPES {
+        let file = match s.profile {
+            "table1" => "profile-paper.toml",
+            "cpu" => "profile-cpu.toml",
+            other => panic!("unknown profile {other}"),
+        };
+        let c = LocalConfig::from_file(&dir.join(file)).unwrap();
+        let sac = &c.learner.sac;
+        assert_eq!(
+            (s.hidden, s.batch, s.threads),
+            (sac.net.hidden, sac.batch_size, sac.threads),
+            "{file}"
+        );
+        assert_eq!(
+            (s.rnd.profile, s.rnd.batch, s.rnd.threads),
+            (s.profile, c.rnd_train.batch_size, c.rnd.threads),
+            "{file}"
+        );
+    }
+    assert_eq!(
+        learner::bench::SHAPES.map(|s| s.rnd),
+        novelty::bench::SHAPES
+    );
+}

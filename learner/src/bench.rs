@@ -1,6 +1,8 @@
 //! The measurements behind `learner-bench`: SAC updates per second at one and two threads
-//! (sampling from a full replay buffer included) and batch-1 policy inference latency, each
-//! the median over repetitions.
+//! (sampling from a full replay buffer included), RND predictor updates through the learner's
+//! hook (targets cached, and while the input normaliser still moves) and batch-1 policy
+//! inference latency, each the median over repetitions, for the shapes of each profile
+//! training runs under ([`SHAPES`]).
 
 use std::time::Instant;
 
@@ -14,17 +16,50 @@ use crate::predictor::ForwardStateTrainer;
 use crate::replay::Transition;
 use crate::rnd::RndPredictor;
 use crate::trainer::Trainer;
-use kernels::stats::median;
+use av_cli::stats::median;
+
+/// The learner's shapes under one training profile.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct SacShapes {
+    /// The profile (`table1` or `cpu`, as [`novelty::bench::SHAPES`]).
+    pub profile: &'static str,
+    /// `learner.sac.net.hidden`.
+    pub hidden: usize,
+    /// `learner.sac.batch-size`.
+    pub batch: usize,
+    /// `learner.sac.threads`, the count training uses (0: every core); the benchmark measures
+    /// one and two threads either way.
+    pub threads: usize,
+    /// The RND predictor's shapes under the same profile.
+    pub rnd: novelty::bench::RndShapes,
+}
+
+/// Table I's shapes (the defaults) and the cpu profile's; a test in `actor` reads both
+/// profiles and checks these against them.
+pub const SHAPES: [SacShapes; 2] = [
+    SacShapes {
+        profile: "table1",
+        hidden: 512,
+        batch: 256,
+        threads: 0,
+        rnd: novelty::bench::SHAPES[0],
+    },
+    SacShapes {
+        profile: "cpu",
+        hidden: 128,
+        batch: 64,
+        threads: 1,
+        rnd: novelty::bench::SHAPES[1],
+    },
+];
 
 /// What to measure.
 #[derive(Clone, Debug)]
 pub struct BenchOptions {
     /// Policy observation length.
     pub obs: usize,
-    /// Hidden width.
-    pub hidden: usize,
-    /// Batch size.
-    pub batch: usize,
+    /// Network width, batches and threads.
+    pub shapes: SacShapes,
     /// Repetitions (the median is reported).
     pub reps: usize,
     /// SAC updates per repetition.
@@ -39,8 +74,7 @@ impl Default for BenchOptions {
     fn default() -> Self {
         Self {
             obs: 128,
-            hidden: 512,
-            batch: 256,
+            shapes: SHAPES[0],
             reps: 7,
             updates_per_rep: 10,
             infer_calls: 2000,
@@ -49,16 +83,21 @@ impl Default for BenchOptions {
     }
 }
 
-/// The benchmark result (`--json` prints it).
+/// One profile's results (`--json` prints one per profile, keyed by its name).
 #[derive(Clone, Debug, Serialize)]
 pub struct BenchReport {
+    /// The shapes measured.
+    pub shapes: SacShapes,
     /// SAC updates per second, one thread.
     pub sac_updates_per_s_t1: f64,
     /// SAC updates per second, two threads.
     pub sac_updates_per_s_t2: f64,
-    /// RND predictor updates per second (batch 256, 2 threads, `f(s)` cached when a state
-    /// enters the forward-state buffer), through [`RndPredictor`].
+    /// RND predictor updates per second (the profile's batch and threads, `f(s)` cached
+    /// when a state enters the forward-state buffer), through [`RndPredictor`].
     pub rnd_updates_per_s: f64,
+    /// The same while the input normaliser still moves (a forward state arrives before
+    /// every update, as before `normaliser-freeze-after`, so every cached `f(s)` is stale).
+    pub rnd_updates_per_s_moving_normaliser: f64,
     /// BEV channels of that measurement.
     pub rnd_bev_channels: usize,
     /// Policy inference latency at batch 1, microseconds.
@@ -70,9 +109,9 @@ fn filled_trainer(o: &BenchOptions, threads: usize) -> Result<Trainer, Error> {
         sac: SacConfig {
             net: NetConfig {
                 obs_dim: o.obs,
-                hidden: o.hidden,
+                hidden: o.shapes.hidden,
             },
-            batch_size: o.batch,
+            batch_size: o.shapes.batch,
             threads,
             ..SacConfig::default()
         },
@@ -126,7 +165,7 @@ pub fn policy_infer_us(o: &BenchOptions) -> Result<f64, Error> {
     let t = filled_trainer(&BenchOptions { ..o.clone() }, 1)?;
     let mut blob = Vec::new();
     t.export_policy(1, &mut blob);
-    let mut p = InferencePolicy::from_blob(o.obs, o.hidden, &blob)?;
+    let mut p = InferencePolicy::from_blob(o.obs, o.shapes.hidden, &blob)?;
     let mut rng = Rng::new(5);
     let inputs: Vec<Vec<f32>> = (0..64)
         .map(|_| (0..o.obs).map(|_| rng.uniform(-1.0, 1.0)).collect())
@@ -147,14 +186,15 @@ pub fn policy_infer_us(o: &BenchOptions) -> Result<f64, Error> {
     Ok(median(&mut us))
 }
 
-/// Median RND predictor updates per second through the learner's hook.
-pub fn rnd_updates_per_s(o: &BenchOptions) -> Result<f64, Error> {
+/// Median RND predictor updates per second through the learner's hook: with the targets
+/// cached, and with a new forward state before every update (the normaliser still moving).
+pub fn rnd_updates_per_s(o: &BenchOptions) -> Result<(f64, f64), Error> {
     let rnd = novelty::RndConfig {
-        threads: 2,
+        threads: o.shapes.rnd.threads,
         ..novelty::RndConfig::default()
     };
     let train = novelty::TrainConfig {
-        batch_size: o.batch,
+        batch_size: o.shapes.rnd.batch,
         forward_buffer_capacity: 1024,
         ..novelty::TrainConfig::default()
     };
@@ -174,15 +214,32 @@ pub fn rnd_updates_per_s(o: &BenchOptions) -> Result<f64, Error> {
         }
         rates.push(per_rep as f64 / start.elapsed().as_secs_f64());
     }
-    Ok(median(&mut rates))
+    let cached = median(&mut rates);
+    rates.clear();
+    let len = p.bev_len();
+    for r in 0..o.reps {
+        let mut elapsed = 0.0;
+        for i in 0..per_rep {
+            let s = &states[((r * per_rep + i) % 1024) * len..][..len];
+            p.observe_batch(s).map_err(cfg_err)?;
+            let start = Instant::now();
+            step(&mut p)?;
+            elapsed += start.elapsed().as_secs_f64();
+        }
+        rates.push(per_rep as f64 / elapsed);
+    }
+    Ok((cached, median(&mut rates)))
 }
 
-/// Runs every measurement.
+/// Runs every measurement at `o`'s shapes.
 pub fn run(o: &BenchOptions) -> Result<BenchReport, Error> {
+    let (rnd_cached, rnd_moving) = rnd_updates_per_s(o)?;
     Ok(BenchReport {
+        shapes: o.shapes,
         sac_updates_per_s_t1: sac_updates_per_s(o, 1)?,
         sac_updates_per_s_t2: sac_updates_per_s(o, 2)?,
-        rnd_updates_per_s: rnd_updates_per_s(o)?,
+        rnd_updates_per_s: rnd_cached,
+        rnd_updates_per_s_moving_normaliser: rnd_moving,
         rnd_bev_channels: o.bev_channels,
         policy_infer_us_b1: policy_infer_us(o)?,
     })

@@ -1,5 +1,7 @@
-//! Throughput benchmark: predictor updates per second (targets cached), novelty inference of
-//! one state, and per-state inference cost at batch 256. Medians over repetitions.
+//! Throughput benchmark: predictor updates per second (targets cached, and while the input
+//! normaliser still moves), novelty inference of one state, and per-state inference cost at
+//! batch 256. Medians over repetitions, for the shapes of each profile training runs under
+//! ([`SHAPES`]: Table I's and the cpu profile's).
 
 use std::time::Instant;
 
@@ -11,14 +13,41 @@ use crate::error::Result;
 use crate::forward_buffer::ForwardBuffer;
 use crate::rnd::Rnd;
 use crate::trainer::Trainer;
+use av_cli::stats::median;
 use kernels::rng::{Rng64, SplitMix64};
-use kernels::stats::median;
+
+/// The RND shapes of one training profile.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct RndShapes {
+    /// The profile (`table1`: `deploy/profile-paper.toml`; `cpu`: `deploy/profile-cpu.toml`).
+    pub profile: &'static str,
+    /// `rnd-train.batch-size`.
+    pub batch: usize,
+    /// `rnd.threads`.
+    pub threads: usize,
+}
+
+/// The shapes the benchmarks measure: Table I's (the defaults) and the cpu profile's (every
+/// committed result was trained under it). A test in `actor` reads both profiles and checks
+/// these against them.
+pub const SHAPES: [RndShapes; 2] = [
+    RndShapes {
+        profile: "table1",
+        batch: 256,
+        threads: 2,
+    },
+    RndShapes {
+        profile: "cpu",
+        batch: 64,
+        threads: 1,
+    },
+];
 
 /// What to measure.
 #[derive(Clone, Debug)]
 pub struct BenchOptions {
-    /// threads for training and batched inference
-    pub threads: usize,
+    /// Predictor batch and threads for training and batched inference.
+    pub shapes: RndShapes,
     /// timed predictor updates
     pub updates: usize,
     /// timed single-state inferences
@@ -34,7 +63,7 @@ pub struct BenchOptions {
 impl Default for BenchOptions {
     fn default() -> Self {
         Self {
-            threads: 2,
+            shapes: SHAPES[0],
             updates: 15,
             infer_reps: 300,
             batch_reps: 15,
@@ -49,7 +78,7 @@ impl Default for BenchOptions {
 pub struct BenchResult {
     /// BEV channels
     pub channels: usize,
-    /// predictor updates per second, batch 256, `f(s)` cached
+    /// predictor updates per second, the profile's batch, `f(s)` cached
     pub predictor_updates_per_s: f64,
     /// the same while the input normaliser still moves (a forward state arrives between
     /// updates, as before `normaliser-freeze-after`): every cached `f(s)` is stale and the
@@ -81,15 +110,15 @@ pub fn run(opts: &BenchOptions) -> Result<Vec<BenchResult>> {
 }
 
 fn measure(opts: &BenchOptions, channels: usize) -> Result<BenchResult> {
-    const BATCH: usize = 256;
+    const INFER_BATCH: usize = 256;
     let cfg = RndConfig {
-        threads: opts.threads,
+        threads: opts.shapes.threads,
         infer_chunk: opts.infer_chunk,
         ..RndConfig::default()
     };
     let mut rnd = Rnd::new(cfg, channels)?;
     let train = TrainConfig {
-        batch_size: BATCH,
+        batch_size: opts.shapes.batch,
         forward_buffer_capacity: 1024,
         ..TrainConfig::default()
     };
@@ -137,8 +166,8 @@ fn measure(opts: &BenchOptions, channels: usize) -> Result<BenchResult> {
     let allocs_per_infer_b1 = per_call(before, t.len());
     let infer_us_b1 = median(&mut t) * 1e6;
 
-    let batch = &states[..BATCH * rnd.bev_len()];
-    let mut out = vec![Novelty::default(); BATCH];
+    let batch = &states[..INFER_BATCH * rnd.bev_len()];
+    let mut out = vec![Novelty::default(); INFER_BATCH];
     rnd.novelty_batch(batch, &mut out)?;
     let mut t = Vec::with_capacity(opts.batch_reps.max(1));
     for _ in 0..opts.batch_reps.max(1) {
@@ -146,7 +175,7 @@ fn measure(opts: &BenchOptions, channels: usize) -> Result<BenchResult> {
         rnd.novelty_batch(batch, &mut out)?;
         t.push(start.elapsed().as_secs_f64());
     }
-    let infer_us_per_state_b256 = median(&mut t) * 1e6 / BATCH as f64;
+    let infer_us_per_state_b256 = median(&mut t) * 1e6 / INFER_BATCH as f64;
     Ok(BenchResult {
         channels,
         predictor_updates_per_s,
@@ -195,38 +224,37 @@ pub fn synthetic_states(
     out
 }
 
-/// Formats results: JSON with the unprefixed keys for the first channel count and
-/// `c<N>_`-prefixed keys for the others, or a table.
-pub fn render(results: &[BenchResult], threads: usize, json: bool) -> Result<String> {
-    if json {
-        let mut map = serde_json::Map::new();
-        map.insert("threads".into(), threads.into());
-        for (i, r) in results.iter().enumerate() {
-            let p = if i == 0 {
-                String::new()
-            } else {
-                format!("c{}_", r.channels)
-            };
-            map.insert(format!("{p}channels"), r.channels.into());
-            let mut put = |k: &str, v: f64| {
-                map.insert(format!("{p}{k}"), round(v).into());
-            };
-            put("predictor_updates_per_s", r.predictor_updates_per_s);
-            put(
-                "predictor_updates_per_s_moving_normaliser",
-                r.predictor_updates_per_s_moving_normaliser,
-            );
-            put("infer_us_b1", r.infer_us_b1);
-            put("infer_us_per_state_b256", r.infer_us_per_state_b256);
-            if let (Some(u), Some(b)) = (r.allocs_per_update, r.allocs_per_infer_b1) {
-                put("allocs_per_update", u);
-                put("allocs_per_infer_b1", b);
-            }
+/// One profile's results as a JSON object: its shapes, then `c<N>` per channel count.
+pub fn to_json(shapes: &RndShapes, results: &[BenchResult]) -> serde_json::Value {
+    let mut map = serde_json::Map::new();
+    map.insert("batch".into(), shapes.batch.into());
+    map.insert("threads".into(), shapes.threads.into());
+    for r in results {
+        let mut m = serde_json::Map::new();
+        let mut put = |k: &str, v: f64| {
+            m.insert(k.into(), round(v).into());
+        };
+        put("predictor_updates_per_s", r.predictor_updates_per_s);
+        put(
+            "predictor_updates_per_s_moving_normaliser",
+            r.predictor_updates_per_s_moving_normaliser,
+        );
+        put("infer_us_b1", r.infer_us_b1);
+        put("infer_us_per_state_b256", r.infer_us_per_state_b256);
+        if let (Some(u), Some(b)) = (r.allocs_per_update, r.allocs_per_infer_b1) {
+            put("allocs_per_update", u);
+            put("allocs_per_infer_b1", b);
         }
-        return Ok(serde_json::Value::Object(map).to_string());
+        map.insert(format!("c{}", r.channels), m.into());
     }
+    map.into()
+}
+
+/// One profile's results as table rows under a heading naming its shapes.
+pub fn to_table(shapes: &RndShapes, results: &[BenchResult]) -> String {
     let mut s = format!(
-        "threads {threads}\nchannels  updates/s  (moving normaliser)  infer b1 (us)  infer/state b256 (us)  allocs/update  allocs/infer\n"
+        "profile {} (batch {}, {} thread(s)); medians\nchannels  updates/s  (moving normaliser)  infer b1 (us)  infer/state b256 (us)  allocs/update  allocs/infer\n",
+        shapes.profile, shapes.batch, shapes.threads
     );
     let a = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.1}"));
     for r in results {
@@ -241,7 +269,7 @@ pub fn render(results: &[BenchResult], threads: usize, json: bool) -> Result<Str
             a(r.allocs_per_infer_b1)
         ));
     }
-    Ok(s)
+    s
 }
 
 fn round(x: f64) -> f64 {

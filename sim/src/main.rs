@@ -1,9 +1,9 @@
 //! `sim`: drive, round-trip, benchmark and render the simulator's tasks.
 
 use anyhow::{Context, Result};
+use av_cli::stats::median;
 use clap::{Parser, Subcommand};
 use kernels::CountingAlloc;
-use kernels::stats::median;
 use serde_json::json;
 use sim::eval::{AgentKind, drive, roundtrip};
 use sim::{Action, BEV_LEN, Env, EnvConfig, POLICY_OBS_LEN, Task};

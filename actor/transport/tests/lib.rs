@@ -242,8 +242,10 @@ fn event_loop_wakes_on_publish_and_ticks_otherwise() {
 }
 
 /// Guards the benchmark's cross-process path end to end over `ipc::Service`: the child is
-/// spawned, every record arrives with the right checksum (the binary fails otherwise), and
-/// `--json` carries the documented keys. Also: bad input exits with status 2.
+/// spawned, every record arrives with the right checksum (the binary fails otherwise), the
+/// report is internally consistent (rates agree with each other, percentiles are ordered,
+/// the queue depth asked for is the one reported) and names its statistic. Also: bad input
+/// exits with status 2.
 #[test]
 fn transport_bench_runs_across_processes() {
     let exe = env!("CARGO_BIN_EXE_transport-bench");
@@ -254,6 +256,8 @@ fn transport_bench_runs_across_processes() {
             "300",
             "--latency-samples",
             "20",
+            "--window",
+            "2",
             "--child-timeout-s",
             "30",
         ])
@@ -265,26 +269,56 @@ fn transport_bench_runs_across_processes() {
         String::from_utf8_lossy(&out.stderr)
     );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    for key in [
-        "record_bytes",
-        "memcpy_gbps",
-        "iceoryx2_gbps",
-        "iceoryx2_msgs_per_s",
-        "iceoryx2_p50_us",
-        "iceoryx2_p99_us",
-        "socket_gbps",
-        "socket_p99_us",
-        "crossbeam_gbps",
-    ] {
-        assert!(v[key].is_number(), "missing {key}");
-    }
+    let num = |k: &str| {
+        v[k].as_f64()
+            .unwrap_or_else(|| panic!("{k} missing or not a number: {v}"))
+    };
     assert_eq!(v["record_bytes"], std::mem::size_of::<Transition>());
+    assert_eq!(v["messages"], 300);
+    assert_eq!(v["window_batches"], 2, "the queue depth asked for");
+    assert_eq!(v["statistic"], "median");
+    let bytes = num("record_bytes");
+    for path in [
+        "memcpy",
+        "iceoryx2",
+        "iceoryx2_array",
+        "socket",
+        "crossbeam",
+    ] {
+        let (gbps, msgs) = (
+            num(&format!("{path}_gbps")),
+            num(&format!("{path}_msgs_per_s")),
+        );
+        assert!(
+            gbps > 0.0 && msgs > 0.0,
+            "{path}: {gbps} GB/s, {msgs} msgs/s"
+        );
+        let implied = msgs * bytes / 1e9;
+        assert!(
+            (implied - gbps).abs() <= 1e-9 * gbps.max(1.0) + 1e-6 * gbps,
+            "{path}: {implied} vs {gbps}"
+        );
+        if path != "memcpy" {
+            let (p50, p99) = (
+                num(&format!("{path}_p50_us")),
+                num(&format!("{path}_p99_us")),
+            );
+            assert!(0.0 < p50 && p50 <= p99, "{path}: p50 {p50} p99 {p99}");
+        }
+    }
+    let ratio = num("iceoryx2_gbps") / num("memcpy_gbps");
+    assert!((num("iceoryx2_over_memcpy") - ratio).abs() < 1e-9 * ratio.max(1.0));
     let bad = std::process::Command::new(exe)
         .args(["--batch", "0"])
         .output()
         .unwrap();
     assert_eq!(bad.status.code(), Some(2));
     assert_eq!(String::from_utf8_lossy(&bad.stderr).lines().count(), 1);
+    let deep = std::process::Command::new(exe)
+        .args(["--window", "0"])
+        .output()
+        .unwrap();
+    assert_eq!(deep.status.code(), Some(2));
 }
 
 /// Guards against the longest valid run id producing a service name iceoryx2 refuses.

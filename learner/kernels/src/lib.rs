@@ -5,8 +5,7 @@
 //! - [`adam`]: Adam as one fused pass over flat parameters (optionally with a Polyak blend).
 //! - [`rng`]: SplitMix64 and the [`Rng64`] trait every seeded draw goes through;
 //!   [`xoshiro`]: xoshiro256++ (the learner's generator, checkpointable).
-//! - [`alloc`]: a counting global allocator for "no allocation per step" checks;
-//!   [`stats`]: the median the benchmarks report.
+//! - [`alloc`]: a counting global allocator for "no allocation per step" checks.
 
 /// Fused Adam (with optional Polyak blending).
 pub mod adam;
@@ -16,8 +15,6 @@ pub mod alloc;
 pub mod linalg;
 /// Deterministic random numbers.
 pub mod rng;
-/// Summary statistics for benchmarks.
-pub mod stats;
 /// xoshiro256++, the learner's generator.
 pub mod xoshiro;
 

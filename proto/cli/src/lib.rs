@@ -27,6 +27,11 @@
 //!     })
 //! }
 //! ```
+//!
+//! Benchmarks summarise their repetitions with [`stats::median`].
+
+/// Summary statistics every benchmark reports with.
+pub mod stats;
 
 use std::error::Error;
 use std::fmt;

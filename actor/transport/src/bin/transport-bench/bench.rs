@@ -16,8 +16,11 @@ pub struct Report {
     pub record_bytes: usize,
     pub messages: u64,
     pub batch: usize,
+    pub window_batches: usize,
     pub latency_samples: u64,
     pub repeat: u32,
+    /// How the repetitions are summarised: every rate and percentile below is the median.
+    pub statistic: &'static str,
     pub memcpy_gbps: f64,
     pub memcpy_msgs_per_s: f64,
     pub iceoryx2_gbps: f64,
@@ -55,24 +58,19 @@ fn verified(name: &str, r: &PathResult, n: u64) -> Result<()> {
     Ok(())
 }
 
-/// Best throughput, median latency percentiles, summed resends and losses over repetitions.
+/// Median throughput time and latency percentiles, summed resends and losses over repetitions.
 fn summarise(runs: &[PathResult]) -> PathResult {
-    let mut p50: Vec<f64> = runs.iter().map(|r| r.child.p50_us).collect();
-    let mut p99: Vec<f64> = runs.iter().map(|r| r.child.p99_us).collect();
-    p50.sort_by(f64::total_cmp);
-    p99.sort_by(f64::total_cmp);
+    let med = |f: &dyn Fn(&PathResult) -> f64| {
+        av_cli::stats::median(&mut runs.iter().map(f).collect::<Vec<_>>())
+    };
     let mut out = PathResult {
-        throughput_ns: runs
-            .iter()
-            .map(|r| r.throughput_ns)
-            .min()
-            .unwrap_or(u64::MAX),
+        throughput_ns: med(&|r| r.throughput_ns as f64).round() as u64,
         resends: runs.iter().map(|r| r.resends).sum(),
         child: runs.first().map(|r| r.child.clone()).unwrap_or_default(),
     };
     out.child.lost_batches = runs.iter().map(|r| r.child.lost_batches).sum();
-    out.child.p50_us = p50.get(p50.len() / 2).copied().unwrap_or(0.0);
-    out.child.p99_us = p99.get(p99.len() / 2).copied().unwrap_or(0.0);
+    out.child.p50_us = med(&|r| r.child.p50_us);
+    out.child.p99_us = med(&|r| r.child.p99_us);
     out
 }
 
@@ -83,17 +81,18 @@ pub fn measure(cli: &Cli) -> Result<Report> {
     let timeout = Duration::from_secs(cli.child_timeout_s);
     transport::remove_dead_nodes::<iceoryx2::prelude::ipc::Service>();
 
-    let ring = iceoryx::BENCH_WINDOW * cli.batch;
+    let (batch, window) = (cli.batch, cli.window);
+    let ring = window * batch;
     // Each repetition runs every path back to back, so all see the same background load;
-    // throughput is the best repetition, latency percentiles the median repetition's.
+    // every figure is the median repetition's.
     let mut runs: [Vec<PathResult>; 4] = Default::default();
-    let mut memcpy_ns = u64::MAX;
+    let mut memcpy_ns = Vec::new();
     for _ in 0..cli.repeat {
-        memcpy_ns = memcpy_ns.min(memcpy::run(n, ring));
-        let ice = iceoryx::run(Variant::Slice, n, m, cli.batch, timeout)?;
+        memcpy_ns.push(memcpy::run(n, ring) as f64);
+        let ice = iceoryx::run(Variant::Slice, n, m, batch, window, timeout)?;
         verified("iceoryx2", &ice, n)?;
         runs[0].push(ice);
-        let arr = iceoryx::run(Variant::Array, n, m, cli.batch, timeout)?;
+        let arr = iceoryx::run(Variant::Array, n, m, batch, window, timeout)?;
         verified("iceoryx2 array", &arr, n)?;
         runs[1].push(arr);
         let sock = socket::run(n, m, timeout)?;
@@ -105,6 +104,7 @@ pub fn measure(cli: &Cli) -> Result<Report> {
     }
     let [ice, arr, sock, chan] = runs.map(|r| summarise(&r));
 
+    let memcpy_ns = av_cli::stats::median(&mut memcpy_ns).round() as u64;
     let (memcpy_msgs, memcpy_gbps) = rates(n, bytes, memcpy_ns);
     let (ice_msgs, ice_gbps) = rates(n, bytes, ice.throughput_ns);
     let (arr_msgs, arr_gbps) = rates(n, bytes, arr.throughput_ns);
@@ -114,7 +114,9 @@ pub fn measure(cli: &Cli) -> Result<Report> {
         record_bytes: bytes,
         messages: n,
         batch: cli.batch,
+        window_batches: window,
         latency_samples: m,
+        statistic: "median",
         memcpy_gbps,
         memcpy_msgs_per_s: memcpy_msgs,
         iceoryx2_gbps: ice_gbps,
@@ -156,7 +158,16 @@ pub fn run(cli: &Cli) -> Result<()> {
             messages,
             latency_samples,
             batch,
-        }) => return iceoryx::child(run_id, *variant, *messages, *latency_samples, *batch),
+            window,
+        }) => {
+            return iceoryx::child(
+                run_id,
+                *variant,
+                (*messages, *latency_samples),
+                *batch,
+                *window,
+            );
+        }
         Some(ChildCmd::ChildSocket {
             path,
             messages,
@@ -170,8 +181,8 @@ pub fn run(cli: &Cli) -> Result<()> {
         return Ok(());
     }
     println!(
-        "{} records of {} bytes, batches of {}, {} latency samples, best of {} repetitions",
-        r.messages, r.record_bytes, r.batch, r.latency_samples, r.repeat
+        "{} records of {} bytes, batches of {}, {} in flight, {} latency samples, median of {} repetitions",
+        r.messages, r.record_bytes, r.batch, r.window_batches, r.latency_samples, r.repeat
     );
     println!(
         "{:<18} {:>12} {:>9} {:>9} {:>9}",

@@ -6,6 +6,11 @@ use clap::{Parser, Subcommand};
 
 use crate::iceoryx::Variant;
 
+/// Training's queue depth: `runtime.window-batches` by default.
+const DEFAULT_WINDOW: usize = 4;
+/// The deepest queue the benchmark sizes shared memory for.
+const MAX_WINDOW: usize = 256;
+
 /// Measures transition-record transport: iceoryx2 zero-copy between two processes, serde +
 /// bincode over a Unix socket, a crossbeam channel, and memcpy.
 #[derive(Debug, Parser)]
@@ -23,7 +28,11 @@ pub struct Cli {
     /// Paced one-record messages for the latency percentiles.
     #[arg(long, default_value_t = 2_000)]
     pub latency_samples: u64,
-    /// Repetitions of every path (throughput: best; latency: median).
+    /// Batches in flight between the two processes (the subscriber's queue depth); the
+    /// default is training's (`runtime.window-batches`).
+    #[arg(long, default_value_t = DEFAULT_WINDOW)]
+    pub window: usize,
+    /// Repetitions of every path (every figure reported is the median repetition's).
     #[arg(long, default_value_t = 3)]
     pub repeat: u32,
     /// Seconds to wait on the receiving child before killing it.
@@ -50,6 +59,8 @@ pub enum ChildCmd {
         latency_samples: u64,
         #[arg(long)]
         batch: usize,
+        #[arg(long)]
+        window: usize,
     },
     /// Receive over the Unix socket.
     #[command(hide = true)]
@@ -71,6 +82,9 @@ impl Cli {
         }
         if self.batch == 0 || self.batch > proto::BATCH_K {
             return Err(format!("--batch must be in 1..={}", proto::BATCH_K));
+        }
+        if self.window == 0 || self.window > MAX_WINDOW {
+            return Err(format!("--window must be in 1..={MAX_WINDOW}"));
         }
         if self.latency_samples == 0 {
             return Err("--latency-samples must be at least 1".to_owned());

@@ -48,13 +48,10 @@ pub(crate) struct PathResult {
     pub child: ChildReport,
 }
 
-/// One actor with a 16-batch queue (the depth the benchmark was tuned with).
-pub(crate) fn sizing(batch: usize) -> TransportSizing {
-    TransportSizing::new(1, batch, BENCH_WINDOW, 4 << 20)
+/// One actor with `window` batches in flight (its subscriber queue depth).
+pub(crate) fn sizing(batch: usize, window: usize) -> TransportSizing {
+    TransportSizing::new(1, batch, window, 4 << 20)
 }
-
-/// Batches in flight in the benchmark.
-pub(crate) const BENCH_WINDOW: usize = 16;
 
 fn array_name(names: &ServiceNames) -> Result<ServiceName> {
     ServiceName::new(&format!("{}/bench-array", names.run_id())).context("service name")
@@ -113,6 +110,7 @@ pub(crate) fn run(
     n: u64,
     m: u64,
     batch: usize,
+    window: usize,
     timeout: Duration,
 ) -> Result<PathResult> {
     let batch = match variant {
@@ -132,7 +130,7 @@ pub(crate) fn run(
         .listener_builder()
         .create()
         .context("ack listener")?;
-    let sz = sizing(batch);
+    let sz = sizing(batch, window);
     let src = source();
 
     // Ports first, so the child opens existing services.
@@ -176,6 +174,8 @@ pub(crate) fn run(
         &m.to_string(),
         "--batch",
         &batch.to_string(),
+        "--window",
+        &window.to_string(),
     ]
     .iter()
     .map(|s| s.to_string())
@@ -256,7 +256,14 @@ fn zeroed_batch(slot: &mut MaybeUninit<TransitionBatch>) -> &mut TransitionBatch
 type Drain<'a> = dyn FnMut(&mut dyn FnMut(&Transition)) -> Result<()> + 'a;
 
 /// Receiver side (the hidden child subcommand).
-pub(crate) fn child(run_id: &str, variant: Variant, n: u64, m: u64, batch: usize) -> Result<()> {
+pub(crate) fn child(
+    run_id: &str,
+    variant: Variant,
+    (n, m): (u64, u64),
+    batch: usize,
+    window: usize,
+) -> Result<()> {
+    let sz = sizing(batch, window);
     let names = ServiceNames::new(run_id)?;
     let node = NodeBuilder::new()
         .create::<ipc::Service>()
@@ -292,9 +299,7 @@ pub(crate) fn child(run_id: &str, variant: Variant, n: u64, m: u64, batch: usize
     match variant {
         Variant::Slice => {
             let sub = std::cell::RefCell::new(TransitionSubscriber::<ipc::Service>::open(
-                &node,
-                &names,
-                &sizing(batch),
+                &node, &names, &sz,
             )?);
             println!("ready");
             run_phases(
@@ -311,7 +316,7 @@ pub(crate) fn child(run_id: &str, variant: Variant, n: u64, m: u64, batch: usize
             report.lost_batches = sub.borrow().stats().lost_batches;
         }
         Variant::Array => {
-            let svc = array_service(&node, &names, sizing(batch).subscriber_buffer_batches)?;
+            let svc = array_service(&node, &names, sz.subscriber_buffer_batches)?;
             let sub = svc
                 .subscriber_builder()
                 .create()

@@ -1,4 +1,4 @@
-//! Summary statistics for benchmarks.
+//! Summary statistics for benchmarks (one median for every `--json` report).
 
 /// The median of `xs` (the mean of the middle two for an even count; NaN when empty).
 /// Sorts `xs` in place.
