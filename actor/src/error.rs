@@ -25,6 +25,9 @@ pub enum ActorError {
     /// A training configuration file could not be read or parsed.
     #[error(transparent)]
     ConfigFile(#[from] ConfigFileError),
+    /// A configuration value is out of range (the key and the allowed range named).
+    #[error("configuration: {0}")]
+    Invalid(String),
     /// A configuration value is out of range.
     #[error("configuration: {key} {why}")]
     Config {

@@ -29,6 +29,8 @@ pub mod policy;
 pub mod priming;
 /// The simulator's task and the records' name of it.
 pub mod task;
+/// The whole configuration checked before a run starts (ranges, memory).
+pub mod validate;
 
 /// Version of what a training run computes on the actor side (Algorithm 1's episode loop,
 /// the methods, the evaluation protocol): raised whenever a change makes the same settings

@@ -35,3 +35,43 @@ fn a_folder_that_holds_a_run_is_never_overwritten() {
     let _ = std::fs::remove_dir_all(&dir);
     let _ = std::fs::remove_file(&cfg);
 }
+
+/// Out-of-range values are one line and exit 2 before anything is allocated or written: a
+/// replay larger than the machine used to abort with an allocation failure and a backtrace.
+#[test]
+fn bad_values_are_refused_before_anything_starts() {
+    let dir = std::env::temp_dir().join(format!("av-actor-bad-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    for (name, text, key) in [
+        (
+            "huge",
+            "[learner.replay]\ncapacity = 1000000000000\n",
+            "learner.replay.capacity",
+        ),
+        ("lr", "[learner.sac]\nlr = -1.0\n", "learner.sac.lr"),
+        (
+            "batch",
+            "[learner.sac]\nbatch-size = 0\n",
+            "learner.sac.batch-size",
+        ),
+    ] {
+        let cfg = dir.join(format!("{name}.toml"));
+        std::fs::write(&cfg, text).unwrap();
+        let out = Command::new(EXE)
+            .args([
+                "local", "--task", "four-way", "--method", "oracle", "--config",
+            ])
+            .arg(&cfg)
+            .arg("--out")
+            .arg(dir.join(name))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{name}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{name}: {err}");
+        assert!(err.contains(key), "{name}: {err}");
+        assert!(!dir.join(name).exists(), "{name}: nothing written");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -5,6 +5,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::error::Error;
+
 /// Number of high-level actions (go, crawl, stop).
 pub const NUM_ACTIONS: usize = 3;
 
@@ -157,9 +159,149 @@ impl Default for TrainerConfig {
     }
 }
 
+/// The refusal of one key: `Error::Config("learner.sac.lr must be ...")`.
+fn bad(key: &str, what: &str, got: impl std::fmt::Display) -> Error {
+    Error::Config(format!("{key} must be {what}, got {got}"))
+}
+
+impl SacConfig {
+    /// Checks every value's range (keys named under `prefix`, e.g. `learner.sac`): positive
+    /// shapes and batch, a finite positive learning rate, Adam decays in [0, 1), a positive
+    /// epsilon, 0 ≤ γ ≤ 1, 0 < τ ≤ 1, a finite positive temperature, a thread count the
+    /// optimiser can shard.
+    pub fn validate(&self, prefix: &str) -> Result<(), Error> {
+        let k = |name: &str| format!("{prefix}.{name}");
+        if self.net.obs_dim == 0 {
+            return Err(bad(&k("net.obs-dim"), "at least 1", self.net.obs_dim));
+        }
+        if self.net.hidden == 0 {
+            return Err(bad(&k("net.hidden"), "at least 1", self.net.hidden));
+        }
+        if self.batch_size == 0 {
+            return Err(bad(&k("batch-size"), "at least 1", self.batch_size));
+        }
+        if !(self.lr.is_finite() && self.lr > 0.0) {
+            return Err(bad(&k("lr"), "finite and positive", self.lr));
+        }
+        if !(0.0..1.0).contains(&self.beta1) {
+            return Err(bad(&k("beta1"), "in [0, 1)", self.beta1));
+        }
+        if !(0.0..1.0).contains(&self.beta2) {
+            return Err(bad(&k("beta2"), "in [0, 1)", self.beta2));
+        }
+        if !(self.adam_eps.is_finite() && self.adam_eps > 0.0) {
+            return Err(bad(&k("adam-eps"), "finite and positive", self.adam_eps));
+        }
+        if !(0.0..=1.0).contains(&self.gamma) {
+            return Err(bad(&k("gamma"), "in [0, 1]", self.gamma));
+        }
+        if !(self.tau > 0.0 && self.tau <= 1.0) {
+            return Err(bad(&k("tau"), "in (0, 1]", self.tau));
+        }
+        if !(self.alpha.is_finite() && self.alpha > 0.0) {
+            return Err(bad(&k("alpha"), "finite and positive", self.alpha));
+        }
+        if !(self.target_entropy_scale.is_finite() && self.target_entropy_scale >= 0.0) {
+            return Err(bad(
+                &k("target-entropy-scale"),
+                "finite and non-negative",
+                self.target_entropy_scale,
+            ));
+        }
+        if self.threads > kernels::adam::MAX_SHARDS {
+            return Err(bad(
+                &k("threads"),
+                &format!("at most {}", kernels::adam::MAX_SHARDS),
+                self.threads,
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl TrainerConfig {
+    /// Checks every value's range (keys named under `prefix`, e.g. `learner`): the agent's,
+    /// a replay of at least one transition and at least one batch before the first step, and
+    /// finite non-negative update rates.
+    pub fn validate(&self, prefix: &str) -> Result<(), Error> {
+        self.sac.validate(&format!("{prefix}.sac"))?;
+        if self.replay.capacity == 0 {
+            return Err(bad(
+                &format!("{prefix}.replay.capacity"),
+                "at least 1",
+                self.replay.capacity,
+            ));
+        }
+        let rate_ok = |r: f64| r.is_finite() && r >= 0.0;
+        if !rate_ok(self.updates_per_insert) {
+            return Err(bad(
+                &format!("{prefix}.updates-per-insert"),
+                "finite and non-negative",
+                self.updates_per_insert,
+            ));
+        }
+        if !rate_ok(self.predictor.updates_per_insert) {
+            return Err(bad(
+                &format!("{prefix}.predictor.updates-per-insert"),
+                "finite and non-negative",
+                self.predictor.updates_per_insert,
+            ));
+        }
+        if self.keep_checkpoints == 0 {
+            return Err(bad(
+                &format!("{prefix}.keep-checkpoints"),
+                "at least 1",
+                self.keep_checkpoints,
+            ));
+        }
+        Ok(())
+    }
+
+    /// Bytes the replay buffer allocates up front (observations, next observations, masks
+    /// and the per-record scalars), saturating: for checking against the machine's memory
+    /// before anything is allocated.
+    pub fn replay_bytes(&self) -> u64 {
+        let per = 2 * self.sac.net.obs_dim as u64 * 4 + self.replay.bev_len as u64 + 16;
+        (self.replay.capacity as u64).saturating_mul(per)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_range_is_checked_and_the_key_named() {
+        assert!(TrainerConfig::default().validate("learner").is_ok());
+        let cases: [(&str, fn(&mut TrainerConfig)); 9] = [
+            ("learner.sac.net.hidden", |c| c.sac.net.hidden = 0),
+            ("learner.sac.batch-size", |c| c.sac.batch_size = 0),
+            ("learner.sac.lr", |c| c.sac.lr = f32::NAN),
+            ("learner.sac.lr", |c| c.sac.lr = -1.0),
+            ("learner.sac.alpha", |c| c.sac.alpha = f32::INFINITY),
+            ("learner.sac.tau", |c| c.sac.tau = 0.0),
+            ("learner.replay.capacity", |c| c.replay.capacity = 0),
+            ("learner.updates-per-insert", |c| {
+                c.updates_per_insert = f64::NAN
+            }),
+            ("learner.keep-checkpoints", |c| c.keep_checkpoints = 0),
+        ];
+        for (key, break_it) in cases {
+            let mut c = TrainerConfig::default();
+            break_it(&mut c);
+            let e = c.validate("learner").unwrap_err().to_string();
+            assert!(e.contains(key), "{key}: {e}");
+        }
+    }
+
+    #[test]
+    fn replay_bytes_count_what_the_buffer_allocates() {
+        let c = TrainerConfig::default();
+        assert_eq!(c.replay_bytes(), 50_000 * (2 * 128 * 4 + 16));
+        let mut huge = c.clone();
+        huge.replay.capacity = usize::MAX;
+        assert_eq!(huge.replay_bytes(), u64::MAX);
+    }
 
     #[test]
     fn defaults_are_table_one() {

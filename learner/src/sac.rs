@@ -379,19 +379,8 @@ impl SacAgent {
     /// Builds and initialises an agent (PyTorch's default `Linear` initialisation,
     /// `U(±1/√fan_in)`, seeded by `cfg.init_seed`; target critics start as copies).
     pub fn new(cfg: &SacConfig) -> Result<Self, Error> {
+        cfg.validate("sac")?;
         let n = &cfg.net;
-        if n.obs_dim == 0 || n.hidden == 0 || cfg.batch_size == 0 {
-            return Err(Error::Config(
-                "obs-dim, hidden and batch-size must be positive".into(),
-            ));
-        }
-        let in_range =
-            cfg.tau > 0.0 && cfg.tau <= 1.0 && (0.0..=1.0).contains(&cfg.gamma) && cfg.alpha > 0.0;
-        if !in_range {
-            return Err(Error::Config(
-                "need 0 < tau <= 1, 0 <= gamma <= 1, alpha > 0".into(),
-            ));
-        }
         let layout = AgentLayout::new(n);
         let mut params = vec![0.0f32; layout.total_len];
         let mut rng = Rng::new(cfg.init_seed);

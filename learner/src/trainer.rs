@@ -38,9 +38,7 @@ pub struct Trainer {
 impl Trainer {
     /// Builds the agent and preallocates the replay buffer and the batch.
     pub fn new(cfg: TrainerConfig) -> Result<Self, Error> {
-        if !(cfg.updates_per_insert >= 0.0 && cfg.predictor.updates_per_insert >= 0.0) {
-            return Err(Error::Config("updates-per-insert must be >= 0".into()));
-        }
+        cfg.validate(&cfg.name)?;
         let agent = SacAgent::new(&cfg.sac)?;
         let d = cfg.sac.net.obs_dim;
         Ok(Self {

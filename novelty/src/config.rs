@@ -90,7 +90,7 @@ impl Default for RndConfig {
 }
 
 impl RndConfig {
-    pub(crate) fn validate(&self) -> Result<()> {
+    pub fn validate(&self) -> Result<()> {
         if self.threads == 0 || self.threads > kernels::adam::MAX_SHARDS {
             return Err(Error::Config(format!(
                 "threads must be 1..={}, got {}",
@@ -156,7 +156,7 @@ impl Default for TrainConfig {
 }
 
 impl TrainConfig {
-    pub(crate) fn validate(&self) -> Result<()> {
+    pub fn validate(&self) -> Result<()> {
         if self.batch_size == 0 {
             return Err(Error::Config("batch-size must be at least 1".into()));
         }
@@ -233,7 +233,7 @@ impl Default for CurriculumConfig {
 }
 
 impl CurriculumConfig {
-    pub(crate) fn validate(&self) -> Result<()> {
+    pub fn validate(&self) -> Result<()> {
         if !(self.lambda1.is_finite() && self.lambda2.is_finite() && self.lambda1 <= self.lambda2) {
             return Err(Error::Config(format!(
                 "need finite lambda1 <= lambda2, got {} and {}",

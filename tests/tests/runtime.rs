@@ -443,6 +443,39 @@ fn bad_input_is_one_line_and_exit_2_with_nothing_started() {
         ])),
         "wrong.toml",
     );
+    // Out-of-range values are refused up front, naming the key (they used to surface as a
+    // learner failing 11 times, or an allocation failure with a backtrace).
+    for (name, text, key) in [
+        (
+            "hidden.toml",
+            "[learner.sac.net]\nhidden = 0\n",
+            "learner.sac.net.hidden",
+        ),
+        ("lr.toml", "[learner.sac]\nlr = nan\n", "learner.sac.lr"),
+        ("neg.toml", "[learner.sac]\nlr = -1.0\n", "learner.sac.lr"),
+        (
+            "order.toml",
+            "[curriculum]\nlambda1 = 2.0\nlambda2 = 1.0\n",
+            "lambda1 <= lambda2",
+        ),
+        (
+            "huge.toml",
+            "[learner.replay]\ncapacity = 1000000000000\n",
+            "learner.replay.capacity",
+        ),
+    ] {
+        let f = root.join(name);
+        std::fs::write(&f, text).unwrap();
+        assert_refused(
+            &run(with(&[
+                "--method",
+                "oracle",
+                "--config",
+                f.to_str().unwrap(),
+            ])),
+            key,
+        );
+    }
     assert!(!dir.exists(), "nothing may be created for refused input");
     assert_refused(
         &bad(&[

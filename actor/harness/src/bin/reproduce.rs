@@ -71,6 +71,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
         )));
     }
     let cfg = actor::LocalConfig::from_file(&path).map_err(bad_input)?;
+    cfg.validate().map_err(bad_input)?;
     let t0 = std::time::Instant::now();
     let clock = || t0.elapsed().as_secs_f64();
     let plan = harness::reproduce::Plan {
