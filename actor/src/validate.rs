@@ -132,7 +132,8 @@ mod tests {
 
     #[test]
     fn a_bad_value_is_named_by_its_key() {
-        let cases: [(&str, fn(&mut LocalConfig)); 8] = [
+        type Break = fn(&mut LocalConfig);
+        let cases: [(&str, Break); 8] = [
             ("learner.sac.net.hidden", |c| c.learner.sac.net.hidden = 0),
             ("learner.sac.lr", |c| c.learner.sac.lr = f32::NAN),
             ("lnt.reset.sac.batch-size", |c| {

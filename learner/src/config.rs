@@ -273,7 +273,8 @@ mod tests {
     #[test]
     fn every_range_is_checked_and_the_key_named() {
         assert!(TrainerConfig::default().validate("learner").is_ok());
-        let cases: [(&str, fn(&mut TrainerConfig)); 9] = [
+        type Break = fn(&mut TrainerConfig);
+        let cases: [(&str, Break); 9] = [
             ("learner.sac.net.hidden", |c| c.sac.net.hidden = 0),
             ("learner.sac.batch-size", |c| c.sac.batch_size = 0),
             ("learner.sac.lr", |c| c.sac.lr = f32::NAN),
