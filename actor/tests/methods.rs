@@ -80,6 +80,107 @@ fn novelty_methods_abort() {
     for m in [Method::Ours, Method::OursUniform] {
         let s = train_local(Task::ThreeWay, m, 8, 3, &cfg, |_| {}).unwrap();
         assert!(s.counters.aborts > 0, "{m}: {:?}", s.counters);
+        // Every decision is the rule's: abort exactly when the state's novelty, in the
+        // configured units, is at least λ₀. A first pass that never aborts records the
+        // novelty of every state in order; runs are deterministic, so with λ₀ at the first
+        // state more novel than the first one, the second pass keeps the states before it and
+        // aborts there.
+        let judge = |lambda0: f32| {
+            let mut c = cfg.clone();
+            c.rnd.lambda0 = lambda0;
+            let mut brain = Judged {
+                inner: LocalBrain::new(Task::ThreeWay, m.strategies(), &c, 3).unwrap(),
+                units: c.rnd.units,
+                lambda0,
+                aborted: Vec::new(),
+                kept: Vec::new(),
+            };
+            let mut runner =
+                EpisodeRunner::new(Task::ThreeWay, c.env.clone(), m.strategies(), 3, &mut brain)
+                    .unwrap();
+            let n = usize::from(runner.run_episode(&mut brain).unwrap().aborted);
+            assert_eq!(
+                brain.aborted.len(),
+                n,
+                "{m}: one abort per aborting judgement"
+            );
+            assert!(brain.aborted.iter().all(|&x| x >= lambda0), "{m}");
+            assert!(brain.kept.iter().all(|&x| x < lambda0), "{m}");
+            (brain.aborted, brain.kept)
+        };
+        let (none, seen) = judge(f32::MAX);
+        assert!(none.is_empty() && !seen.is_empty(), "{m}");
+        let above = *seen
+            .iter()
+            .find(|&&x| x > seen[0])
+            .expect("a state above the first");
+        let (aborted, kept) = judge(above);
+        assert!(
+            !aborted.is_empty() && !kept.is_empty(),
+            "{m}: {aborted:?} / {}",
+            kept.len()
+        );
+        assert_eq!(aborted[0], above, "{m}: the abort is at that state");
+    }
+}
+
+/// Checks every abort decision of a `LocalBrain` against the novelty of the state it judged.
+struct Judged {
+    inner: LocalBrain,
+    units: novelty::Units,
+    lambda0: f32,
+    aborted: Vec<f32>,
+    kept: Vec<f32>,
+}
+
+impl Brain for Judged {
+    fn act(&mut self, obs: &[f32]) -> Result<Action, ActorError> {
+        self.inner.act(obs)
+    }
+    fn forward_bev(&mut self) -> Result<&mut [u8], ActorError> {
+        self.inner.forward_bev()
+    }
+    fn aborted_state(&mut self, s: &actor::AbortedState<'_>) -> Result<(), ActorError> {
+        self.inner.aborted_state(s)
+    }
+    fn should_abort(&mut self) -> Result<bool, ActorError> {
+        let abort = self.inner.should_abort()?;
+        let bev = self.inner.forward_bev()?.to_vec();
+        let rnd = self.inner.rnd().expect("novelty methods keep an RND");
+        let n = rnd.novelty(&bev)?.get(self.units);
+        assert_eq!(
+            abort,
+            n >= self.lambda0,
+            "novelty {n} against λ₀ {}",
+            self.lambda0
+        );
+        if abort {
+            self.aborted.push(n);
+        } else {
+            self.kept.push(n);
+        }
+        Ok(abort)
+    }
+    fn forward_transition(&mut self, t: &Step<'_>) -> Result<(), ActorError> {
+        self.inner.forward_transition(t)
+    }
+    fn reset_bev(&mut self) -> Result<&mut [u8], ActorError> {
+        self.inner.reset_bev()
+    }
+    fn reset_state(&mut self, i: usize) -> Result<(), ActorError> {
+        self.inner.reset_state(i)
+    }
+    fn next_initial_state(&mut self, n: usize) -> Result<usize, ActorError> {
+        self.inner.next_initial_state(n)
+    }
+    fn reset_q_abort(&mut self, obs: &[f32], a: Action) -> Result<bool, ActorError> {
+        self.inner.reset_q_abort(obs, a)
+    }
+    fn reset_act(&mut self, obs: &[f32]) -> Result<Action, ActorError> {
+        self.inner.reset_act(obs)
+    }
+    fn reset_transition(&mut self, t: &ResetStep<'_>) -> Result<(), ActorError> {
+        self.inner.reset_transition(t)
     }
 }
 

@@ -19,10 +19,16 @@ pub fn monotonic_ns() -> u64 {
 
 #[cfg(test)]
 mod tests {
+    /// The clock runs at the rate of real time, in nanoseconds: a 30 ms sleep measures
+    /// between 30 ms and a generous 2 s (a clock in other units, or one that stalls or goes
+    /// back, fails), and it agrees with `Instant` (the same `CLOCK_MONOTONIC`) to within 5 ms.
     #[test]
-    fn never_goes_back() {
-        let a = super::monotonic_ns();
-        let b = super::monotonic_ns();
-        assert!(b >= a && a > 0);
+    fn counts_real_nanoseconds_and_never_goes_back() {
+        let (a, i0) = (super::monotonic_ns(), std::time::Instant::now());
+        std::thread::sleep(std::time::Duration::from_millis(30));
+        let (b, di) = (super::monotonic_ns(), i0.elapsed().as_nanos() as u64);
+        let dt = b.checked_sub(a).expect("went back");
+        assert!((30_000_000..2_000_000_000).contains(&dt), "{dt} ns");
+        assert!(dt.abs_diff(di) < 5_000_000, "{dt} vs Instant's {di}");
     }
 }
