@@ -1,5 +1,7 @@
 //! Strategy wiring of every method, on short local runs with small networks.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests fail loudly by design
+
 use actor::{
     ActorError, Brain, EpisodeOutcome, EpisodeRunner, LocalBrain, LocalConfig, ManualReset, Method,
     MethodStrategies, ResetStep, Step, train_local,
