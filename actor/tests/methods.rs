@@ -90,13 +90,8 @@ fn novelty_methods_abort() {
         let judge = |lambda0: f32| {
             let mut c = cfg.clone();
             c.rnd.lambda0 = lambda0;
-            let mut brain = Judged {
-                inner: LocalBrain::new(Task::ThreeWay, m.strategies(), &c, 3).unwrap(),
-                units: c.rnd.units,
-                lambda0,
-                aborted: Vec::new(),
-                kept: Vec::new(),
-            };
+            let inner = LocalBrain::new(Task::ThreeWay, m.strategies(), &c, 3).unwrap();
+            let mut brain = Counting::new(inner, Some((c.rnd.units, lambda0)));
             let mut runner =
                 EpisodeRunner::new(Task::ThreeWay, c.env.clone(), m.strategies(), 3, &mut brain)
                     .unwrap();
@@ -126,66 +121,6 @@ fn novelty_methods_abort() {
     }
 }
 
-/// Checks every abort decision of a `LocalBrain` against the novelty of the state it judged.
-struct Judged {
-    inner: LocalBrain,
-    units: novelty::Units,
-    lambda0: f32,
-    aborted: Vec<f32>,
-    kept: Vec<f32>,
-}
-
-impl Brain for Judged {
-    fn act(&mut self, obs: &[f32]) -> Result<Action, ActorError> {
-        self.inner.act(obs)
-    }
-    fn forward_bev(&mut self) -> Result<&mut [u8], ActorError> {
-        self.inner.forward_bev()
-    }
-    fn aborted_state(&mut self, s: &actor::AbortedState<'_>) -> Result<(), ActorError> {
-        self.inner.aborted_state(s)
-    }
-    fn should_abort(&mut self) -> Result<bool, ActorError> {
-        let abort = self.inner.should_abort()?;
-        let bev = self.inner.forward_bev()?.to_vec();
-        let rnd = self.inner.rnd().expect("novelty methods keep an RND");
-        let n = rnd.novelty(&bev)?.get(self.units);
-        assert_eq!(
-            abort,
-            n >= self.lambda0,
-            "novelty {n} against λ₀ {}",
-            self.lambda0
-        );
-        if abort {
-            self.aborted.push(n);
-        } else {
-            self.kept.push(n);
-        }
-        Ok(abort)
-    }
-    fn forward_transition(&mut self, t: &Step<'_>) -> Result<(), ActorError> {
-        self.inner.forward_transition(t)
-    }
-    fn reset_bev(&mut self) -> Result<&mut [u8], ActorError> {
-        self.inner.reset_bev()
-    }
-    fn reset_state(&mut self, i: usize) -> Result<(), ActorError> {
-        self.inner.reset_state(i)
-    }
-    fn next_initial_state(&mut self, n: usize) -> Result<usize, ActorError> {
-        self.inner.next_initial_state(n)
-    }
-    fn reset_q_abort(&mut self, obs: &[f32], a: Action) -> Result<bool, ActorError> {
-        self.inner.reset_q_abort(obs, a)
-    }
-    fn reset_act(&mut self, obs: &[f32]) -> Result<Action, ActorError> {
-        self.inner.reset_act(obs)
-    }
-    fn reset_transition(&mut self, t: &ResetStep<'_>) -> Result<(), ActorError> {
-        self.inner.reset_transition(t)
-    }
-}
-
 /// `small()` with a small reset agent for LNT.
 fn small_lnt(q_min: f32) -> LocalConfig {
     let mut c = small();
@@ -198,12 +133,32 @@ fn small_lnt(q_min: f32) -> LocalConfig {
     c
 }
 
-/// Counts the calls a runner makes into the brain, passing them on to a `LocalBrain`.
+/// Counts the calls a runner makes into the brain, passing them on to a `LocalBrain`. Without
+/// a `judge` it stands for LNT, which never asks the novelty rule nor fills reset buffers; with
+/// one it checks every abort decision against the novelty of the state it judged.
 struct Counting {
     inner: LocalBrain,
     reset_acts: u64,
     reset_transitions: u64,
     q_checks: u64,
+    /// The novelty units and λ₀ abort decisions are checked against.
+    judge: Option<(novelty::Units, f32)>,
+    aborted: Vec<f32>,
+    kept: Vec<f32>,
+}
+
+impl Counting {
+    fn new(inner: LocalBrain, judge: Option<(novelty::Units, f32)>) -> Self {
+        Self {
+            inner,
+            reset_acts: 0,
+            reset_transitions: 0,
+            q_checks: 0,
+            judge,
+            aborted: Vec::new(),
+            kept: Vec::new(),
+        }
+    }
 }
 
 impl Brain for Counting {
@@ -217,16 +172,29 @@ impl Brain for Counting {
         self.inner.aborted_state(s)
     }
     fn should_abort(&mut self) -> Result<bool, ActorError> {
-        panic!("LNT never asks for the novelty rule")
+        let (units, lambda0) = self.judge.expect("LNT never asks for the novelty rule");
+        let abort = self.inner.should_abort()?;
+        let bev = self.inner.forward_bev()?.to_vec();
+        let rnd = self.inner.rnd().expect("novelty methods keep an RND");
+        let n = rnd.novelty(&bev)?.get(units);
+        assert_eq!(abort, n >= lambda0, "novelty {n} against λ₀ {lambda0}");
+        if abort {
+            self.aborted.push(n);
+        } else {
+            self.kept.push(n);
+        }
+        Ok(abort)
     }
     fn forward_transition(&mut self, t: &Step<'_>) -> Result<(), ActorError> {
         self.inner.forward_transition(t)
     }
     fn reset_bev(&mut self) -> Result<&mut [u8], ActorError> {
-        panic!("LNT renders no reset states")
+        assert!(self.judge.is_some(), "LNT renders no reset states");
+        self.inner.reset_bev()
     }
-    fn reset_state(&mut self, _: usize) -> Result<(), ActorError> {
-        panic!("LNT fills no reset buffers")
+    fn reset_state(&mut self, i: usize) -> Result<(), ActorError> {
+        assert!(self.judge.is_some(), "LNT fills no reset buffers");
+        self.inner.reset_state(i)
     }
     fn next_initial_state(&mut self, n: usize) -> Result<usize, ActorError> {
         self.inner.next_initial_state(n)
@@ -250,12 +218,8 @@ fn run_lnt(
     episodes: usize,
     seed: u64,
 ) -> Result<(Counting, Vec<EpisodeOutcome>), ActorError> {
-    let mut brain = Counting {
-        inner: LocalBrain::new(Task::ThreeWay, Method::Lnt.strategies(), cfg, seed)?,
-        reset_acts: 0,
-        reset_transitions: 0,
-        q_checks: 0,
-    };
+    let inner = LocalBrain::new(Task::ThreeWay, Method::Lnt.strategies(), cfg, seed)?;
+    let mut brain = Counting::new(inner, None);
     let mut runner = EpisodeRunner::new(
         Task::ThreeWay,
         cfg.env.clone(),
