@@ -74,6 +74,14 @@ impl Strategies {
         forward_bev: true,
     };
 
+    /// The ingest benchmark with the actor's per-step inference: as [`Strategies::INGEST`],
+    /// but the policy chooses every action (the runtime's actors also compute every rendered
+    /// state's novelty; they never abort).
+    pub const INGEST_INFERENCE: Strategies = Strategies {
+        driver: Driver::Sac,
+        ..Strategies::INGEST
+    };
+
     /// Whether the states the rule-based agent passes after an abort go into per-initial-
     /// state reset buffers: they score `e_i` for an informative curriculum and anchor the
     /// novelty scale of every method that aborts on novelty.

@@ -97,6 +97,18 @@ pub enum RunKind {
     /// The ingest benchmark: actors drive randomly and send every record with its BEV, the
     /// learner only receives and counts. No method is involved.
     IngestOnly,
+    /// The ingest benchmark with an actor's per-step work of `ours`: the policy's inference
+    /// chooses every action and every rendered state's RND novelty is computed (untrained
+    /// networks built in the actor, never aborting), so the rate is simulator + inference +
+    /// novelty + transport.
+    IngestInference,
+}
+
+impl RunKind {
+    /// Whether the learner only receives (either ingest benchmark).
+    pub fn is_ingest(self) -> bool {
+        matches!(self, RunKind::IngestOnly | RunKind::IngestInference)
+    }
 }
 
 /// Configuration of one training run.
@@ -120,6 +132,9 @@ pub struct RunConfig {
     pub total_steps: u64,
     /// Train, or only ingest.
     pub mode: LearnerMode,
+    /// With `mode = ingest-only`: actors run the policy and the novelty check in the loop
+    /// ([`RunKind::IngestInference`]) instead of driving randomly.
+    pub ingest_inference: bool,
     /// Lossless flow control (actors wait for the learner's credit) instead of counted drops.
     pub lossless: bool,
     /// Transitions per published batch.
@@ -146,6 +161,7 @@ impl Default for RunConfig {
             episodes: 600,
             total_steps: 0,
             mode: LearnerMode::Train,
+            ingest_inference: false,
             lossless: true,
             batch_records: 16,
             window_batches: 4,
@@ -160,6 +176,7 @@ impl RunConfig {
     /// What the run does: [`RunKind::IngestOnly`] in that mode, else training its method.
     pub fn kind(&self) -> Result<RunKind, RunConfigError> {
         match (self.mode, self.method) {
+            (LearnerMode::IngestOnly, _) if self.ingest_inference => Ok(RunKind::IngestInference),
             (LearnerMode::IngestOnly, _) => Ok(RunKind::IngestOnly),
             (LearnerMode::Train, Some(m)) => Ok(RunKind::Train(m)),
             (LearnerMode::Train, None) => Err(RunConfigError::NoMethod),

@@ -26,6 +26,7 @@ prop_compose! {
         total_steps in any::<u64>(),
         episodes in any::<u64>(),
         ingest in any::<bool>(),
+        ingest_inference in any::<bool>(),
         lossless in any::<bool>(),
         batch_records in any::<u32>(),
         window_batches in any::<u32>(),
@@ -33,7 +34,8 @@ prop_compose! {
         training in "[ -~]{0,40}",
     ) -> RunConfig {
         let mode = if ingest { LearnerMode::IngestOnly } else { LearnerMode::Train };
-        RunConfig { run_id, task, method, actors, seed, episodes, total_steps, mode, lossless,
+        RunConfig { run_id, task, method, actors, seed, episodes, total_steps, mode,
+                    ingest_inference, lossless,
                     batch_records, window_batches, max_weight_bytes,
                     out_dir: "/tmp/x".into(), training }
     }
@@ -164,6 +166,16 @@ fn config_keys_are_kebab_case_defaulted_and_closed() {
     assert_eq!(
         (old.kind(), old.task),
         (Ok(RunKind::IngestOnly), Task::Detour)
+    );
+    let with: RunConfig =
+        serde_json::from_str(r#"{"mode":"ingest-only","ingest-inference":true}"#).unwrap();
+    assert_eq!(with.kind(), Ok(RunKind::IngestInference));
+    assert!(with.kind().unwrap().is_ingest() && RunKind::IngestOnly.is_ingest());
+    let train: RunConfig = serde_json::from_str(r#"{"ingest-inference":true}"#).unwrap();
+    assert_eq!(
+        train.kind(),
+        Ok(RunKind::Train(Method::Ours)),
+        "only with ingest-only"
     );
     let none: RunConfig = serde_json::from_str(r#"{"method":null}"#).unwrap();
     assert!(none.kind().is_err(), "training without a method");

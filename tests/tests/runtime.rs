@@ -342,32 +342,42 @@ fn an_immediate_ctrl_c_stops_every_process_cleanly() {
     }
 }
 
+/// Both ingest benchmarks (random driving; the policy's inference and the novelty check in
+/// the loop) deliver every step, and the inference one does more work per step.
 #[test]
 fn ingest_only_reports_throughput_without_drops() {
-    let out = Command::new(EXE)
-        .args([
-            "--ingest-only",
-            "-n",
-            "2",
-            "--task",
-            "four-way",
-            "--steps",
-            "3000",
-            "--json",
-        ])
-        .output()
-        .unwrap();
+    let ingest = |extra: &[&str]| -> Value {
+        let out = Command::new(EXE)
+            .args(["--ingest-only", "-n", "2", "--task", "four-way"])
+            .args(["--steps", "3000", "--json"])
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let (plain, inference) = (ingest(&[]), ingest(&["--inference"]));
+    for v in [&plain, &inference] {
+        assert_eq!(v["n"], 2);
+        assert_eq!(v["env_steps"], 3000);
+        assert_eq!(v["received"], 3000);
+        assert_eq!(v["dropped_samples"], 0);
+        assert!(v["env_steps_per_s"].as_f64().unwrap() > 0.0);
+    }
+    let rate = |v: &Value| v["env_steps_per_s"].as_f64().unwrap();
     assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+        rate(&inference) < rate(&plain),
+        "a novelty check (~0.3 ms) per step costs: {} vs {}",
+        rate(&inference),
+        rate(&plain)
     );
-    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!(v["n"], 2);
-    assert_eq!(v["env_steps"], 3000);
-    assert_eq!(v["received"], 3000);
-    assert_eq!(v["dropped_samples"], 0);
-    assert!(v["env_steps_per_s"].as_f64().unwrap() > 0.0);
+    // --inference belongs to the ingest benchmark.
+    let alone = bad(&["--inference", "--task", "four-way", "--method", "oracle"]);
+    assert_eq!(alone.status.code(), Some(2));
 }
 
 fn bad(args: &[&str]) -> Output {

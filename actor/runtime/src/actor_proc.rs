@@ -15,7 +15,7 @@ use iceoryx2::prelude::*;
 use learner::InferencePolicy;
 use novelty::{Rnd, Rng64, SplitMix64};
 pub use proto::ActorReport;
-use proto::{LearnerStatus, Phase, TransitionFlags};
+use proto::{LearnerStatus, Phase, RunKind, TransitionFlags};
 use sim::{Action, POLICY_OBS_LEN};
 
 use actor::local::build_rnd;
@@ -51,6 +51,8 @@ pub struct RemoteBrain {
     rnd: Option<Rnd>,
     policy_version: u64,
     have_policy: bool,
+    /// Compute every rendered forward state's novelty (the inference ingest benchmark).
+    ingest_novelty: bool,
     have_predictor: bool,
     set: Vec<u16>,
     have_set: bool,
@@ -87,6 +89,9 @@ impl RemoteBrain {
         let (names, sizing) = (&spec.names, &spec.sizing);
         let strategies = spec.strategies;
         let novelty = strategies.trains_predictor();
+        // The inference ingest benchmark computes every rendered state's novelty with an RND
+        // of its own (untrained: the ingest learner publishes no weights).
+        let ingest_novelty = spec.kind == RunKind::IngestInference;
         let informative = strategies.next == NextInitialState::Informative;
         // Reset states go to the curriculum daemon for e_i and, for every method that aborts
         // on novelty, for the calibration scale it sends back with each set.
@@ -120,7 +125,7 @@ impl RemoteBrain {
             .transpose()?;
         let status = LearnerStatusSubscriber::open(node, names, sizing)?;
         let hidden = spec.training.learner.sac.net.hidden;
-        let rnd = novelty
+        let rnd = (novelty || ingest_novelty)
             .then(|| build_rnd(&spec.training, spec.seed()))
             .transpose()?;
         Ok(RemoteBrain {
@@ -138,8 +143,10 @@ impl RemoteBrain {
             policy: InferencePolicy::new(POLICY_OBS_LEN, hidden),
             rnd,
             policy_version: 0,
-            // A random driver needs no policy (the ingest benchmark's learner sends none).
-            have_policy: strategies.driver == Driver::Random,
+            // A random driver needs no policy; the ingest benchmarks' learner sends none, so
+            // the inference one drives the zero policy (uniform; the same arithmetic).
+            have_policy: strategies.driver == Driver::Random || spec.ingest_only(),
+            ingest_novelty,
             have_predictor: !novelty,
             set: Vec::new(),
             have_set: !informative,
@@ -385,6 +392,11 @@ impl Brain for RemoteBrain {
         }
         if self.start_ns == 0 {
             self.start_ns = monotonic_ns();
+        }
+        if self.ingest_novelty {
+            // What `ours`' abort check costs on this state (never acted on).
+            let n = self.should_abort()?;
+            std::hint::black_box(n);
         }
         let (id, version, episode) = (self.id, self.policy_version, self.episode_base + t.episode);
         let rec = self.forward_record()?;

@@ -43,6 +43,10 @@ struct Cli {
     /// every BEV, for `--steps` forward steps over all actors.
     #[arg(long)]
     ingest_only: bool,
+    /// With --ingest-only: actors choose every action by the policy's inference and compute
+    /// every rendered state's RND novelty, as `ours` does (untrained networks, no aborts).
+    #[arg(long, requires = "ingest_only")]
+    inference: bool,
     /// Forward steps over all actors (with --ingest-only).
     #[arg(long)]
     steps: Option<u64>,
@@ -144,6 +148,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
         return Err(bad_input("--task is required (or --resume --out DIR)"));
     };
     let kind = match (cli.ingest_only, cli.method, &resumed) {
+        (true, _, _) if cli.inference => RunKind::IngestInference,
         (true, _, _) => RunKind::IngestOnly,
         (false, Some(m), _) => RunKind::Train(m),
         (false, None, Some(s)) => s.kind,
@@ -167,6 +172,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
         let s = match kind {
             RunKind::Train(m) => actor::MethodStrategies::strategies(m),
             RunKind::IngestOnly => actor::Strategies::INGEST,
+            RunKind::IngestInference => actor::Strategies::INGEST_INFERENCE,
         };
         config
             .check_memory(
@@ -206,8 +212,16 @@ fn run(cli: Cli) -> Result<ExitCode> {
             println!("{}", serde_json::to_string(&r)?);
         } else {
             println!(
-                "ingest-only, {} actors: {} env steps at {:.0} steps/s, {} dropped",
-                r.n, r.env_steps, r.env_steps_per_s, r.dropped_samples
+                "ingest-only{}, {} actors: {} env steps at {:.0} steps/s, {} dropped",
+                if cli.inference {
+                    " with inference and novelty"
+                } else {
+                    ""
+                },
+                r.n,
+                r.env_steps,
+                r.env_steps_per_s,
+                r.dropped_samples
             );
         }
         if scratch {
@@ -249,6 +263,7 @@ fn refuse_changes(cli: &Cli) -> Result<()> {
         ("--seed", cli.seed.is_some()),
         ("--config", cli.config.is_some()),
         ("--ingest-only", cli.ingest_only),
+        ("--inference", cli.inference),
         ("--steps", cli.steps.is_some()),
         ("--lossy", cli.lossy),
     ]

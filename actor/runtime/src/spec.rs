@@ -21,6 +21,7 @@ pub const LNT_IN_PROCESS: &str = "its reset agent learns from every reset-phase 
 pub fn strategies_of(kind: RunKind) -> Result<Strategies, RuntimeError> {
     match kind {
         RunKind::IngestOnly => Ok(Strategies::INGEST),
+        RunKind::IngestInference => Ok(Strategies::INGEST_INFERENCE),
         RunKind::Train(method) if method.strategies().uses_reset_agent() => {
             Err(RuntimeError::Unsupported {
                 method,
@@ -118,13 +119,13 @@ impl RunSpec {
     pub fn method(&self) -> Option<Method> {
         match self.kind {
             RunKind::Train(m) => Some(m),
-            RunKind::IngestOnly => None,
+            RunKind::IngestOnly | RunKind::IngestInference => None,
         }
     }
 
     /// Whether the learner only ingests.
     pub fn ingest_only(&self) -> bool {
-        self.kind == RunKind::IngestOnly
+        self.kind.is_ingest()
     }
 
     /// Whether actors wait for credit instead of letting the transport drop (and count).

@@ -210,7 +210,7 @@ pub fn prepare(opts: &SpawnOptions) -> Result<(RunSpec, RunLock), RuntimeError> 
             max: proto::MAX_ACTORS,
         });
     }
-    let ingest_only = opts.kind == RunKind::IngestOnly;
+    let ingest_only = opts.kind.is_ingest();
     if ingest_only && opts.steps == 0 {
         return Err(RuntimeError::NoBudget("--ingest-only needs --steps ≥ 1"));
     }
@@ -248,7 +248,7 @@ pub fn prepare(opts: &SpawnOptions) -> Result<(RunSpec, RunLock), RuntimeError> 
         task: actor::task::to_proto(opts.task),
         method: match opts.kind {
             RunKind::Train(m) => Some(m),
-            RunKind::IngestOnly => None,
+            RunKind::IngestOnly | RunKind::IngestInference => None,
         },
         actors: opts.actors,
         seed: opts.seed,
@@ -259,6 +259,7 @@ pub fn prepare(opts: &SpawnOptions) -> Result<(RunSpec, RunLock), RuntimeError> 
         } else {
             LearnerMode::Train
         },
+        ingest_inference: opts.kind == RunKind::IngestInference,
         lossless: rt.lossless,
         batch_records: rt.batch_records.max(1),
         window_batches: rt.window_batches.max(1),
