@@ -25,6 +25,12 @@ pub struct ActorReport {
     pub dropped: u64,
     /// Forward batches not yet acknowledged when the learner was replaced.
     pub unacked_at_learner_restart: u64,
+    /// Forward transitions acknowledged by learner processes replaced since (a learner's
+    /// receipts die with it; these are what it had confirmed).
+    pub received_by_earlier_learners: u64,
+    /// Forward transitions no learner will count: unacknowledged when their learner was
+    /// replaced, or sent while no learner was subscribed.
+    pub lost: u64,
     /// Reset-phase states sent to the curriculum daemon.
     pub reset_published: u64,
     /// Reset-phase states the transport refused.

@@ -33,8 +33,15 @@ pub struct SpawnSummary {
     pub predictor_updates: u64,
     /// Forward transitions actors sent (processes that ended cleanly).
     pub transitions_published: u64,
-    /// Forward transitions the (last) learner process received.
+    /// Forward transitions the last learner process received.
     pub transitions_received: u64,
+    /// Forward transitions earlier learner processes acknowledged (from the processes that
+    /// reported; with `transitions_received`, everything that reached a learner).
+    pub transitions_received_by_earlier_learners: u64,
+    /// Forward transitions lost with a replaced learner or sent while none listened.
+    pub transitions_lost: u64,
+    /// Every actor process that reported balances (`None`: none could be checked).
+    pub balanced: Option<bool>,
     /// Transitions the transport dropped for a full learner queue (counted by actors).
     pub dropped_samples: u64,
     /// Forward batches sent to a learner that died before acknowledging them.
@@ -69,11 +76,16 @@ pub struct Accounting {
     pub incarnation: u16,
     /// Sent by the actor (`None`: killed, its count died with it).
     pub published: Option<u64>,
-    /// Received by the learner.
+    /// Received by the last learner process.
     pub received: u64,
+    /// Acknowledged by learner processes replaced since (counted by the actor).
+    pub received_earlier: Option<u64>,
+    /// Lost with a replaced learner or sent to none (counted by the actor).
+    pub lost: Option<u64>,
     /// Dropped by the transport (counted by the actor).
     pub dropped: Option<u64>,
-    /// `published == received + dropped` (`None` where `published` is unknown).
+    /// `published == received + received_earlier + lost + dropped` (`None` where the
+    /// process was killed before it reported).
     pub balanced: Option<bool>,
 }
 

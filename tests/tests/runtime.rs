@@ -278,6 +278,24 @@ fn a_killed_learner_resumes_from_its_checkpoint() {
     let s = run.summary();
     assert_eq!(s["episodes"], episodes, "{s}");
     assert_eq!(s["learner_restarts"], 1);
+    // The books balance across the restart: what the dead learner had acknowledged is
+    // received by an earlier learner, what it had not is lost, counted once.
+    assert_eq!(s["balanced"], true, "{s}");
+    for a in s["accounting"].as_array().unwrap() {
+        let n = |k: &str| a[k].as_u64().unwrap();
+        assert_eq!(
+            n("published"),
+            n("received") + n("received_earlier") + n("lost") + n("dropped"),
+            "{a}"
+        );
+    }
+    assert!(
+        s["transitions_received_by_earlier_learners"]
+            .as_u64()
+            .unwrap()
+            > 0,
+        "the first learner acknowledged something before it was killed: {s}"
+    );
     let learner = read_json(&run.dir.join("learner.json"));
     assert_eq!(learner["resumed"], true);
     assert!(learner["updates"].as_u64().unwrap() > 0);

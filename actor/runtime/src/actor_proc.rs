@@ -63,7 +63,7 @@ pub struct RemoteBrain {
     window: u64,
     learner_incarnation: u64,
     credit_base: u64,
-    unacked_at_restart: u64,
+    books: crate::books::Books,
     have_status: bool,
     episode_base: u64,
     step_quota: u64,
@@ -156,7 +156,7 @@ impl RemoteBrain {
             window: u64::from(spec.manifest.config.window_batches.max(1)),
             learner_incarnation: 0,
             credit_base: 0,
-            unacked_at_restart: 0,
+            books: crate::books::Books::default(),
             have_status: false,
             episode_base,
             step_quota: spec.step_quota(id),
@@ -250,7 +250,7 @@ impl RemoteBrain {
             if self.have_status {
                 // A new learner process: what the old one had not acknowledged is gone
                 // with it; start a fresh window from here.
-                self.unacked_at_restart += next.saturating_sub(self.credit_base);
+                self.books.learner_replaced();
             }
             self.learner_incarnation = st.incarnation;
             self.credit_base = next;
@@ -258,6 +258,7 @@ impl RemoteBrain {
         }
         if let Some(acked) = st.acked_for(self.id, self.incarnation) {
             self.credit_base = self.credit_base.max(acked);
+            self.books.acked(acked);
         }
     }
 
@@ -296,9 +297,17 @@ impl RemoteBrain {
         if batch.is_full()
             && let Some(b) = self.forward_batch.take()
         {
-            self.forward.send(b).map_err(RuntimeError::from)?;
+            self.send_forward(b)?;
             self.sync()?;
         }
+        Ok(())
+    }
+
+    /// Sends a forward batch and enters it in the books.
+    fn send_forward(&mut self, b: OpenBatch<Ipc>) -> Result<(), RuntimeError> {
+        let (seq, records) = (self.forward.next_seq(), b.len() as u64);
+        let d = self.forward.send(b)?;
+        self.books.sent(seq, records, &d);
         Ok(())
     }
 
@@ -327,7 +336,7 @@ impl RemoteBrain {
     /// Sends the partly filled batches (at the end of the process).
     pub fn flush(&mut self) -> Result<(), RuntimeError> {
         if let Some(b) = self.forward_batch.take() {
-            self.forward.send(b)?;
+            self.send_forward(b)?;
         }
         if let (Some(b), Some(p)) = (self.reset_batch.take(), self.resets.as_mut()) {
             p.send(b)?;
@@ -349,7 +358,9 @@ impl RemoteBrain {
             incarnation: self.incarnation,
             published: f.records,
             dropped: f.dropped_records,
-            unacked_at_learner_restart: self.unacked_at_restart,
+            unacked_at_learner_restart: self.books.unacked_batches_at_restart(),
+            received_by_earlier_learners: self.books.acked_earlier(),
+            lost: self.books.lost(),
             reset_published: r.records,
             reset_dropped: r.dropped_records,
             credit_wait_s: self.credit_wait.as_secs_f64(),

@@ -132,6 +132,21 @@ pub enum RuntimeError {
         /// The learner's log.
         log: PathBuf,
     },
+    /// An actor process's books do not add up at the end of the run (summary.json is
+    /// written and says which).
+    #[error(
+        "the books do not balance: actor {actor} process {incarnation} published {published} forward transitions, but {accounted} are accounted for (received, received by earlier learners, lost, dropped); see summary.json"
+    )]
+    Unbalanced {
+        /// The actor.
+        actor: u16,
+        /// Its process.
+        incarnation: u16,
+        /// What it published.
+        published: u64,
+        /// What the books account for.
+        accounted: u64,
+    },
     /// A state the code rules out (a bug).
     #[error("internal: {0}")]
     Invariant(&'static str),

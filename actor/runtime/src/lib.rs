@@ -14,6 +14,8 @@
 
 /// The actor process and its remote brain.
 pub mod actor_proc;
+/// An actor process's books of its forward records across learner restarts.
+mod books;
 /// The `spawn-actors` command line.
 pub mod cli;
 /// The curriculum daemon.

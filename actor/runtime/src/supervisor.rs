@@ -402,6 +402,15 @@ pub fn spawn_actors(opts: &SpawnOptions, spec: &RunSpec) -> Result<SpawnSummary,
         .flush()
         .map_err(RuntimeError::io("write", &dir.join("metrics.jsonl")))?;
     proto::json_file::write(&dir.join("summary.json"), &s)?;
+    if let Some(a) = s.accounting.iter().find(|a| a.balanced == Some(false)) {
+        let sum = |x: Option<u64>| x.unwrap_or(0);
+        return Err(RuntimeError::Unbalanced {
+            actor: a.actor,
+            incarnation: a.incarnation,
+            published: sum(a.published),
+            accounted: a.received + sum(a.received_earlier) + sum(a.lost) + sum(a.dropped),
+        });
+    }
     Ok(s)
 }
 
@@ -424,16 +433,27 @@ fn account(dir: &Path, procs: &[Proc], s: &mut SpawnSummary) -> Result<(), Runti
             s.transitions_published += published.unwrap_or(0);
             s.dropped_samples += dropped.unwrap_or(0);
             let recv = learner.received_from(id, inc);
+            let earlier = rep.as_ref().map(|r| r.received_by_earlier_learners);
+            let lost = rep.as_ref().map(|r| r.lost);
+            s.transitions_received_by_earlier_learners += earlier.unwrap_or(0);
+            s.transitions_lost += lost.unwrap_or(0);
+            let balanced = rep
+                .as_ref()
+                .map(|r| r.published == recv + r.received_by_earlier_learners + r.lost + r.dropped);
             s.accounting.push(Accounting {
                 actor: id,
                 incarnation: inc,
                 published,
                 received: recv,
+                received_earlier: earlier,
+                lost,
                 dropped,
-                balanced: published.zip(dropped).map(|(p, d)| p == recv + d),
+                balanced,
             });
         }
     }
+    let checked: Vec<bool> = s.accounting.iter().filter_map(|a| a.balanced).collect();
+    s.balanced = (!checked.is_empty()).then(|| checked.iter().all(|&b| b));
     Ok(())
 }
 
