@@ -232,6 +232,85 @@ pub fn time_table(records: &[RunRecord], sr: f64) -> String {
     })
 }
 
+/// Episodes at each end of a run the frontier table compares.
+pub const FRONTIER_WINDOW: usize = 100;
+
+/// One run's novelty frontier: aborts per 100 episodes and the median abort step over the
+/// first and the last [`FRONTIER_WINDOW`] training episodes, and the late aborts (a manual
+/// reset within [`proto::LATE_ABORT_STEPS`] steps of the hand-over) as a share of all aborts.
+/// `None` for a run without aborts or without per-episode points.
+pub fn frontier(r: &RunRecord) -> Option<Frontier> {
+    let eps = &r.detail.curves.episodes;
+    let aborts = r.detail.counters.aborts;
+    if aborts == 0 || eps.len() < 2 * FRONTIER_WINDOW {
+        return None;
+    }
+    let end = |w: &[proto::EpisodePoint]| {
+        let mut steps: Vec<f64> = w
+            .iter()
+            .filter(|e| e.abort)
+            .map(|e| f64::from(e.fwd))
+            .collect();
+        steps.sort_by(f64::total_cmp);
+        let rate = 100.0 * steps.len() as f64 / w.len() as f64;
+        (rate, (!steps.is_empty()).then(|| median_sorted(&steps)))
+    };
+    let (first, first_step) = end(&eps[..FRONTIER_WINDOW]);
+    let (last, last_step) = end(&eps[eps.len() - FRONTIER_WINDOW..]);
+    Some(Frontier {
+        first,
+        last,
+        first_step,
+        last_step,
+        late: r.detail.counters.late_aborts as f64 / aborts as f64,
+    })
+}
+
+/// See [`frontier`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Frontier {
+    /// Aborts per 100 episodes, first window.
+    pub first: f64,
+    /// Aborts per 100 episodes, last window.
+    pub last: f64,
+    /// Median forward steps before an abort, first window.
+    pub first_step: Option<f64>,
+    /// The same, last window.
+    pub last_step: Option<f64>,
+    /// Late aborts over all aborts.
+    pub late: f64,
+}
+
+/// Markdown: per (task, method) with novelty aborts, per seed, [`frontier`].
+pub fn frontier_table(records: &[RunRecord]) -> String {
+    let caption = format!(
+        "The novelty frontier, per seed: aborts per 100 episodes in the first → last {FRONTIER_WINDOW} training episodes · median forward steps before an abort, first → last · late aborts (a manual reset within {} rule-based steps of the hand-over) as a share of all aborts.",
+        proto::LATE_ABORT_STEPS
+    );
+    per_task_table(records, &caption, |rs| {
+        let cells: Vec<String> = rs
+            .iter()
+            .filter_map(|r| frontier(r))
+            .map(|f| {
+                let step = |x: Option<f64>| x.map_or("–".into(), |v| format!("{v:.0}"));
+                format!(
+                    "{:.0} → {:.0} · {} → {} · {:.0} %",
+                    f.first,
+                    f.last,
+                    step(f.first_step),
+                    step(f.last_step),
+                    100.0 * f.late
+                )
+            })
+            .collect();
+        if cells.is_empty() {
+            "no aborts".into()
+        } else {
+            cells.join("; ")
+        }
+    })
+}
+
 /// Markdown: per (task, method), means over seeds of the training wall-clock per run (per
 /// `jobs` value: runs trained alone and two at a time are not comparable, so each mean names
 /// how many runs shared the machine), the novelty or reset-Q aborts, and the manual resets by
@@ -320,6 +399,36 @@ mod tests {
         }
         r.detail = serde_json::from_value(d).unwrap();
         r
+    }
+
+    #[test]
+    fn frontier_compares_the_first_and_last_episodes() {
+        let ep = |abort: bool, fwd: u32| proto::EpisodePoint {
+            abort,
+            fwd,
+            ..proto::EpisodePoint::default()
+        };
+        let mut r = rec("four-way", "ours", 0, 10, 0.8);
+        // First 100: 50 aborts at step 10; last 100: 10 aborts at step 90; 50 between.
+        let mut eps: Vec<_> = (0..100).map(|i| ep(i % 2 == 0, 10)).collect();
+        eps.extend((0..50).map(|_| ep(false, 300)));
+        eps.extend((0..100).map(|i| ep(i % 10 == 0, 90)));
+        r.detail.curves.episodes = eps;
+        r.detail.counters.aborts = 60;
+        r.detail.counters.late_aborts = 3;
+        let f = frontier(&r).unwrap();
+        assert_eq!((f.first, f.last), (50.0, 10.0));
+        assert_eq!((f.first_step, f.last_step), (Some(10.0), Some(90.0)));
+        assert!((f.late - 0.05).abs() < 1e-12);
+        let t = frontier_table(&[r.clone()]);
+        assert!(
+            t.contains("| ours | – | – | 50 → 10 · 10 → 90 · 5 % | – | – |"),
+            "{t}"
+        );
+        assert!(t.contains("| oracle | – | – | – | – | – |"), "{t}");
+        r.detail.counters.aborts = 0;
+        assert_eq!(frontier(&r), None);
+        assert!(frontier_table(&[r]).contains("| no aborts |"));
     }
 
     #[test]

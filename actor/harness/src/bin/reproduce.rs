@@ -113,6 +113,8 @@ fn run(cli: Cli) -> Result<ExitCode> {
     table.push_str(&harness::tables::time_table(&all, 0.85));
     table.push('\n');
     table.push_str(&harness::tables::run_table(&all));
+    table.push('\n');
+    table.push_str(&harness::tables::frontier_table(&all));
     let tpath = cli.out.join("table.md");
     std::fs::write(&tpath, &table).with_context(|| format!("cannot write {}", tpath.display()))?;
     let figs = harness::figures::write_all(&all, &cli.out.join("figures"))?;
