@@ -60,6 +60,29 @@ fn rule_based_methods_drive_back_and_reset_only_on_failures() {
             "{m}: never a plain teleport"
         );
         assert!(c.manual_resets < c.episodes, "{m}: {c:?}");
+        // Episode by episode: no manual reset means the rule-based agent drove the car to
+        // the goal and on to the next start (and its steps are counted); a manual reset is
+        // one of the rule-based way's failures, never a plain teleport nor a lost process.
+        let judge = (m == Method::Ours).then_some((cfg.rnd.units, cfg.rnd.lambda0));
+        let inner = LocalBrain::new(Task::ThreeWay, m.strategies(), &cfg, 2).unwrap();
+        let mut brain = Counting::new(inner, judge);
+        let mut runner = EpisodeRunner::new(
+            Task::ThreeWay,
+            cfg.env.clone(),
+            m.strategies(),
+            2,
+            &mut brain,
+        )
+        .unwrap();
+        for _ in 0..6 {
+            let o = runner.run_episode(&mut brain).unwrap();
+            match o.manual_reset {
+                None => assert!(o.reset_steps > 0, "{m}: {o:?}"),
+                Some(ManualReset::ReturnFailure) => assert!(o.reset_steps > 0, "{m}: {o:?}"),
+                Some(ManualReset::Collision | ManualReset::GoalFailure) => {}
+                Some(other) => panic!("{m}: {other:?} is not a rule-based failure"),
+            }
+        }
         if m == Method::OursWoCurr {
             assert_eq!(c.aborts, 0);
             assert_eq!(s.rnd_updates, 0);
@@ -264,7 +287,11 @@ fn lnt_trains_both_agents_and_drives_back_with_the_reset_policy() {
         "never a plain teleport"
     );
     assert_eq!(lnt.q_below, c.aborts, "aborts only through the Q rule");
-    assert!(c.episodes - c.manual_resets <= lnt.arrivals + 1);
+    assert_eq!(
+        c.episodes - c.manual_resets,
+        lnt.arrivals,
+        "every episode without a manual reset ends in exactly one arrival"
+    );
     let (brain, outs) = run_lnt(&small_lnt(0.0), 4, 3).unwrap();
     check_way_back(&brain, &outs);
     let forward: u64 = outs.iter().map(|o| u64::from(o.forward_steps)).sum();
