@@ -1,6 +1,6 @@
 //! Reward probe: per task and fixed agent (rule-based, random, always go / stop / crawl),
 //! outcome rates, unsafe-distance and centre-line steps per episode, and the mean return
-//! and discounted return (γ 0.99) under reward weights given as
+//! and discounted return (γ from `GAMMA`, default 0.99, Table I's) under reward weights given as
 //! `W=goal,centre-line,collision,survive,speed[,unsafe-distance]` (default: `RewardConfig`'s,
 //! speed term in DETOUR too; without the sixth weight a close pass costs as much as a
 //! collision, eq. (4)'s single λc). A reward under which the rule-based agent does not
@@ -38,6 +38,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         _ => return Err("W needs five or six comma-separated weights".into()),
     };
     let only: Option<String> = std::env::var("TASK").ok();
+    let gamma: f64 = match std::env::var("GAMMA") {
+        Ok(s) => s.parse()?,
+        Err(_) => 0.99,
+    };
     for task in Task::ALL {
         if let Some(o) = &only
             && o != task.name()
@@ -90,7 +94,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     let rew = wg * gl - wp * p - c - ws * surv + wv * vv;
                     ret += rew;
                     dret += g * rew;
-                    g *= 0.99;
+                    g *= gamma;
                     if r.events.contains(Events::UNSAFE_DISTANCE) {
                         unsafe_ += 1;
                     }
