@@ -1,6 +1,7 @@
 //! Every run file committed under `results/` (every JSON file there: the runs behind the
 //! tables, the ablation, the smoke demonstration and the archives) loads through the typed
-//! [`proto::RunRecord`], and nothing in it is lost on the way: every key and value of the
+//! [`proto::RunRecord`] (the probes under `results/probes/`, `actor local` summaries, through
+//! [`proto::LocalSummary`]), and nothing in it is lost on the way: every key and value of the
 //! file is in the record written back.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // tests fail loudly by design
@@ -57,6 +58,19 @@ fn every_committed_run_file_loads_typed_and_loses_nothing() {
     assert!(files.len() >= 168, "found only {} run files", files.len());
     for f in &files {
         let text = std::fs::read_to_string(f).unwrap();
+        let original: Value = serde_json::from_str(&text).unwrap();
+        if f.components().any(|c| c.as_os_str() == "probes") {
+            // A probe is one `actor local --json` summary (named after what it probes).
+            let s: proto::LocalSummary = match serde_json::from_str(&text) {
+                Ok(s) => s,
+                Err(e) => panic!("{}: {e}", f.display()),
+            };
+            let again: Value = serde_json::from_str(&serde_json::to_string(&s).unwrap()).unwrap();
+            if let Err(e) = contained(&original, &again, "") {
+                panic!("{}: {e}", f.display());
+            }
+            continue;
+        }
         let r: proto::RunRecord = match serde_json::from_str(&text) {
             Ok(r) => r,
             Err(e) => panic!("{}: {e}", f.display()),
@@ -69,7 +83,6 @@ fn every_committed_run_file_loads_typed_and_loses_nothing() {
             f.display()
         );
         assert_eq!((r.detail.task, r.detail.method), (r.task, r.method));
-        let original: Value = serde_json::from_str(&text).unwrap();
         let again: Value = serde_json::from_str(&serde_json::to_string(&r).unwrap()).unwrap();
         if let Err(e) = contained(&original, &again, "") {
             panic!("{}: {e}", f.display());
