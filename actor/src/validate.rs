@@ -4,6 +4,7 @@
 
 use crate::error::ActorError;
 use crate::local::LocalConfig;
+use crate::method::Strategies;
 
 fn invalid(key: &str, what: &str, got: impl std::fmt::Display) -> ActorError {
     ActorError::Invalid(format!("{key} must be {what}, got {got}"))
@@ -63,19 +64,26 @@ impl LocalConfig {
         Ok(())
     }
 
-    /// Bytes the learner process allocates for its buffers up front: the SAC replay, LNT's
-    /// reset replay (`lnt` only) and the RND forward-state buffer (methods with novelty
-    /// aborts), saturating.
-    pub fn buffer_bytes(&self, uses_rnd: bool, uses_lnt: bool) -> u64 {
+    /// Everything a run under strategies `s` needs checked before it starts: [`Self::validate`],
+    /// then the learner's buffers against this machine's available memory.
+    pub fn check_run(&self, s: Strategies) -> Result<(), ActorError> {
+        self.validate()?;
+        self.check_memory(s, available_memory())
+    }
+
+    /// Bytes the learner process allocates for its buffers up front under strategies `s`: the
+    /// SAC replay, LNT's reset replay (a learned reset agent only) and the RND forward-state
+    /// buffer (a trained predictor only), saturating.
+    pub fn buffer_bytes(&self, s: Strategies) -> u64 {
         // The learner's replay holds policy vectors only, as `build_trainer` sizes it.
         let mut forward = self.learner.clone();
         forward.sac.net.obs_dim = sim::POLICY_OBS_LEN;
         forward.replay.bev_len = 0;
         let mut b = forward.replay_bytes();
-        if uses_lnt {
+        if s.uses_reset_agent() {
             b = b.saturating_add(self.lnt.reset.replay_bytes());
         }
-        if uses_rnd {
+        if s.trains_predictor() {
             let per = sim::BEV_LEN as u64 + 4 * novelty::FEATURES as u64;
             b = b.saturating_add(
                 (self.rnd_train.forward_buffer_capacity as u64).saturating_mul(per),
@@ -86,13 +94,8 @@ impl LocalConfig {
 
     /// Refuses buffers larger than `available` bytes (the machine's free memory; `None`
     /// where it cannot be read, which skips the check).
-    pub fn check_memory(
-        &self,
-        uses_rnd: bool,
-        uses_lnt: bool,
-        available: Option<u64>,
-    ) -> Result<(), ActorError> {
-        let need = self.buffer_bytes(uses_rnd, uses_lnt);
+    pub fn check_memory(&self, s: Strategies, available: Option<u64>) -> Result<(), ActorError> {
+        let need = self.buffer_bytes(s);
         match available {
             Some(have) if need > have => Err(ActorError::Invalid(format!(
                 "the learner's buffers need {} MiB (learner.replay.capacity, lnt.reset.replay.capacity, rnd-train.forward-buffer-capacity), more than the {} MiB available",
@@ -159,14 +162,20 @@ mod tests {
 
     #[test]
     fn buffers_larger_than_the_machine_are_refused() {
+        use crate::method::{Method, MethodStrategies};
+        let (ours, lnt, oracle) = (
+            Method::Ours.strategies(),
+            Method::Lnt.strategies(),
+            Method::Oracle.strategies(),
+        );
         let mut c = LocalConfig::default();
-        assert!(c.check_memory(true, true, Some(u64::MAX)).is_ok());
-        assert!(c.check_memory(true, true, None).is_ok());
+        assert!(c.check_memory(ours, Some(u64::MAX)).is_ok());
+        assert!(c.check_memory(lnt, None).is_ok());
         c.learner.replay.capacity = 1_000_000_000_000;
-        let e = c.check_memory(false, false, Some(24 << 30)).unwrap_err();
+        let e = c.check_memory(oracle, Some(24 << 30)).unwrap_err();
         assert!(e.to_string().contains("learner.replay.capacity"), "{e}");
         let base = LocalConfig::default();
-        assert!(base.buffer_bytes(true, false) > base.buffer_bytes(false, false));
-        assert!(base.buffer_bytes(false, true) > base.buffer_bytes(false, false));
+        assert!(base.buffer_bytes(ours) > base.buffer_bytes(oracle));
+        assert!(base.buffer_bytes(lnt) > base.buffer_bytes(oracle));
     }
 }

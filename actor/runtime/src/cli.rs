@@ -168,19 +168,8 @@ fn run(cli: Cli) -> Result<ExitCode> {
     if resumed.is_none() {
         // Every value checked before a folder or a child exists (a resume runs the
         // configuration its manifest holds, checked when the run was made).
-        config.validate().map_err(bad_input)?;
-        let s = match kind {
-            RunKind::Train(m) => actor::MethodStrategies::strategies(m),
-            RunKind::IngestOnly => actor::Strategies::INGEST,
-            RunKind::IngestInference => actor::Strategies::INGEST_INFERENCE,
-        };
-        config
-            .check_memory(
-                s.trains_predictor(),
-                s.uses_reset_agent(),
-                actor::validate::available_memory(),
-            )
-            .map_err(bad_input)?;
+        let s = crate::spec::strategies_of(kind).map_err(bad_input)?;
+        config.check_run(s).map_err(bad_input)?;
     }
     let (out, scratch) = match (&cli.out, cli.ingest_only) {
         (Some(o), _) => (o.clone(), false),

@@ -452,8 +452,11 @@ fn account(dir: &Path, procs: &[Proc], s: &mut SpawnSummary) -> Result<(), Runti
             });
         }
     }
-    let checked: Vec<bool> = s.accounting.iter().filter_map(|a| a.balanced).collect();
-    s.balanced = (!checked.is_empty()).then(|| checked.iter().all(|&b| b));
+    s.balanced = s
+        .accounting
+        .iter()
+        .filter_map(|a| a.balanced)
+        .reduce(|a, b| a && b);
     Ok(())
 }
 

@@ -58,14 +58,8 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Some(p) => actor::LocalConfig::from_file(p).map_err(bad_input)?,
         None => actor::LocalConfig::default(),
     };
-    cfg.validate().map_err(bad_input)?;
-    let s = actor::MethodStrategies::strategies(method);
-    cfg.check_memory(
-        s.trains_predictor(),
-        s.uses_reset_agent(),
-        actor::validate::available_memory(),
-    )
-    .map_err(bad_input)?;
+    cfg.check_run(actor::MethodStrategies::strategies(method))
+        .map_err(bad_input)?;
     let mut log = match &out {
         Some(dir) => {
             // A folder that already holds a run (local or distributed) is never overwritten.
