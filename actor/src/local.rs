@@ -15,7 +15,7 @@ use crate::error::{ActorError, ConfigFileError};
 use crate::lnt::{LntConfig, ResetAgent};
 use crate::method::{AbortRule, Driver, Method, MethodStrategies, NextInitialState, Strategies};
 use crate::policy::{action_of, sample_action};
-use crate::priming::Unit;
+use crate::priming::{Primed, Unit};
 use learner::{InferencePolicy, RndPredictor, Trainer, TrainerConfig, Transition};
 use novelty::{
     CurriculumConfig, InitialStateSampler, InitialStateSet, ResetBuffers, Rnd, RndConfig, Rng64,
@@ -183,32 +183,31 @@ pub fn build_trainer(
     if !strategies.trains_predictor() {
         return Ok(trainer);
     }
-    Ok(trainer.with_predictor(Box::new(build_predictor(
-        task,
-        cfg,
-        seed,
-        Unit::Measure(stop),
-    )?))?)
+    let (predictor, _) = build_predictor(task, cfg, seed, Unit::Measure(stop))?;
+    Ok(trainer.with_predictor(Box::new(predictor))?)
 }
 
 /// The RND predictor trainer of run `seed` on `task`; under `primed` novelty units its input
-/// normaliser is primed and frozen and its unit fixed ([`crate::priming`]) before training.
+/// normaliser is primed and frozen, its unit fixed and the initial states taught
+/// ([`crate::priming`]) before training; with what priming measured.
 pub fn build_predictor(
     task: Task,
     cfg: &LocalConfig,
     seed: u64,
     unit: Unit<'_>,
-) -> Result<RndPredictor, ActorError> {
+) -> Result<(RndPredictor, Option<Primed>), ActorError> {
     let mut p = RndPredictor::new(
         rnd_config(cfg, seed),
         cfg.rnd_train.clone(),
         BEV_CHANNELS,
         mix_seed(&[seed, 4]),
     )?;
-    if cfg.rnd.calibration_source == novelty::Source::Primed {
-        crate::priming::prime(p.rnd_mut(), task, &cfg.env, &cfg.rnd_train, seed, unit)?;
-    }
-    Ok(p)
+    let primed = if cfg.rnd.calibration_source == novelty::Source::Primed {
+        crate::priming::prime(p.rnd_mut(), task, &cfg.env, &cfg.rnd_train, seed, unit)?
+    } else {
+        None
+    };
+    Ok((p, primed))
 }
 
 /// An inference copy of run `seed`'s RND (same target network as the learner's).

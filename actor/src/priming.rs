@@ -26,7 +26,7 @@ pub fn priming_states(
     let mut out = Vec::new();
     for d in 0..drives {
         for i in 0..env.num_initial_states() {
-            env.reset(i, mix_seed(&[seed, 0x9817, d as u64, i as u64]))?;
+            env.reset(i, drive_seed(seed, d, i))?;
             for t in 0.. {
                 if t % STRIDE == 0 {
                     env.write_bev(&mut bev)?;
@@ -41,6 +41,32 @@ pub fn priming_states(
         }
     }
     Ok(out)
+}
+
+/// The BEV masks at the start of every priming drive: each initial state as the rule-based
+/// agent hands it over, `drives` times (initial states in order, drive by drive).
+pub fn start_states(
+    task: Task,
+    env_cfg: &EnvConfig,
+    drives: usize,
+    seed: u64,
+) -> Result<Vec<u8>, ActorError> {
+    let mut env = Env::new(task, env_cfg.clone());
+    let mut out = vec![0u8; drives * env.num_initial_states() * BEV_LEN];
+    let mut chunks = out.chunks_exact_mut(BEV_LEN);
+    for d in 0..drives {
+        for i in 0..env.num_initial_states() {
+            env.reset(i, drive_seed(seed, d, i))?;
+            if let Some(bev) = chunks.next() {
+                env.write_bev(bev)?;
+            }
+        }
+    }
+    Ok(out)
+}
+
+fn drive_seed(seed: u64, drive: usize, initial_state: usize) -> u64 {
+    mix_seed(&[seed, 0x9817, drive as u64, initial_state as u64])
 }
 
 /// Where a primed predictor's novelty unit comes from.
@@ -64,8 +90,9 @@ impl std::fmt::Debug for Unit<'_> {
 }
 
 /// Primes `rnd` for a run of `task` under `primed` units: normaliser primed and frozen on
-/// the priming drives, the novelty unit measured with `train`'s batch size (or left to a
-/// checkpoint, `unit`). Returns the unit measured, if one was.
+/// the priming drives, the novelty unit measured with `train`'s batch size, and the
+/// predictor taught the initial states (`rnd.start-updates`; [`Rnd::learn_states`]) — or,
+/// restored from a checkpoint (`unit`), only the normaliser. Returns what was measured.
 pub fn prime(
     rnd: &mut Rnd,
     task: Task,
@@ -73,21 +100,55 @@ pub fn prime(
     train: &TrainConfig,
     seed: u64,
     unit: Unit<'_>,
-) -> Result<Option<f32>, ActorError> {
+) -> Result<Option<Primed>, ActorError> {
     let cfg = rnd.config().clone();
     let states = priming_states(task, env_cfg, cfg.prime_drives, seed)?;
     rnd.prime_normaliser(&states)?;
     let Unit::Measure(stop) = unit else {
         return Ok(None);
     };
-    match rnd.calibrate_unit(
-        &states,
-        train,
-        cfg.unit_updates,
-        mix_seed(&[seed, 0x9818]),
-        stop,
-    )? {
-        Some(u) => Ok(Some(u)),
-        None => Err(ActorError::Stopped),
-    }
+    let unit = rnd
+        .calibrate_unit(
+            &states,
+            train,
+            cfg.unit_updates,
+            mix_seed(&[seed, 0x9818]),
+            stop,
+        )?
+        .ok_or(ActorError::Stopped)?;
+    let (start_updates, start_novelty) = if cfg.start_updates > 0 {
+        let starts = start_states(task, env_cfg, cfg.prime_drives, seed)?;
+        rnd.learn_states(
+            &starts,
+            train,
+            cfg.start_updates,
+            START_NOVELTY,
+            mix_seed(&[seed, 0x9819]),
+            stop,
+        )?
+        .ok_or(ActorError::Stopped)?
+    } else {
+        (0, f32::NAN)
+    };
+    Ok(Some(Primed {
+        unit,
+        start_updates,
+        start_novelty,
+    }))
+}
+
+/// The calibrated novelty the initial states are taught down to: 1.0, the unit's "a state of
+/// a kind the predictor knows well".
+pub const START_NOVELTY: f32 = 1.0;
+
+/// What [`prime`] measured.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Primed {
+    /// The novelty unit (raw novelty of calibrated 1.0).
+    pub unit: f32,
+    /// Updates the predictor took on the initial states.
+    pub start_updates: u64,
+    /// The largest calibrated novelty of an initial state after them (NaN when none taken
+    /// by configuration).
+    pub start_novelty: f32,
 }

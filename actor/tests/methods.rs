@@ -145,6 +145,52 @@ fn novelty_methods_abort() {
 }
 
 /// `small()` with a small reset agent for LNT.
+/// Guards the initial states' priming (`rnd.start-updates`): an untrained predictor finds
+/// every start novel, so without it an `ours` run's first episodes abort before their first
+/// action (40–80 of them in the cpu-profile runs, until enough single abort states trained
+/// the predictor); with it, the first episode of every seed gets past its start.
+#[test]
+fn ours_first_episodes_get_past_their_start() {
+    let starts_aborted = |start_updates: u64| {
+        let mut cfg = small();
+        cfg.rnd.start_updates = start_updates;
+        let judge = Some((cfg.rnd.units, cfg.rnd.lambda0));
+        (0..3u64)
+            .map(|seed| {
+                let m = Method::Ours;
+                let inner = LocalBrain::new(Task::ThreeWay, m.strategies(), &cfg, seed).unwrap();
+                let mut brain = Counting::new(inner, judge);
+                let mut runner = EpisodeRunner::new(
+                    Task::ThreeWay,
+                    cfg.env.clone(),
+                    m.strategies(),
+                    seed,
+                    &mut brain,
+                )
+                .unwrap();
+                let o = runner.run_episode(&mut brain).unwrap();
+                let at_start = o.aborted && o.forward_steps == 0;
+                // Counting checked every decision against the state's novelty; the first
+                // state is the start.
+                let first = if at_start {
+                    brain.aborted[0]
+                } else {
+                    brain.kept[0]
+                };
+                assert_eq!(at_start, first >= cfg.rnd.lambda0, "seed {seed}: {first}");
+                at_start
+            })
+            .filter(|&a| a)
+            .count()
+    };
+    assert_eq!(starts_aborted(200), 0, "primed starts are not aborted");
+    assert_eq!(
+        starts_aborted(0),
+        3,
+        "untaught starts are (the test can fail)"
+    );
+}
+
 fn small_lnt(q_min: f32) -> LocalConfig {
     let mut c = small();
     c.lnt.reset.sac.net.hidden = 32;

@@ -52,6 +52,12 @@ pub struct RndConfig {
     /// networks' initial offset, which lowers novelty everywhere), so 1.0 is the novelty of a
     /// well-known state and λ₀ = 1.4 aborts where the car is clearly beyond what it knows.
     pub unit_updates: u64,
+    /// Most updates the predictor takes, before training, on the initial states (their BEVs
+    /// at the hand-over of every priming drive) until each scores at most 1.0 — as well known
+    /// as the unit's well-known states — so that an episode is not aborted before its first
+    /// action; default 200 (0 = none: the first 40–80 episodes of a run then abort at step
+    /// 0). `primed` units only.
+    pub start_updates: u64,
     /// EMA weight of each training batch in the calibration scale (`training-states` only).
     pub calibration_rate: f32,
     /// Quantile of each training batch's raw novelty that the calibration scale tracks
@@ -80,6 +86,7 @@ impl Default for RndConfig {
             calibration_source: Source::Primed,
             prime_drives: 2,
             unit_updates: 400,
+            start_updates: 200,
             calibration_rate: 0.05,
             calibration_quantile: 0.9,
             calibration_freeze_after: 0,

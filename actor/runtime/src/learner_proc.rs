@@ -59,7 +59,7 @@ pub fn run_learner(spec: &RunSpec, resume: bool) -> Result<LearnerReport, Runtim
         if novelty {
             build_predictor(spec.task, &spec.training, spec.seed(), Unit::Restored)
                 .map_err(RuntimeError::from)
-                .and_then(|p| Ok(Trainer::resume_with_predictor(&ckpt_dir, Box::new(p))?))
+                .and_then(|(p, _)| Ok(Trainer::resume_with_predictor(&ckpt_dir, Box::new(p))?))
         } else {
             Trainer::resume(&ckpt_dir).map_err(RuntimeError::from)
         }

@@ -7,6 +7,7 @@ pub(crate) mod forward;
 pub(crate) mod im2col;
 pub(crate) mod init;
 pub(crate) mod layout;
+mod priming;
 pub(crate) mod workspace;
 
 #[cfg(test)]
@@ -305,91 +306,6 @@ impl Rnd {
         if !self.normaliser_primed && (limit == 0 || self.normaliser.count() < limit as f64) {
             self.normaliser.update(bev);
         }
-    }
-
-    /// Primes the input normaliser with `bevs` (states of drives through the task, as Burda
-    /// et al. prime theirs with a random agent's) and freezes it: the networks' input, and so
-    /// raw novelty, is in fixed units from the first training step on, and every cached
-    /// target `f(s)` stays exact. Training states no longer move the statistics.
-    pub fn prime_normaliser(&mut self, bevs: &[u8]) -> Result<()> {
-        let len = self.bev_len();
-        let n = self.check_batch(bevs, bevs.len() / len.max(1))?;
-        for k in 0..n {
-            self.normaliser.update(&bevs[k * len..(k + 1) * len]);
-        }
-        self.normaliser_primed = true;
-        Ok(())
-    }
-
-    /// Fixes the novelty unit ([`crate::Source::Primed`]): calibrated novelty is raw divided
-    /// by `unit` from now on.
-    pub fn fix_unit(&mut self, unit: f32) -> Result<()> {
-        if !(unit.is_finite() && unit > 0.0) {
-            return Err(Error::Config(format!(
-                "novelty unit must be positive, got {unit}"
-            )));
-        }
-        self.calibration = Calibration::with_scale(unit);
-        Ok(())
-    }
-
-    /// Measures and fixes the novelty unit from drives through the task (`states`, BEVs in
-    /// drive order): a throwaway copy of this predictor takes `updates` updates on the first
-    /// half with `train`'s batch size and optimiser, and the unit is the 90th percentile of
-    /// its raw novelty on the second half — "a state of a kind the predictor knows well".
-    /// The networks themselves are left untrained. Returns the unit, or `None` (and nothing
-    /// changed) when `stop` turned true between two updates: at Table I sizes the
-    /// measurement takes tens of seconds, and a process asked to stop must not wait for it.
-    pub fn calibrate_unit(
-        &mut self,
-        states: &[u8],
-        train: &crate::TrainConfig,
-        updates: u64,
-        seed: u64,
-        stop: &dyn Fn() -> bool,
-    ) -> Result<Option<f32>> {
-        let len = self.bev_len();
-        let n = self.check_batch(states, states.len() / len.max(1))?;
-        if n < 4 {
-            return Err(Error::Config(format!(
-                "need at least 4 priming states to measure the novelty unit, got {n}"
-            )));
-        }
-        let half = n / 2;
-        let mut copy = Rnd::new(
-            RndConfig {
-                threads: self.cfg.threads,
-                ..self.cfg.clone()
-            },
-            self.channels(),
-        )?;
-        copy.target.copy_from_slice(&self.target);
-        copy.predictor.copy_from_slice(&self.predictor);
-        copy.normaliser = self.normaliser.clone();
-        copy.normaliser_primed = true;
-        let mut buf = crate::ForwardBuffer::new(&copy, half)?;
-        buf.push_batch(&mut copy, &states[..half * len])?;
-        let mut trainer = crate::Trainer::new(&copy, train.clone())?;
-        let mut rng = SplitMix64::new(seed);
-        for _ in 0..updates {
-            if stop() {
-                return Ok(None);
-            }
-            trainer.step(&mut copy, &mut buf, &mut rng)?;
-        }
-        let held = &states[half * len..n * len];
-        let mut out = vec![Novelty::default(); n - half];
-        copy.novelty_batch(held, &mut out)?;
-        let mut raw: Vec<f32> = out.iter().map(|x| x.raw).collect();
-        raw.sort_by(f32::total_cmp);
-        let unit = raw[((raw.len() - 1) as f64 * 0.9).round() as usize];
-        self.fix_unit(unit)?;
-        Ok(Some(unit))
-    }
-
-    /// Whether the normaliser was primed and frozen ([`Rnd::prime_normaliser`]).
-    pub fn normaliser_primed(&self) -> bool {
-        self.normaliser_primed
     }
 
     pub(crate) fn check_bev(&self, bev: &[u8]) -> Result<()> {
