@@ -163,6 +163,18 @@ impl Default for LocalConfig {
     }
 }
 
+/// The learner's configuration in run `seed`: the profile's, on the simulator's policy vector
+/// and with the run's seeds. A resumed learner is built from it too, so a checkpoint of
+/// another shape is refused rather than run ([`Trainer::load_latest`]).
+pub fn trainer_config(cfg: &LocalConfig, seed: u64) -> learner::TrainerConfig {
+    let mut tcfg = cfg.learner.clone();
+    tcfg.sac.net.obs_dim = POLICY_OBS_LEN;
+    tcfg.replay.bev_len = 0;
+    tcfg.sample_seed = mix_seed(&[seed, 1]);
+    tcfg.sac.init_seed = mix_seed(&[seed, 2]);
+    tcfg
+}
+
 /// The learner of run `seed` on `task` under `strategies`: SAC on the simulator's policy
 /// vector, with the RND predictor attached where the strategies train one. Every process of
 /// a run builds it the same way, so seeds (and the RND target network) agree. Measuring
@@ -174,12 +186,7 @@ pub fn build_trainer(
     seed: u64,
     stop: &dyn Fn() -> bool,
 ) -> Result<Trainer, ActorError> {
-    let mut tcfg = cfg.learner.clone();
-    tcfg.sac.net.obs_dim = POLICY_OBS_LEN;
-    tcfg.replay.bev_len = 0;
-    tcfg.sample_seed = mix_seed(&[seed, 1]);
-    tcfg.sac.init_seed = mix_seed(&[seed, 2]);
-    let trainer = Trainer::new(tcfg)?;
+    let trainer = Trainer::new(trainer_config(cfg, seed))?;
     if !strategies.trains_predictor() {
         return Ok(trainer);
     }

@@ -160,6 +160,29 @@ fn complete_checkpoints(root: &Path) -> Result<Vec<PathBuf>, CheckpointError> {
     Ok(v)
 }
 
+/// The configuration saved in the newest checkpoint under `root` whose manifest reads.
+fn newest_config(root: &Path) -> Result<TrainerConfig, CheckpointError> {
+    let mut first_err = None;
+    for dir in complete_checkpoints(root)?.into_iter().rev() {
+        match read_manifest(&dir) {
+            Ok(m) => return Ok(m.config),
+            Err(e) => {
+                first_err.get_or_insert(e);
+            }
+        }
+    }
+    Err(first_err.unwrap_or_else(|| CheckpointError::NotFound(root.to_owned())))
+}
+
+/// What [`Trainer::load_latest`] loaded.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Resumed {
+    /// The checkpoint folder loaded.
+    pub dir: PathBuf,
+    /// Newer complete checkpoints that failed a check, newest first, with the failure.
+    pub skipped: Vec<(PathBuf, String)>,
+}
+
 /// The newest complete checkpoint folder under `root`.
 pub fn latest_checkpoint(root: &Path) -> Result<PathBuf, CheckpointError> {
     complete_checkpoints(root)?
@@ -419,13 +442,40 @@ impl Trainer {
         Ok(())
     }
 
-    /// Builds a trainer from the newest checkpoint under `root`, with the config it was saved
-    /// with.
+    /// Loads into this trainer (built from the run's own configuration) the newest checkpoint
+    /// under `root` that passes every check of [`Trainer::load_checkpoint`], falling back to
+    /// older ones: a checkpoint cut off or corrupted after its manifest was written is skipped,
+    /// and what was skipped is returned with why. A checkpoint of another network shape than
+    /// this trainer's fails the layout check, so with every checkpoint of another shape the
+    /// error is [`CheckpointError::NoneIntact`] naming both layouts.
+    pub fn load_latest(&mut self, root: &Path) -> Result<Resumed, Error> {
+        let all = complete_checkpoints(root)?;
+        if all.is_empty() {
+            return Err(CheckpointError::NotFound(root.to_owned()).into());
+        }
+        let mut skipped = Vec::new();
+        for dir in all.into_iter().rev() {
+            match self.load_checkpoint(&dir) {
+                Ok(()) => return Ok(Resumed { dir, skipped }),
+                Err(e) => skipped.push((dir, e.to_string())),
+            }
+        }
+        Err(CheckpointError::NoneIntact {
+            root: root.to_owned(),
+            why: skipped
+                .iter()
+                .map(|(d, e)| format!("{}: {e}", d.display()))
+                .collect::<Vec<_>>()
+                .join("; "),
+        }
+        .into())
+    }
+
+    /// Builds a trainer with the configuration of the newest checkpoint under `root` whose
+    /// manifest reads, and loads the newest intact checkpoint into it ([`Trainer::load_latest`]).
     pub fn resume(root: &Path) -> Result<Self, Error> {
-        let dir = latest_checkpoint(root)?;
-        let m = read_manifest(&dir)?;
-        let mut t = Trainer::new(m.config)?;
-        t.load_checkpoint(&dir)?;
+        let mut t = Trainer::new(newest_config(root)?)?;
+        t.load_latest(root)?;
         Ok(t)
     }
 
@@ -435,10 +485,8 @@ impl Trainer {
         root: &Path,
         p: Box<dyn ForwardStateTrainer>,
     ) -> Result<Self, Error> {
-        let dir = latest_checkpoint(root)?;
-        let m = read_manifest(&dir)?;
-        let mut t = Trainer::new(m.config)?.with_predictor(p)?;
-        t.load_checkpoint(&dir)?;
+        let mut t = Trainer::new(newest_config(root)?)?.with_predictor(p)?;
+        t.load_latest(root)?;
         Ok(t)
     }
 }

@@ -151,6 +151,14 @@ pub enum CheckpointError {
     /// No complete checkpoint in the folder.
     #[error("no complete checkpoint in {0}")]
     NotFound(PathBuf),
+    /// Complete checkpoints, but none passed its checks.
+    #[error("no intact checkpoint in {root}: {why}")]
+    NoneIntact {
+        /// The checkpoints folder.
+        root: PathBuf,
+        /// Each checkpoint tried, newest first, with its failure.
+        why: String,
+    },
     /// The manifest is missing or unreadable.
     #[error("manifest {path}: {msg}")]
     Manifest {

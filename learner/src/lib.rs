@@ -66,7 +66,7 @@ mod trainer;
 /// as stale (`reproduce`'s settings digest).
 pub const LEARNER_VERSION: u32 = 1;
 
-pub use checkpoint::{CHECKPOINT_FORMAT, latest_checkpoint};
+pub use checkpoint::{CHECKPOINT_FORMAT, Resumed, latest_checkpoint};
 pub use config::{
     NUM_ACTIONS, NetConfig, PredictorSchedule, ReplayConfig, SacConfig, TrainerConfig,
 };

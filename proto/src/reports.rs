@@ -69,6 +69,10 @@ pub struct LearnerReport {
     pub incarnation: u64,
     /// Resumed from a checkpoint.
     pub resumed: bool,
+    /// The checkpoint folder a resume loaded (empty when not resumed).
+    pub resumed_from: String,
+    /// Newer checkpoints a resume skipped because they failed a check, each with why.
+    pub checkpoints_skipped: Vec<String>,
     /// SAC updates (over the whole run, including before a resume).
     pub updates: u64,
     /// RND predictor updates.

@@ -298,6 +298,9 @@ fn a_killed_learner_resumes_from_its_checkpoint() {
     );
     let learner = read_json(&run.dir.join("learner.json"));
     assert_eq!(learner["resumed"], true);
+    // From a checkpoint of this run (built from the run's configuration, the newest intact).
+    let from = learner["resumed_from"].as_str().unwrap();
+    assert!(from.starts_with(ckpt.to_str().unwrap()), "{learner}");
     assert!(learner["updates"].as_u64().unwrap() > 0);
     assert!(run.dir.join("policy.blob").is_file());
     assert!(s["success_rate"].is_number());

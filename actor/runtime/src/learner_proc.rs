@@ -18,7 +18,7 @@ use proto::LearnerMetricsLine;
 pub use proto::LearnerReport;
 use proto::{LearnerStatus, MAX_ACTORS};
 
-use actor::local::{build_predictor, build_trainer};
+use actor::local::{build_predictor, build_trainer, trainer_config};
 use actor::priming::Unit;
 use transport::{
     LearnerStatusPublisher, Stream, TransitionSubscriber, Weights, WeightsPublisher, monotonic_ns,
@@ -56,15 +56,14 @@ pub fn run_learner(spec: &RunSpec, resume: bool) -> Result<LearnerReport, Runtim
         Ok(None)
     } else if resume && latest_checkpoint(&ckpt_dir).is_ok() {
         report.resumed = true;
-        if novelty {
-            build_predictor(spec.task, &spec.training, spec.seed(), Unit::Restored)
-                .map_err(RuntimeError::from)
-                .and_then(|(p, _)| Ok(Trainer::resume_with_predictor(&ckpt_dir, Box::new(p))?))
-        } else {
-            Trainer::resume(&ckpt_dir).map_err(RuntimeError::from)
-        }
-        .map(Some)
+        resume_trainer(spec, &ckpt_dir, novelty, &mut report).map(Some)
     } else {
+        if resume {
+            eprintln!(
+                "learner: no complete checkpoint in {}; training from scratch",
+                ckpt_dir.display()
+            );
+        }
         build_trainer(
             spec.task,
             spec.strategies,
@@ -251,6 +250,35 @@ pub fn run_learner(spec: &RunSpec, resume: bool) -> Result<LearnerReport, Runtim
     report.wall_s = t0.elapsed().as_secs_f64();
     proto::json_file::write(&spec.dir.join("learner.json"), &report)?;
     Ok(report)
+}
+
+/// The learner of a resumed run: built from the run's own configuration (so a checkpoint of
+/// another network shape is refused, naming both), with the newest intact checkpoint loaded;
+/// newer ones that failed their checks are skipped, said on stderr and in the report.
+fn resume_trainer(
+    spec: &RunSpec,
+    ckpt_dir: &std::path::Path,
+    novelty: bool,
+    report: &mut LearnerReport,
+) -> Result<Trainer, RuntimeError> {
+    let mut t = Trainer::new(trainer_config(&spec.training, spec.seed()))?;
+    if novelty {
+        let (p, _) = build_predictor(spec.task, &spec.training, spec.seed(), Unit::Restored)?;
+        t = t.with_predictor(Box::new(p))?;
+    }
+    let r = t.load_latest(ckpt_dir)?;
+    for (dir, why) in &r.skipped {
+        eprintln!(
+            "learner: skipped checkpoint {} ({why}); resuming from {}",
+            dir.display(),
+            r.dir.display()
+        );
+        report
+            .checkpoints_skipped
+            .push(format!("{}: {why}", dir.display()));
+    }
+    report.resumed_from = r.dir.display().to_string();
+    Ok(t)
 }
 
 fn fill_status(s: &mut LearnerStatus, sub: &TransitionSubscriber<Ipc>, t: Option<&Trainer>) {

@@ -252,3 +252,52 @@ fn a_checkpoint_before_any_data_resumes() -> Result<(), Error> {
     let _ = fs::remove_dir_all(&root);
     Ok(())
 }
+
+/// Guards the fallback of resume: the newest checkpoint corrupted after its manifest was
+/// written (a flipped byte) is skipped with its cause, the older intact one loads — bit for
+/// bit the state saved then — and a trainer of another width refuses every checkpoint with
+/// both layouts named instead of loading one it cannot run.
+#[test]
+fn resume_falls_back_to_the_older_intact_checkpoint_and_checks_the_width() -> Result<(), Error> {
+    let root = scratch("fallback");
+    let mut t = Trainer::new(cfg(6, false))?;
+    feed(&mut t, &mut Rng::new(3), 40)?;
+    let older = t.save_checkpoint(&root)?;
+    let at_older = weights(&t);
+    feed(&mut t, &mut Rng::new(4), 20)?;
+    let newer = t.save_checkpoint(&root)?;
+    assert_ne!(older, newer);
+    let net = newer.join("networks.safetensors");
+    let mut bytes = fs::read(&net).map_err(|e| Error::Config(e.to_string()))?;
+    let k = bytes.len() - 9;
+    bytes[k] ^= 0x40;
+    fs::write(&net, &bytes).map_err(|e| Error::Config(e.to_string()))?;
+
+    let mut fresh = Trainer::new(cfg(6, false))?;
+    let r = fresh.load_latest(&root)?;
+    assert_eq!(r.dir, older);
+    assert_eq!(r.skipped.len(), 1);
+    assert_eq!(r.skipped[0].0, newer);
+    assert!(r.skipped[0].1.contains("checksum"), "{}", r.skipped[0].1);
+    assert_eq!(weights(&fresh), at_older);
+    assert_eq!(weights(&Trainer::resume(&root)?), at_older);
+
+    let mut wide_cfg = cfg(6, false);
+    wide_cfg.sac.net.hidden = 64;
+    let mut wide = Trainer::new(wide_cfg)?;
+    match wide.load_latest(&root) {
+        Err(Error::Checkpoint(CheckpointError::NoneIntact { why, .. })) => {
+            assert!(why.contains("layout mismatch"), "{why}")
+        }
+        r => panic!("expected every checkpoint refused, got {r:?}"),
+    }
+    let empty = scratch("fallback-empty");
+    fs::create_dir_all(&empty).map_err(|e| Error::Config(e.to_string()))?;
+    assert!(matches!(
+        Trainer::new(cfg(6, false))?.load_latest(&empty),
+        Err(Error::Checkpoint(CheckpointError::NotFound(_)))
+    ));
+    let _ = fs::remove_dir_all(&root);
+    let _ = fs::remove_dir_all(&empty);
+    Ok(())
+}
