@@ -87,7 +87,7 @@ pub use run_config::{
 };
 pub use run_logs::{ChildPid, CurriculumLine, LearnerMetricsLine, LocalEpisodeLine, ProgressLine};
 pub use run_record::{LntStats, LocalSummary, RunCounters, RunRecord};
-pub use run_summary::{Accounting, IngestResult, SpawnSummary};
+pub use run_summary::{Accounting, IngestResult, Segment, SpawnSummary};
 pub use service_names::{MAX_RUN_ID_LEN, RunId, ServiceNames};
 pub use task::{Task, UnknownTask};
 pub use transition::{Phase, Transition, TransitionFlags};

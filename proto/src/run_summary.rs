@@ -58,12 +58,94 @@ pub struct SpawnSummary {
     pub avg_steps: Option<f64>,
     /// The final evaluation in full (held-out scenarios).
     pub evaluation: Option<Evaluation>,
-    /// Seconds from start to summary.
+    /// Seconds from start to summary (summed over the run's segments).
     pub wall_s: f64,
     /// Stopped by Ctrl-C before the budget was done.
     pub interrupted: bool,
     /// Per actor process: published = received + dropped?
     pub accounting: Vec<Accounting>,
+    /// The run's segments (a first start and each `--resume`), oldest first: the totals
+    /// above cover all of them; each entry is what that segment alone did.
+    pub segments: Vec<Segment>,
+}
+
+/// What one segment of a run (its first start, or one `--resume`) did.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Segment {
+    /// Episodes on record when the segment ended (cumulative).
+    pub episodes_at_end: u64,
+    /// Forward transitions its actors sent.
+    pub transitions_published: u64,
+    /// Of those, received by its learner processes.
+    pub transitions_received: u64,
+    /// Lost with a replaced learner or sent while none listened.
+    pub transitions_lost: u64,
+    /// Dropped by the transport.
+    pub dropped_samples: u64,
+    /// Seconds it ran.
+    pub wall_s: f64,
+    /// Stopped by Ctrl-C before the budget was done.
+    pub interrupted: bool,
+}
+
+impl SpawnSummary {
+    /// This segment's own books as a [`Segment`].
+    fn segment(&self) -> Segment {
+        Segment {
+            episodes_at_end: self.counters.episodes,
+            transitions_published: self.transitions_published,
+            transitions_received: self.transitions_received
+                + self.transitions_received_by_earlier_learners,
+            transitions_lost: self.transitions_lost,
+            dropped_samples: self.dropped_samples,
+            wall_s: self.wall_s,
+            interrupted: self.interrupted,
+        }
+    }
+
+    /// Folds the summary of the run's earlier segments (`earlier`, the `summary.json` a
+    /// resume found) into this segment's, so the totals cover the whole run: what earlier
+    /// segments' learners received counts as received by earlier learners, their actor
+    /// processes' books are kept (received likewise moved to `received_earlier`), restarts
+    /// and seconds add up, and `segments` lists every segment. Episode counters are not
+    /// touched: they come from the episode logs, which already span the run.
+    pub fn continue_from(&mut self, earlier: SpawnSummary) {
+        let this = self.segment();
+        let mut segments = if earlier.segments.is_empty() {
+            vec![earlier.segment()]
+        } else {
+            earlier.segments.clone()
+        };
+        segments.push(this);
+        self.segments = segments;
+        self.transitions_published += earlier.transitions_published;
+        self.transitions_received_by_earlier_learners +=
+            earlier.transitions_received + earlier.transitions_received_by_earlier_learners;
+        self.transitions_lost += earlier.transitions_lost;
+        self.dropped_samples += earlier.dropped_samples;
+        self.unacked_at_learner_restart += earlier.unacked_at_learner_restart;
+        self.actor_restarts += earlier.actor_restarts;
+        self.learner_restarts += earlier.learner_restarts;
+        self.curriculum_restarts += earlier.curriculum_restarts;
+        self.wall_s += earlier.wall_s;
+        let mut accounting: Vec<Accounting> = earlier
+            .accounting
+            .into_iter()
+            .map(|mut a| {
+                a.received_earlier = Some(a.received_earlier.unwrap_or(0) + a.received);
+                a.received = 0;
+                a
+            })
+            .collect();
+        accounting.append(&mut self.accounting);
+        self.accounting = accounting;
+        self.balanced = self
+            .accounting
+            .iter()
+            .filter_map(|a| a.balanced)
+            .reduce(|a, b| a && b);
+    }
 }
 
 /// One actor process's books.
@@ -105,4 +187,82 @@ pub struct IngestResult {
     pub lossless: bool,
     /// Forward transitions the learner received.
     pub received: u64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn segment(
+        published: u64,
+        received: u64,
+        earlier: u64,
+        lost: u64,
+        dropped: u64,
+    ) -> SpawnSummary {
+        let a = Accounting {
+            actor: 0,
+            incarnation: 1,
+            published: Some(published),
+            received,
+            received_earlier: Some(earlier),
+            lost: Some(lost),
+            dropped: Some(dropped),
+            balanced: Some(published == received + earlier + lost + dropped),
+        };
+        SpawnSummary {
+            transitions_published: published,
+            transitions_received: received,
+            transitions_received_by_earlier_learners: earlier,
+            transitions_lost: lost,
+            dropped_samples: dropped,
+            learner_restarts: 1,
+            wall_s: 10.0,
+            balanced: a.balanced,
+            accounting: vec![a],
+            ..SpawnSummary::default()
+        }
+    }
+
+    /// Three segments: totals over all, the last learner's receipts apart, every actor
+    /// process's books kept and still balancing, one entry per segment.
+    #[test]
+    fn resumed_books_continue_across_segments() {
+        let mut second = segment(50, 40, 0, 10, 0);
+        second.accounting[0].incarnation = 2;
+        second.continue_from(segment(100, 70, 20, 5, 5));
+        let mut third = segment(30, 30, 0, 0, 0);
+        third.accounting[0].incarnation = 3;
+        third.interrupted = false;
+        third.continue_from(second);
+        assert_eq!(third.transitions_published, 180);
+        assert_eq!(third.transitions_received, 30);
+        assert_eq!(third.transitions_received_by_earlier_learners, 130);
+        assert_eq!(third.transitions_lost, 15);
+        assert_eq!(third.dropped_samples, 5);
+        assert_eq!(
+            third.transitions_published,
+            third.transitions_received
+                + third.transitions_received_by_earlier_learners
+                + third.transitions_lost
+                + third.dropped_samples
+        );
+        assert_eq!(third.learner_restarts, 3);
+        assert_eq!(third.wall_s, 30.0);
+        assert_eq!(third.balanced, Some(true));
+        let incs: Vec<u16> = third.accounting.iter().map(|a| a.incarnation).collect();
+        assert_eq!(incs, [1, 2, 3]);
+        assert_eq!(third.accounting[0].received, 0);
+        assert_eq!(third.accounting[0].received_earlier, Some(90));
+        let published: Vec<u64> = third
+            .segments
+            .iter()
+            .map(|s| s.transitions_published)
+            .collect();
+        assert_eq!(published, [100, 50, 30]);
+        // An unbalanced earlier process stays visible in the totals' verdict.
+        let mut bad = segment(10, 10, 0, 0, 0);
+        bad.continue_from(segment(10, 5, 0, 0, 0));
+        assert_eq!(bad.balanced, Some(false));
+    }
 }

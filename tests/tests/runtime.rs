@@ -564,6 +564,8 @@ fn ctrl_c_stops_cleanly_and_resume_finishes_the_budget() {
     assert_eq!(s["interrupted"], true);
     let done = s["episodes"].as_u64().unwrap();
     assert!(done < 600, "stopped early: {s}");
+    let published_before = s["transitions_published"].as_u64().unwrap();
+    assert!(published_before > 0, "{s}");
     assert!(
         s["success_rate"].is_null(),
         "no evaluation of an interrupted run"
@@ -599,6 +601,25 @@ fn ctrl_c_stops_cleanly_and_resume_finishes_the_budget() {
     assert_eq!(s["episodes"], 600, "{s}");
     assert_eq!(s["interrupted"], false);
     assert!(s["success_rate"].is_number());
+    // One set of books over both segments, and each segment's own.
+    let segments = s["segments"].as_array().unwrap();
+    assert_eq!(segments.len(), 2, "{s}");
+    assert_eq!(segments[0]["interrupted"], true);
+    assert_eq!(segments[0]["transitions_published"], published_before);
+    let n = |k: &str| s[k].as_u64().unwrap();
+    assert_eq!(
+        n("transitions_published"),
+        published_before + segments[1]["transitions_published"].as_u64().unwrap()
+    );
+    assert_eq!(
+        n("transitions_published"),
+        n("transitions_received")
+            + n("transitions_received_by_earlier_learners")
+            + n("transitions_lost")
+            + n("dropped_samples"),
+        "{s}"
+    );
+    assert_eq!(s["balanced"], true, "{s}");
     assert_eq!(read_json(&run.dir.join("learner.json"))["resumed"], true);
     let incarnations: Vec<u64> = lines(&log)
         .iter()

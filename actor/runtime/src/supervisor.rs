@@ -302,6 +302,12 @@ pub fn spawn_actors(opts: &SpawnOptions, spec: &RunSpec) -> Result<SpawnSummary,
     let t0 = Instant::now();
     let dir = spec.dir.clone();
     let n = spec.actors();
+    // The books of the run's earlier segments (an interrupted run's summary), continued by
+    // this segment's at the end.
+    let earlier = match opts.resume {
+        true => read_earlier_summary(&dir.join("summary.json"))?,
+        false => None,
+    };
     remove_dead_nodes::<ipc::Service>();
     let node = spec.node("supervisor")?;
     let status = LearnerStatusSubscriber::open(&node, &spec.names, &spec.sizing)?;
@@ -398,6 +404,9 @@ pub fn spawn_actors(opts: &SpawnOptions, spec: &RunSpec) -> Result<SpawnSummary,
         s.evaluation = Some(e);
     }
     s.wall_s = t0.elapsed().as_secs_f64();
+    if let Some(e) = earlier {
+        s.continue_from(e);
+    }
     metrics
         .flush()
         .map_err(RuntimeError::io("write", &dir.join("metrics.jsonl")))?;
@@ -416,6 +425,16 @@ pub fn spawn_actors(opts: &SpawnOptions, spec: &RunSpec) -> Result<SpawnSummary,
 
 /// The books: the learner's report against every actor process's (both read typed; a
 /// process killed before writing its report has none).
+/// The summary an earlier segment of this run wrote, if it wrote one (a segment whose
+/// supervisor was killed wrote none, and its processes died before they reported).
+fn read_earlier_summary(path: &Path) -> Result<Option<SpawnSummary>, RuntimeError> {
+    match proto::json_file::read(path) {
+        Ok(s) => Ok(Some(s)),
+        Err(e) if e.is_not_found() => Ok(None),
+        Err(e) => Err(e.into()),
+    }
+}
+
 fn account(dir: &Path, procs: &[Proc], s: &mut SpawnSummary) -> Result<(), RuntimeError> {
     let learner = learner_report(dir)?;
     s.updates = learner.updates;
