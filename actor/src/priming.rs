@@ -13,52 +13,43 @@ use sim::{BEV_LEN, Env, EnvConfig, Task};
 /// Keep every this many steps of a priming drive (neighbouring steps are near copies).
 const STRIDE: u32 = 4;
 
-/// BEV masks of `drives` rule-based drives from each initial state of `task` to the goal,
-/// every [`STRIDE`] steps, drive by drive (all initial states for drive 0, then drive 1, …).
-pub fn priming_states(
+/// The BEV masks of the priming drives.
+#[derive(Debug, Clone, Default)]
+pub struct PrimingDrives {
+    /// Every [`STRIDE`]th state of `drives` rule-based drives from each initial state of the
+    /// task to the goal, drive by drive (all initial states for drive 0, then drive 1, …).
+    pub states: Vec<u8>,
+    /// The first state of each of those drives: each initial state as the rule-based agent
+    /// hands it over, in the same order.
+    pub starts: Vec<u8>,
+}
+
+/// Drives the rule-based agent `drives` times from each initial state of `task` to the goal
+/// and keeps their BEV masks ([`PrimingDrives`]).
+pub fn priming_drives(
     task: Task,
     env_cfg: &EnvConfig,
     drives: usize,
     seed: u64,
-) -> Result<Vec<u8>, ActorError> {
+) -> Result<PrimingDrives, ActorError> {
     let mut env = Env::new(task, env_cfg.clone());
     let mut bev = vec![0u8; BEV_LEN];
-    let mut out = Vec::new();
+    let mut out = PrimingDrives::default();
     for d in 0..drives {
         for i in 0..env.num_initial_states() {
             env.reset(i, drive_seed(seed, d, i))?;
+            env.write_bev(&mut bev)?;
+            out.starts.extend_from_slice(&bev);
             for t in 0.. {
                 if t % STRIDE == 0 {
                     env.write_bev(&mut bev)?;
-                    out.extend_from_slice(&bev);
+                    out.states.extend_from_slice(&bev);
                 }
                 let a = env.rule_based_action();
                 let r = env.step(a);
                 if r.done || r.truncated {
                     break;
                 }
-            }
-        }
-    }
-    Ok(out)
-}
-
-/// The BEV masks at the start of every priming drive: each initial state as the rule-based
-/// agent hands it over, `drives` times (initial states in order, drive by drive).
-pub fn start_states(
-    task: Task,
-    env_cfg: &EnvConfig,
-    drives: usize,
-    seed: u64,
-) -> Result<Vec<u8>, ActorError> {
-    let mut env = Env::new(task, env_cfg.clone());
-    let mut out = vec![0u8; drives * env.num_initial_states() * BEV_LEN];
-    let mut chunks = out.chunks_exact_mut(BEV_LEN);
-    for d in 0..drives {
-        for i in 0..env.num_initial_states() {
-            env.reset(i, drive_seed(seed, d, i))?;
-            if let Some(bev) = chunks.next() {
-                env.write_bev(bev)?;
             }
         }
     }
@@ -102,14 +93,14 @@ pub fn prime(
     unit: Unit<'_>,
 ) -> Result<Option<Primed>, ActorError> {
     let cfg = rnd.config().clone();
-    let states = priming_states(task, env_cfg, cfg.prime_drives, seed)?;
-    rnd.prime_normaliser(&states)?;
+    let drives = priming_drives(task, env_cfg, cfg.prime_drives, seed)?;
+    rnd.prime_normaliser(&drives.states)?;
     let Unit::Measure(stop) = unit else {
         return Ok(None);
     };
     let unit = rnd
         .calibrate_unit(
-            &states,
+            &drives.states,
             train,
             cfg.unit_updates,
             mix_seed(&[seed, 0x9818]),
@@ -117,9 +108,8 @@ pub fn prime(
         )?
         .ok_or(ActorError::Stopped)?;
     let (start_updates, start_novelty) = if cfg.start_updates > 0 {
-        let starts = start_states(task, env_cfg, cfg.prime_drives, seed)?;
         rnd.learn_states(
-            &starts,
+            &drives.starts,
             train,
             cfg.start_updates,
             START_NOVELTY,
