@@ -90,8 +90,8 @@ pub struct Segment {
 }
 
 impl SpawnSummary {
-    /// This segment's own books as a [`Segment`].
-    fn segment(&self) -> Segment {
+    /// This segment's own books as a [`Segment`] (before [`SpawnSummary::continue_from`]).
+    pub fn segment(&self) -> Segment {
         Segment {
             episodes_at_end: self.counters.episodes,
             transitions_published: self.transitions_published,

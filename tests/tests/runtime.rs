@@ -47,9 +47,14 @@ struct Run {
 
 impl Run {
     fn start(name: &str, args: &[&str]) -> Run {
+        Run::start_with(name, args, CONFIG)
+    }
+
+    /// [`Run::start`] with another configuration file.
+    fn start_with(name: &str, args: &[&str], config: &str) -> Run {
         let root = scratch(name);
         let cfg = root.join("config.toml");
-        std::fs::write(&cfg, CONFIG).unwrap();
+        std::fs::write(&cfg, config).unwrap();
         let dir = root.join("run");
         // Files, not pipes: a pipe nobody reads would block a chatty child.
         let stdout = std::fs::File::create(root.join("stdout")).unwrap();
@@ -675,4 +680,100 @@ fn more_actors_than_episodes_run_exactly_the_budget() {
     let s = run.summary();
     assert_eq!(s["episodes"], 2, "{s}");
     assert!(lines(&run.dir.join("episodes").join("actor-2.jsonl")).is_empty());
+}
+
+/// The chaos test: one `ours` run (learner, curriculum daemon and three actors) while actors
+/// are SIGKILLed 10 times, the learner twice and the curriculum daemon once, each kill
+/// landing on a live process after the previous victim was restarted. The run still ends
+/// with exit 0 and exactly its episode budget, every restart counted, and every actor
+/// process that reported has balanced books (published = received + received by earlier
+/// learners + lost + dropped).
+#[test]
+fn chaos_kills_leave_an_exact_budget_and_balanced_books() {
+    let config =
+        format!("{CONFIG}[rnd]\nthreads = 1\nunit-updates = 40\n[rnd-train]\nbatch-size = 16\n");
+    let episodes = 120;
+    let mut run = Run::start_with(
+        "chaos",
+        &[
+            "-n",
+            "3",
+            "--task",
+            "three-way",
+            "--method",
+            "ours",
+            "--episodes",
+            &episodes.to_string(),
+            "--seed",
+            "8",
+        ],
+        &config,
+    );
+    poll(
+        Duration::from_secs(180),
+        "every actor's first episode",
+        || {
+            (0..3)
+                .all(|id| {
+                    !lines(&run.dir.join("episodes").join(format!("actor-{id}.jsonl"))).is_empty()
+                })
+                .then_some(())
+        },
+    );
+    // Actors 0, 1, 2 in turn (a = actor kill), the learner (L) and the daemon (C) between.
+    let schedule = [
+        "a", "a", "L", "a", "a", "a", "C", "a", "a", "L", "a", "a", "a",
+    ];
+    let mut next_actor = 0;
+    for what in schedule {
+        let role = match what {
+            "L" => "learner".to_string(),
+            "C" => "curriculum".to_string(),
+            _ => {
+                next_actor = (next_actor + 1) % 3;
+                format!("actor-{next_actor}")
+            }
+        };
+        let (pid, inc) = poll(Duration::from_secs(60), &format!("{role} running"), || {
+            pid_of(&run.dir, &role)
+        });
+        kill9(pid);
+        poll(
+            Duration::from_secs(60),
+            &format!("{role} restarted"),
+            || pid_of(&run.dir, &role).filter(|&(p, i)| p != pid && i > inc),
+        );
+        // Let the restarted process get going (a learner reloads its checkpoint).
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    let done_during = lines(&run.dir.join("metrics.jsonl"))
+        .last()
+        .map_or(0, |l| l["episodes"].as_u64().unwrap());
+    assert!(
+        done_during < episodes,
+        "every kill landed before the budget was done"
+    );
+    run.wait_success(Duration::from_secs(900));
+    let s = run.summary();
+    assert_eq!(s["episodes"], episodes, "{s}");
+    assert_eq!(s["actor_restarts"], 10, "{s}");
+    assert_eq!(s["learner_restarts"], 2, "{s}");
+    assert_eq!(s["curriculum_restarts"], 1, "{s}");
+    assert_eq!(s["balanced"], true, "{s}");
+    let acc = s["accounting"].as_array().unwrap();
+    assert_eq!(acc.len(), 13, "3 first processes and 10 restarts: {acc:?}");
+    let reported = acc.iter().filter(|a| !a["published"].is_null()).count();
+    assert_eq!(
+        reported, 3,
+        "the killed processes' counts died with them: {acc:?}"
+    );
+    for a in acc.iter().filter(|a| !a["published"].is_null()) {
+        let n = |k: &str| a[k].as_u64().unwrap();
+        assert_eq!(
+            n("published"),
+            n("received") + n("received_earlier") + n("lost") + n("dropped"),
+            "{a}"
+        );
+    }
+    assert!(s["success_rate"].is_number());
 }

@@ -127,10 +127,12 @@ pub enum RuntimeError {
         log: PathBuf,
     },
     /// The learner did not stop cleanly (no final checkpoint or policy).
-    #[error("the learner did not stop cleanly (see {})", .log.display())]
+    #[error("the learner did not stop cleanly: {last} (see {})", .log.display())]
     LearnerUnclean {
         /// The learner's log.
         log: PathBuf,
+        /// The log's last line (its error, e.g. a full disk), or what is known without it.
+        last: String,
     },
     /// An actor process's books do not add up at the end of the run (summary.json is
     /// written and says which).

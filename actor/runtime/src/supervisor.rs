@@ -374,8 +374,10 @@ pub fn spawn_actors(opts: &SpawnOptions, spec: &RunSpec) -> Result<SpawnSummary,
     remove_dead_nodes::<ipc::Service>();
     let (interrupted, mut metrics) = result?;
     if !learner_clean {
+        let log = dir.join("logs").join("learner.log");
         return Err(RuntimeError::LearnerUnclean {
-            log: dir.join("logs").join("learner.log"),
+            last: last_line(&log).unwrap_or_else(|| "its log is empty".into()),
+            log,
         });
     }
     let tally = read_all_logs(&dir, n, spec.initial_states, true)?;
@@ -404,8 +406,9 @@ pub fn spawn_actors(opts: &SpawnOptions, spec: &RunSpec) -> Result<SpawnSummary,
         s.evaluation = Some(e);
     }
     s.wall_s = t0.elapsed().as_secs_f64();
-    if let Some(e) = earlier {
-        s.continue_from(e);
+    match earlier {
+        Some(e) => s.continue_from(e),
+        None => s.segments = vec![s.segment()],
     }
     metrics
         .flush()
@@ -425,6 +428,24 @@ pub fn spawn_actors(opts: &SpawnOptions, spec: &RunSpec) -> Result<SpawnSummary,
 
 /// The books: the learner's report against every actor process's (both read typed; a
 /// process killed before writing its report has none).
+/// The last non-empty line of a child's log (its last 4 KiB read), without the program
+/// name the child prefixes its errors with.
+fn last_line(path: &Path) -> Option<String> {
+    use std::io::{Read, Seek, SeekFrom};
+    let mut f = std::fs::File::open(path).ok()?;
+    let len = f.metadata().ok()?.len();
+    f.seek(SeekFrom::Start(len.saturating_sub(4096))).ok()?;
+    let mut tail = Vec::new();
+    f.read_to_end(&mut tail).ok()?;
+    let text = String::from_utf8_lossy(&tail);
+    let line = text.lines().rev().find(|l| !l.trim().is_empty())?.trim();
+    Some(
+        line.strip_prefix("spawn-actors: ")
+            .unwrap_or(line)
+            .to_owned(),
+    )
+}
+
 /// The summary an earlier segment of this run wrote, if it wrote one (a segment whose
 /// supervisor was killed wrote none, and its processes died before they reported).
 fn read_earlier_summary(path: &Path) -> Result<Option<SpawnSummary>, RuntimeError> {
