@@ -734,10 +734,14 @@ fn chaos_kills_leave_an_exact_budget_and_balanced_books() {
                 format!("actor-{next_actor}")
             }
         };
-        let (pid, inc) = poll(Duration::from_secs(60), &format!("{role} running"), || {
-            pid_of(&run.dir, &role)
+        // The pid on record may have just exited (an actor at the end of its quota, say):
+        // then the next one on record is the target. A process that died on its own is
+        // caught by the restart counts below.
+        let (pid, inc) = poll(Duration::from_secs(60), &format!("{role} killed"), || {
+            let (pid, inc) = pid_of(&run.dir, &role)?;
+            // SAFETY: a plain syscall on a pid our run started.
+            (unsafe { libc::kill(pid, libc::SIGKILL) } == 0).then_some((pid, inc))
         });
-        kill9(pid);
         poll(
             Duration::from_secs(60),
             &format!("{role} restarted"),

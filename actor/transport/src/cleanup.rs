@@ -7,10 +7,10 @@
 //! and dead nodes whose cleanup fails with an internal error (a service tag without node
 //! details), plus static service configs that no node tags. (Upstream knows both: dead-node
 //! port tags, iceoryx2 #1967; orphaned service configs, #1584.) The sweep here removes those
-//! leftovers: a node folder is stale when iceoryx2 calls its node dead, or when it does not
-//! call it alive and nothing in it changed for [`STALE_AFTER`] (creating a node takes
-//! milliseconds); a service's static config is stale when no remaining node holds a tag of
-//! it and it is as old.
+//! leftovers: a node folder is stale when iceoryx2 does not call its node alive and nothing
+//! in it changed for [`STALE_AFTER`] (creating a node takes milliseconds; a dead node's
+//! cleanup by iceoryx2, which may be under way in another process, as long); a service's
+//! static config is stale when no remaining node holds a tag of it and it is as old.
 
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
@@ -31,18 +31,14 @@ pub fn remove_dead_nodes<S: iceoryx2::service::Service>() -> usize {
     let cfg = Config::global_config();
     let mut removed = 0;
     let mut alive = HashSet::new();
-    let mut dead = HashSet::new();
     let _ = Node::<S>::list(cfg, |state| {
         match state {
             NodeState::Alive(view) => {
                 alive.insert(view.id().value());
             }
             NodeState::Dead(view) => {
-                let id = view.id().value();
                 if view.try_remove_stale_resources().is_ok() {
                     removed += 1;
-                } else {
-                    dead.insert(id);
                 }
             }
             NodeState::Inaccessible(_) | NodeState::Undefined(_) => {}
@@ -60,7 +56,7 @@ pub fn remove_dead_nodes<S: iceoryx2::service::Service>() -> usize {
         static_suffix: String::from_utf8_lossy(g.service.static_config_storage_suffix.as_bytes())
             .into_owned(),
     };
-    removed + sweep(&layout, &alive, &dead, SystemTime::now(), STALE_AFTER)
+    removed + sweep(&layout, &alive, SystemTime::now(), STALE_AFTER)
 }
 
 fn to_path(p: &iceoryx2::prelude::Path) -> PathBuf {
@@ -78,17 +74,11 @@ struct Layout {
     static_suffix: String,
 }
 
-/// Removes node folders (named by the node's id in decimal) that are not `alive` and either
-/// `dead` or unchanged for `stale_after`, with their monitor files; then the static service
+/// Removes node folders (named by the node's id in decimal) that are not `alive` and have
+/// been unchanged for `stale_after`, with their monitor files; then the static service
 /// configs unchanged for `stale_after` that no remaining node tags. Returns the node folders
 /// removed.
-fn sweep(
-    l: &Layout,
-    alive: &HashSet<u128>,
-    dead: &HashSet<u128>,
-    now: SystemTime,
-    stale_after: Duration,
-) -> usize {
+fn sweep(l: &Layout, alive: &HashSet<u128>, now: SystemTime, stale_after: Duration) -> usize {
     let Ok(entries) = std::fs::read_dir(&l.nodes) else {
         return 0;
     };
@@ -107,8 +97,10 @@ fn sweep(
             continue;
         }
         let tags = service_tags(&dir, &l.service_tag_suffix);
-        let stale = !alive.contains(&id)
-            && (dead.contains(&id) || unchanged_for(&dir, now) >= Some(stale_after));
+        // A dead node whose cleanup failed now may be mid-cleanup by another process (every
+        // node cleans dead ones when it opens a service): its folder goes only once it has
+        // been left alone as long, or its ports would stay counted in their services.
+        let stale = !alive.contains(&id) && unchanged_for(&dir, now) >= Some(stale_after);
         if stale && std::fs::remove_dir_all(&dir).is_ok() {
             removed += 1;
             let monitor = format!("{}{id}{}", l.prefix, l.monitor_suffix);
@@ -229,7 +221,6 @@ mod tests {
         touch(&l.nodes.join("not-a-node"));
 
         let alive: HashSet<u128> = [33].into();
-        let dead_ids: HashSet<u128> = [22].into();
         // "Now" 60 s ahead makes every folder but the freshly touched one old enough.
         std::thread::sleep(Duration::from_millis(300));
         touch(&fresh.join("iox2_node.details"));
@@ -237,7 +228,7 @@ mod tests {
         let now = SystemTime::now() + Duration::from_secs(60);
         let fresh_age = unchanged_for(&fresh, now).unwrap();
         let limit = fresh_age + Duration::from_millis(150);
-        assert_eq!(sweep(&l, &alive, &dead_ids, now, limit), 2);
+        assert_eq!(sweep(&l, &alive, now, limit), 2);
         assert!(!details_only.exists() && !dead.exists());
         assert!(live.exists() && fresh.exists());
         assert!(!l.nodes.join("iox2_22.node_monitor").exists());
@@ -250,7 +241,7 @@ mod tests {
         assert!(l.services.join("iox2_dddd.service").exists());
         assert!(l.nodes.join("not-a-node").exists());
         // Nothing stale left: a second sweep removes nothing.
-        assert_eq!(sweep(&l, &alive, &dead_ids, now, limit), 0);
+        assert_eq!(sweep(&l, &alive, now, limit), 0);
         let _ = std::fs::remove_dir_all(&root);
     }
 }
