@@ -73,6 +73,8 @@ pub struct LearnerReport {
     pub resumed_from: String,
     /// Newer checkpoints a resume skipped because they failed a check, each with why.
     pub checkpoints_skipped: Vec<String>,
+    /// Replay records a resume restored (0 without `learner.checkpoint-replay`).
+    pub replay_restored: u64,
     /// SAC updates (over the whole run, including before a resume).
     pub updates: u64,
     /// RND predictor updates.

@@ -50,6 +50,10 @@ pub struct SpawnSummary {
     pub actor_restarts: u32,
     /// Learner restarts.
     pub learner_restarts: u32,
+    /// Whether the learner's checkpoints hold its replay (`learner.checkpoint-replay`): if
+    /// not, every learner restart and resume began from an empty replay (the networks,
+    /// optimiser and schedule are restored either way).
+    pub replay_checkpointed: bool,
     /// Curriculum daemon restarts.
     pub curriculum_restarts: u32,
     /// Final evaluation success rate (external resets; not counted as manual resets).

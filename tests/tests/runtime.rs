@@ -306,6 +306,9 @@ fn a_killed_learner_resumes_from_its_checkpoint() {
     // From a checkpoint of this run (built from the run's configuration, the newest intact).
     let from = learner["resumed_from"].as_str().unwrap();
     assert!(from.starts_with(ckpt.to_str().unwrap()), "{learner}");
+    // Replay checkpoints are off by default: the summary says the restart lost the replay.
+    assert_eq!(s["replay_checkpointed"], false, "{s}");
+    assert_eq!(learner["replay_restored"], 0, "{learner}");
     assert!(learner["updates"].as_u64().unwrap() > 0);
     assert!(run.dir.join("policy.blob").is_file());
     assert!(s["success_rate"].is_number());

@@ -278,6 +278,10 @@ fn resume_trainer(
             .push(format!("{}: {why}", dir.display()));
     }
     report.resumed_from = r.dir.display().to_string();
+    report.replay_restored = t.replay().len() as u64;
+    if report.replay_restored == 0 {
+        eprintln!("learner: resumed with an empty replay (learner.checkpoint-replay is off)");
+    }
     Ok(t)
 }
 

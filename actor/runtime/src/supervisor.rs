@@ -389,6 +389,7 @@ pub fn spawn_actors(opts: &SpawnOptions, spec: &RunSpec) -> Result<SpawnSummary,
         env_steps: tally.counters.env_steps(),
         counters: tally.counters,
         interrupted,
+        replay_checkpointed: spec.training.learner.checkpoint_replay,
         ..SpawnSummary::default()
     };
     for p in &procs {
