@@ -1,0 +1,83 @@
+//! Priming in fixed units through the public API: the unit measured on a throwaway copy, the
+//! initial states taught to the predictor.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests fail loudly by design
+
+mod common;
+
+use common::{crossing, ring};
+use novelty::{Rnd, RndConfig, SplitMix64, TrainConfig};
+
+/// Priming in fixed units: the unit is measured on a throwaway copy (the predictor itself is
+/// left as it was), then `learn_states` teaches the predictor a handful of start states down
+/// to the asked novelty — and no further than it needs: a start already below is not
+/// trained on, a cap is honoured, and a stop request leaves it early.
+#[test]
+fn priming_measures_the_unit_and_teaches_the_start_states() {
+    let mut rng = SplitMix64::new(41);
+    let route: Vec<u8> = (0..64).flat_map(|_| crossing(4, &mut rng)).collect();
+    let starts: Vec<u8> = (0..4).flat_map(|_| ring(4, &mut rng)).collect();
+    let cfg = RndConfig {
+        threads: 1,
+        seed: 9,
+        ..RndConfig::default()
+    };
+    let train = TrainConfig {
+        batch_size: 16,
+        ..TrainConfig::default()
+    };
+    let mut rnd = Rnd::new(cfg, 4).unwrap();
+    rnd.prime_normaliser(&route).unwrap();
+    let len = rnd.bev_len();
+    let raw_before = rnd.novelty(&route[..len]).unwrap().raw;
+    let unit = rnd
+        .calibrate_unit(&route, &train, 60, 3, &|| false)
+        .unwrap()
+        .unwrap();
+    assert!(unit > 0.0 && unit.is_finite());
+    // Only the unit was set: the networks are as they were.
+    assert_eq!(rnd.novelty(&route[..len]).unwrap().raw, raw_before);
+    let worst_start = |rnd: &Rnd| {
+        starts
+            .chunks_exact(len)
+            .map(|s| rnd.novelty(s).unwrap().calibrated)
+            .fold(0.0, f32::max)
+    };
+    let untrained = worst_start(&rnd);
+    assert!(
+        untrained > 1.0,
+        "unseen starts should be novel, got {untrained}"
+    );
+
+    // A stop request before the first update: nothing taken.
+    let mut stopped = Rnd::new(rnd.config().clone(), 4).unwrap();
+    stopped.prime_normaliser(&route).unwrap();
+    stopped.fix_unit(unit).unwrap();
+    assert_eq!(
+        stopped
+            .learn_states(&starts, &train, 200, 1.0, 5, &|| true)
+            .unwrap(),
+        None
+    );
+    assert_eq!(worst_start(&stopped), untrained);
+
+    // A cap of 1 update is honoured.
+    let (k, _) = stopped
+        .learn_states(&starts, &train, 1, 0.0, 5, &|| false)
+        .unwrap()
+        .unwrap();
+    assert_eq!(k, 1);
+
+    let (k, worst) = rnd
+        .learn_states(&starts, &train, 500, 1.0, 5, &|| false)
+        .unwrap()
+        .unwrap();
+    assert!(k > 0 && k < 500, "took {k} updates");
+    assert!(worst <= 1.0 && (worst - worst_start(&rnd)).abs() < 1e-6);
+    // Already known: no further update.
+    let (k, _) = rnd
+        .learn_states(&starts, &train, 500, 1.0, 5, &|| false)
+        .unwrap()
+        .unwrap();
+    assert_eq!(k, 0);
+}
