@@ -66,6 +66,9 @@ pub struct SpawnSummary {
     pub wall_s: f64,
     /// Stopped by Ctrl-C before the budget was done.
     pub interrupted: bool,
+    /// The failure that ended this segment when the books could still be written (a learner
+    /// that could not stop cleanly); `--resume` continues such a run.
+    pub failed: Option<String>,
     /// Per actor process: published = received + dropped?
     pub accounting: Vec<Accounting>,
     /// The run's segments (a first start and each `--resume`), oldest first: the totals

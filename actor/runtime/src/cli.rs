@@ -134,7 +134,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
         let summary = out.join("summary.json");
         if summary.is_file() {
             let s: proto::SpawnSummary = proto::json_file::read(&summary).map_err(bad_input)?;
-            if !s.interrupted {
+            if !s.interrupted && s.failed.is_none() {
                 return Err(bad_input(format!(
                     "{} already finished its budget of {} episodes ({}); nothing to resume",
                     out.display(),

@@ -373,13 +373,16 @@ pub fn spawn_actors(opts: &SpawnOptions, spec: &RunSpec) -> Result<SpawnSummary,
     }
     remove_dead_nodes::<ipc::Service>();
     let (interrupted, mut metrics) = result?;
-    if !learner_clean {
+    // A learner that could not stop cleanly (its final checkpoint failed, say on a full
+    // disk) leaves no policy to evaluate: the books are still written, with the failure, so
+    // that `--resume` (after the cause is fixed) can finish the run.
+    let unclean = (!learner_clean).then(|| {
         let log = dir.join("logs").join("learner.log");
-        return Err(RuntimeError::LearnerUnclean {
+        RuntimeError::LearnerUnclean {
             last: last_line(&log).unwrap_or_else(|| "its log is empty".into()),
             log,
-        });
-    }
+        }
+    });
     let tally = read_all_logs(&dir, n, spec.initial_states, true)?;
     let mut s = SpawnSummary {
         task: Some(spec.manifest.config.task),
@@ -389,6 +392,7 @@ pub fn spawn_actors(opts: &SpawnOptions, spec: &RunSpec) -> Result<SpawnSummary,
         env_steps: tally.counters.env_steps(),
         counters: tally.counters,
         interrupted,
+        failed: unclean.as_ref().map(ToString::to_string),
         replay_checkpointed: spec.training.learner.checkpoint_replay,
         ..SpawnSummary::default()
     };
@@ -399,8 +403,8 @@ pub fn spawn_actors(opts: &SpawnOptions, spec: &RunSpec) -> Result<SpawnSummary,
             Role::Curriculum => s.curriculum_restarts = p.restarts,
         }
     }
-    account(&dir, &procs, &mut s)?;
-    if !interrupted && !spec.ingest_only() {
+    account(&dir, &procs, &mut s, unclean.is_none())?;
+    if !interrupted && !spec.ingest_only() && unclean.is_none() {
         let e = final_evaluation(spec)?;
         s.success_rate = Some(e.success_rate());
         s.avg_steps = Some(e.avg_steps);
@@ -414,7 +418,13 @@ pub fn spawn_actors(opts: &SpawnOptions, spec: &RunSpec) -> Result<SpawnSummary,
     metrics
         .flush()
         .map_err(RuntimeError::io("write", &dir.join("metrics.jsonl")))?;
-    proto::json_file::write(&dir.join("summary.json"), &s)?;
+    let written = proto::json_file::write(&dir.join("summary.json"), &s);
+    if let Some(e) = unclean {
+        // The learner's failure is the cause to report, whether or not the summary could be
+        // written after it.
+        return Err(e);
+    }
+    written?;
     if let Some(a) = s.accounting.iter().find(|a| a.balanced == Some(false)) {
         let sum = |x: Option<u64>| x.unwrap_or(0);
         return Err(RuntimeError::Unbalanced {
@@ -427,8 +437,6 @@ pub fn spawn_actors(opts: &SpawnOptions, spec: &RunSpec) -> Result<SpawnSummary,
     Ok(s)
 }
 
-/// The books: the learner's report against every actor process's (both read typed; a
-/// process killed before writing its report has none).
 /// The last non-empty line of a child's log (its last 4 KiB read), without the program
 /// name the child prefixes its errors with.
 fn last_line(path: &Path) -> Option<String> {
@@ -457,7 +465,16 @@ fn read_earlier_summary(path: &Path) -> Result<Option<SpawnSummary>, RuntimeErro
     }
 }
 
-fn account(dir: &Path, procs: &[Proc], s: &mut SpawnSummary) -> Result<(), RuntimeError> {
+/// The books: the learner's report against every actor process's (both read typed; a
+/// process killed before writing its report has none).
+/// `learner_known`: the last learner stopped cleanly and reported; when it did not, what it
+/// received is unknown and no process's balance can be checked (`balanced: None`).
+fn account(
+    dir: &Path,
+    procs: &[Proc],
+    s: &mut SpawnSummary,
+    learner_known: bool,
+) -> Result<(), RuntimeError> {
     let learner = learner_report(dir)?;
     s.updates = learner.updates;
     s.predictor_updates = learner.predictor_updates;
@@ -480,6 +497,7 @@ fn account(dir: &Path, procs: &[Proc], s: &mut SpawnSummary) -> Result<(), Runti
             s.transitions_lost += lost.unwrap_or(0);
             let balanced = rep
                 .as_ref()
+                .filter(|_| learner_known)
                 .map(|r| r.published == recv + r.received_by_earlier_learners + r.lost + r.dropped);
             s.accounting.push(Accounting {
                 actor: id,
