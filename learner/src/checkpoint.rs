@@ -237,7 +237,35 @@ impl Trainer {
             fs::remove_dir_all(&tmp).map_err(CheckpointError::io(&tmp))?;
         }
         fs::create_dir(&tmp).map_err(CheckpointError::io(&tmp))?;
+        // A write that fails (a full disk, say) leaves nothing behind: the newest complete
+        // checkpoint stays the last good one.
+        if let Err(e) = self.write_checkpoint_files(&tmp, ring) {
+            let _ = fs::remove_dir_all(&tmp);
+            return Err(e);
+        }
 
+        // Same counters as an existing checkpoint (e.g. saved twice): move the old one aside.
+        let old = root.join(format!(".old-{name}-{}", std::process::id()));
+        let had_old = dir.exists();
+        if had_old {
+            fs::rename(&dir, &old).map_err(CheckpointError::io(&dir))?;
+        }
+        fs::rename(&tmp, &dir).map_err(CheckpointError::io(&dir))?;
+        sync_dir(root)?;
+        if had_old {
+            fs::remove_dir_all(&old).map_err(CheckpointError::io(&old))?;
+        }
+        let all = complete_checkpoints(root)?;
+        let keep = self.cfg.keep_checkpoints.max(1);
+        for p in all.iter().take(all.len().saturating_sub(keep)) {
+            fs::remove_dir_all(p).map_err(CheckpointError::io(p))?;
+        }
+        Ok(dir)
+    }
+
+    /// Writes a checkpoint's files (networks, replay, manifest, predictor) into the temporary
+    /// folder `tmp` and syncs it.
+    fn write_checkpoint_files(&self, tmp: &Path, ring: RingState) -> Result<(), Error> {
         let s = self.agent.state();
         let net_path = tmp.join(NETWORKS);
         let mut tensors = HashMap::new();
@@ -252,7 +280,7 @@ impl Trainer {
                 f32_tensor(&src[t.offset..t.offset + t.len()], &t.shape, &net_path)?,
             );
         }
-        let networks = write_tensors(&tmp, NETWORKS, &tensors)?;
+        let networks = write_tensors(tmp, NETWORKS, &tensors)?;
         drop(tensors);
 
         let replay = if self.cfg.checkpoint_replay {
@@ -282,7 +310,7 @@ impl Trainer {
             );
             m.insert("done".to_owned(), u8t(&r.done[..n], &[n])?);
             m.insert("truncated".to_owned(), u8t(&r.truncated[..n], &[n])?);
-            Some(write_tensors(&tmp, REPLAY, &m)?)
+            Some(write_tensors(tmp, REPLAY, &m)?)
         } else {
             None
         };
@@ -315,28 +343,11 @@ impl Trainer {
             .and_then(|()| f.sync_all())
             .map_err(CheckpointError::io(&mpath))?;
         if let Some(p) = &self.predictor {
-            p.save(&tmp)
+            p.save(tmp)
                 .map_err(|e| CheckpointError::Predictor(e.to_string()))?;
         }
-        sync_dir(&tmp)?;
-
-        // Same counters as an existing checkpoint (e.g. saved twice): move the old one aside.
-        let old = root.join(format!(".old-{name}-{}", std::process::id()));
-        let had_old = dir.exists();
-        if had_old {
-            fs::rename(&dir, &old).map_err(CheckpointError::io(&dir))?;
-        }
-        fs::rename(&tmp, &dir).map_err(CheckpointError::io(&dir))?;
-        sync_dir(root)?;
-        if had_old {
-            fs::remove_dir_all(&old).map_err(CheckpointError::io(&old))?;
-        }
-        let all = complete_checkpoints(root)?;
-        let keep = self.cfg.keep_checkpoints.max(1);
-        for p in all.iter().take(all.len().saturating_sub(keep)) {
-            fs::remove_dir_all(p).map_err(CheckpointError::io(p))?;
-        }
-        Ok(dir)
+        sync_dir(tmp)?;
+        Ok(())
     }
 
     /// Restores the trainer from the checkpoint folder `dir` (see [`latest_checkpoint`]).

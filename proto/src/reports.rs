@@ -87,6 +87,8 @@ pub struct LearnerReport {
     pub sources: Vec<SourceStats>,
     /// Checkpoints written.
     pub checkpoints: u64,
+    /// Periodic checkpoints that failed (and were retried at the next interval).
+    pub checkpoint_failures: u64,
     /// Seconds this process ran.
     pub wall_s: f64,
 }

@@ -223,8 +223,16 @@ pub fn run_learner(spec: &RunSpec, resume: bool) -> Result<LearnerReport, Runtim
         if let Some(t) = &trainer
             && last_ckpt.elapsed() >= ckpt_every
         {
-            t.save_checkpoint(&ckpt_dir)?;
-            report.checkpoints += 1;
+            // A periodic checkpoint that fails (a full disk) is said and retried at the next
+            // interval: the learner keeps training rather than restart and lose its replay;
+            // the last good checkpoint stays, and the final one decides how the run ends.
+            match t.save_checkpoint(&ckpt_dir) {
+                Ok(_) => report.checkpoints += 1,
+                Err(e) => {
+                    eprintln!("learner: checkpoint failed, retrying in {ckpt_every:?}: {e}");
+                    report.checkpoint_failures += 1;
+                }
+            }
             last_ckpt = Instant::now();
         }
         if stopping {
