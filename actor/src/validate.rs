@@ -75,11 +75,9 @@ impl LocalConfig {
     /// SAC replay, LNT's reset replay (a learned reset agent only) and the RND forward-state
     /// buffer (a trained predictor only), saturating.
     pub fn buffer_bytes(&self, s: Strategies) -> u64 {
-        // The learner's replay holds policy vectors only, as `build_trainer` sizes it.
-        let mut forward = self.learner.clone();
-        forward.sac.net.obs_dim = sim::POLICY_OBS_LEN;
-        forward.replay.bev_len = 0;
-        let mut b = forward.replay_bytes();
+        // The learner's replay as `build_trainer` sizes it (policy vectors only; the seed
+        // does not change its size).
+        let mut b = crate::local::trainer_config(self, 0).replay_bytes();
         if s.uses_reset_agent() {
             b = b.saturating_add(self.lnt.reset.replay_bytes());
         }

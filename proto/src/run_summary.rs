@@ -117,15 +117,14 @@ impl SpawnSummary {
     /// processes' books are kept (received likewise moved to `received_earlier`), restarts
     /// and seconds add up, and `segments` lists every segment. Episode counters are not
     /// touched: they come from the episode logs, which already span the run.
-    pub fn continue_from(&mut self, earlier: SpawnSummary) {
+    pub fn continue_from(&mut self, mut earlier: SpawnSummary) {
         let this = self.segment();
-        let mut segments = if earlier.segments.is_empty() {
+        self.segments = if earlier.segments.is_empty() {
             vec![earlier.segment()]
         } else {
-            earlier.segments.clone()
+            std::mem::take(&mut earlier.segments)
         };
-        segments.push(this);
-        self.segments = segments;
+        self.segments.push(this);
         self.transitions_published += earlier.transitions_published;
         self.transitions_received_by_earlier_learners +=
             earlier.transitions_received + earlier.transitions_received_by_earlier_learners;

@@ -287,7 +287,7 @@ fn resume_trainer(
     }
     report.resumed_from = r.dir.display().to_string();
     report.replay_restored = t.replay().len() as u64;
-    if report.replay_restored == 0 {
+    if report.replay_restored == 0 && !t.config().checkpoint_replay {
         eprintln!("learner: resumed with an empty replay (learner.checkpoint-replay is off)");
     }
     Ok(t)

@@ -1,8 +1,12 @@
 //! Removing what crashed processes left behind, so a stale node never blocks the next run.
 //!
 //! iceoryx2 0.10's own cleanup ([`DeadNodeView::try_remove_stale_resources`]) gives up on a
-//! node killed while it was being created or torn down: measured here, 60 actor processes
-//! SIGKILLed 0–90 ms after start left 13 node folders that no later cleanup removed — folders
+//! node killed while it was being created or torn down: 60 actor processes SIGKILLed 0–90 ms
+//! after start left 13 node folders and 2 service configs that no later cleanup removed
+//! (measured with the sweep disabled: make a run folder with `spawn-actors -n 1 --task
+//! three-way --method random --episodes 2 --out R`, then 60 times start `spawn-actors actor
+//! --manifest R/manifest.json --id 0 --incarnation 9` in the background, `sleep 0.0$((RANDOM
+//! % 10))`, `kill -9` it; count the entries of `/tmp/iceoryx2/nodes`) — folders
 //! holding only the node's details (no monitor yet, so iceoryx2 does not list the node at all)
 //! and dead nodes whose cleanup fails with an internal error (a service tag without node
 //! details), plus static service configs that no node tags. (Upstream knows both: dead-node
@@ -83,7 +87,7 @@ fn sweep(l: &Layout, alive: &HashSet<u128>, now: SystemTime, stale_after: Durati
         return 0;
     };
     let mut kept_tags = HashSet::new();
-    let mut removed = 0;
+    let mut monitors = Vec::new();
     for e in entries.flatten() {
         let dir = e.path();
         let Some(id) = dir
@@ -96,26 +100,29 @@ fn sweep(l: &Layout, alive: &HashSet<u128>, now: SystemTime, stale_after: Durati
         if !dir.is_dir() {
             continue;
         }
-        let tags = service_tags(&dir, &l.service_tag_suffix);
         // A dead node whose cleanup failed now may be mid-cleanup by another process (every
         // node cleans dead ones when it opens a service): its folder goes only once it has
         // been left alone as long, or its ports would stay counted in their services.
         let stale = !alive.contains(&id) && unchanged_for(&dir, now) >= Some(stale_after);
         if stale && std::fs::remove_dir_all(&dir).is_ok() {
-            removed += 1;
-            let monitor = format!("{}{id}{}", l.prefix, l.monitor_suffix);
-            if let Ok(files) = std::fs::read_dir(&l.nodes) {
-                for f in files.flatten() {
-                    if f.file_name()
-                        .to_str()
-                        .is_some_and(|n| n.starts_with(&monitor))
-                    {
-                        let _ = std::fs::remove_file(f.path());
-                    }
-                }
-            }
+            monitors.push(format!("{}{id}{}", l.prefix, l.monitor_suffix));
         } else {
-            kept_tags.extend(tags);
+            kept_tags.extend(service_tags(&dir, &l.service_tag_suffix));
+        }
+    }
+    let removed = monitors.len();
+    // The removed nodes' monitor files (the monitor and its `_context`, `_owner_lock`), in
+    // one pass over the folder.
+    if !monitors.is_empty()
+        && let Ok(files) = std::fs::read_dir(&l.nodes)
+    {
+        for f in files.flatten() {
+            if f.file_name()
+                .to_str()
+                .is_some_and(|n| monitors.iter().any(|m| n.starts_with(m.as_str())))
+            {
+                let _ = std::fs::remove_file(f.path());
+            }
         }
     }
     let Ok(services) = std::fs::read_dir(&l.services) else {
