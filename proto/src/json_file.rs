@@ -71,12 +71,16 @@ pub fn write<T: Serialize + ?Sized>(path: &Path, value: &T) -> Result<(), FileEr
 }
 
 /// Writes `bytes` to `path` atomically: into `path` + `.tmp` in the same folder, then renamed
-/// over `path`.
+/// over `path`; a failed write removes the temporary and leaves `path` as it was.
 pub fn write_bytes(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
     let mut tmp = path.as_os_str().to_owned();
     tmp.push(".tmp");
     let tmp = PathBuf::from(tmp);
-    std::fs::write(&tmp, bytes).map_err(io_error("write", &tmp))?;
+    // A write that fails (a full disk) leaves no half-written temporary behind.
+    if let Err(e) = std::fs::write(&tmp, bytes) {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(io_error("write", &tmp)(e));
+    }
     std::fs::rename(&tmp, path).map_err(io_error("rename", path))
 }
 

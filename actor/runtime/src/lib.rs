@@ -26,6 +26,8 @@ pub mod episode_log;
 pub mod error;
 /// The learner process.
 pub mod learner_proc;
+/// Disk room kept for the run's last files.
+pub mod reserve;
 /// The run folder's exclusive lock.
 pub mod run_lock;
 /// SIGINT/SIGTERM as a polled flag.

@@ -29,6 +29,7 @@ use transport::{LearnerStatusSubscriber, remove_dead_nodes};
 
 use crate::episode_log::{EpisodeLog, EpisodeRecord, log_path, open_append, repair_and_read};
 use crate::error::RuntimeError;
+use crate::reserve::SpaceReserve;
 use crate::run_lock::RunLock;
 use crate::signals;
 use crate::spec::{MANIFEST, RunSpec, strategies_of};
@@ -184,7 +185,7 @@ fn stop(p: &mut Proc, grace: Duration) -> bool {
 }
 
 /// `DIR/pids.json`: the live children (role, process id, incarnation), rewritten on every
-/// start and restart.
+/// start and restart, and emptied when the run ends.
 fn write_pids(dir: &Path, procs: &[Proc]) -> Result<(), RuntimeError> {
     let v: Vec<ChildPid> = procs
         .iter()
@@ -309,6 +310,7 @@ pub fn spawn_actors(opts: &SpawnOptions, spec: &RunSpec) -> Result<SpawnSummary,
         false => None,
     };
     remove_dead_nodes::<ipc::Service>();
+    let mut reserve = SpaceReserve::take(&dir)?;
     let node = spec.node("supervisor")?;
     let status = LearnerStatusSubscriber::open(&node, &spec.names, &spec.sizing)?;
     // The daemon scores e_i (informative initial states) and measures the novelty scale
@@ -372,10 +374,21 @@ pub fn spawn_actors(opts: &SpawnOptions, spec: &RunSpec) -> Result<SpawnSummary,
         }
     }
     remove_dead_nodes::<ipc::Service>();
-    let (interrupted, mut metrics) = result?;
-    // A learner that could not stop cleanly (its final checkpoint failed, say on a full
-    // disk) leaves no policy to evaluate: the books are still written, with the failure, so
-    // that `--resume` (after the cause is fixed) can finish the run.
+    // The last writes get the room the reserve kept (the run may have filled its disk).
+    reserve.release();
+    // No child is left: pids.json says so (a failure to say it must not hide the run's own
+    // result, so it is only reported).
+    if let Err(e) = write_pids(&dir, &procs) {
+        eprintln!("spawn-actors: {e}");
+    }
+    // What broke the run (an actor failing on a full disk, say), or a learner that could
+    // not stop cleanly (its final checkpoint failed): no policy to evaluate, but the books
+    // are still written, with the cause, so that `--resume` (after the cause is fixed) can
+    // finish the run.
+    let (interrupted, metrics, broke) = match result {
+        Ok((interrupted, metrics)) => (interrupted, Some(metrics), None),
+        Err(e) => (false, None, Some(e)),
+    };
     let unclean = (!learner_clean).then(|| {
         let log = dir.join("logs").join("learner.log");
         RuntimeError::LearnerUnclean {
@@ -383,6 +396,7 @@ pub fn spawn_actors(opts: &SpawnOptions, spec: &RunSpec) -> Result<SpawnSummary,
             log,
         }
     });
+    let cause = broke.or(unclean);
     let tally = read_all_logs(&dir, n, spec.initial_states, true)?;
     let mut s = SpawnSummary {
         task: Some(spec.manifest.config.task),
@@ -392,7 +406,7 @@ pub fn spawn_actors(opts: &SpawnOptions, spec: &RunSpec) -> Result<SpawnSummary,
         env_steps: tally.counters.env_steps(),
         counters: tally.counters,
         interrupted,
-        failed: unclean.as_ref().map(ToString::to_string),
+        failed: cause.as_ref().map(ToString::to_string),
         replay_checkpointed: spec.training.learner.checkpoint_replay,
         ..SpawnSummary::default()
     };
@@ -403,8 +417,8 @@ pub fn spawn_actors(opts: &SpawnOptions, spec: &RunSpec) -> Result<SpawnSummary,
             Role::Curriculum => s.curriculum_restarts = p.restarts,
         }
     }
-    account(&dir, &procs, &mut s, unclean.is_none())?;
-    if !interrupted && !spec.ingest_only() && unclean.is_none() {
+    account(&dir, &procs, &mut s, learner_clean)?;
+    if !interrupted && !spec.ingest_only() && cause.is_none() {
         let e = final_evaluation(spec)?;
         s.success_rate = Some(e.success_rate());
         s.avg_steps = Some(e.avg_steps);
@@ -415,16 +429,18 @@ pub fn spawn_actors(opts: &SpawnOptions, spec: &RunSpec) -> Result<SpawnSummary,
         Some(e) => s.continue_from(e),
         None => s.segments = vec![s.segment()],
     }
-    metrics
-        .flush()
-        .map_err(RuntimeError::io("write", &dir.join("metrics.jsonl")))?;
+    let flushed = metrics.map_or(Ok(()), |mut m| {
+        m.flush()
+            .map_err(RuntimeError::io("write", &dir.join("metrics.jsonl")))
+    });
     let written = proto::json_file::write(&dir.join("summary.json"), &s);
-    if let Some(e) = unclean {
-        // The learner's failure is the cause to report, whether or not the summary could be
-        // written after it.
+    if let Some(e) = cause {
+        // The failure is the cause to report, whether or not the summary could be written
+        // after it.
         return Err(e);
     }
     written?;
+    flushed?;
     if let Some(a) = s.accounting.iter().find(|a| a.balanced == Some(false)) {
         let sum = |x: Option<u64>| x.unwrap_or(0);
         return Err(RuntimeError::Unbalanced {
