@@ -10,15 +10,23 @@ fn invalid(key: &str, what: &str, got: impl std::fmt::Display) -> ActorError {
     ActorError::Invalid(format!("{key} must be {what}, got {got}"))
 }
 
+/// `[rnd] threads must be …`: the section, then the message without the crate's own
+/// "invalid configuration" (the error already says "configuration").
 fn section(name: &str, e: novelty::Error) -> ActorError {
-    ActorError::Invalid(format!("[{name}] {e}"))
+    match e {
+        novelty::Error::Config(m) => ActorError::Invalid(format!("[{name}] {m}")),
+        e => ActorError::Invalid(format!("[{name}] {e}")),
+    }
 }
 
 impl LocalConfig {
     /// Checks every value of the configuration (the learner's and LNT's reset agent's SAC,
     /// the RND and its training, the curriculum, the runtime's batching and intervals).
     pub fn validate(&self) -> Result<(), ActorError> {
-        let learner = |e: learner::Error| ActorError::Invalid(e.to_string());
+        let learner = |e: learner::Error| match e {
+            learner::Error::Config(m) => ActorError::Invalid(m),
+            e => ActorError::Invalid(e.to_string()),
+        };
         self.learner.validate("learner").map_err(learner)?;
         self.lnt.reset.validate("lnt.reset").map_err(learner)?;
         self.rnd.validate().map_err(|e| section("rnd", e))?;
@@ -155,6 +163,7 @@ mod tests {
             break_it(&mut c);
             let e = c.validate().unwrap_err().to_string();
             assert!(e.contains(key), "{key}: {e}");
+            assert!(!e.contains("invalid config"), "said once: {e}");
         }
     }
 
