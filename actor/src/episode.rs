@@ -94,6 +94,16 @@ pub trait Brain {
     fn aborted_state(&mut self, s: &AbortedState<'_>) -> Result<(), ActorError>;
     /// A forward-phase transition (SAC, and RND on the rendered BEV).
     fn forward_transition(&mut self, t: &Step<'_>) -> Result<(), ActorError>;
+    /// Whether SAC learns from the rule-based drive on to the goal
+    /// ([`Self::reset_drive_transition`]); the runner only writes its observations then.
+    fn learns_from_reset_drive(&self) -> bool {
+        false
+    }
+    /// A transition of the rule-based drive on to the goal after an abort or a time-out
+    /// (`bev_rendered` false: its state is no forward state for the RND predictor).
+    fn reset_drive_transition(&mut self, _t: &Step<'_>) -> Result<(), ActorError> {
+        Ok(())
+    }
     /// Where the runner renders the BEV of a state the rule-based agent passes after an abort.
     fn reset_bev(&mut self) -> Result<&mut [u8], ActorError>;
     /// The state in [`Self::reset_bev`] is one for the reset buffer of `initial_state`.
@@ -272,6 +282,10 @@ impl EpisodeRunner {
             // Reset states feed e_i and, for every method that aborts on novelty, the
             // calibration anchor (ours-uniform included).
             let collect = s.uses_reset_buffers();
+            let learn = brain.learns_from_reset_drive();
+            if learn {
+                self.env.write_policy_obs(&mut self.obs)?;
+            }
             loop {
                 if collect {
                     self.env.write_bev(brain.reset_bev()?)?;
@@ -279,6 +293,23 @@ impl EpisodeRunner {
                 }
                 let a = self.env.rule_based_action();
                 let r = self.env.step(a);
+                if learn {
+                    self.env.write_policy_obs(&mut self.next_obs)?;
+                    brain.reset_drive_transition(&Step {
+                        obs: &self.obs,
+                        action: a,
+                        reward: r.reward,
+                        next_obs: &self.next_obs,
+                        done: r.done,
+                        truncated: r.truncated,
+                        collision: r.events.contains(Events::COLLISION),
+                        bev_rendered: false,
+                        episode: self.episode,
+                        step: out.forward_steps + out.reset_steps,
+                        initial_state: i,
+                    })?;
+                    std::mem::swap(&mut self.obs, &mut self.next_obs);
+                }
                 out.reset_steps += 1;
                 if r.events.contains(Events::COLLISION) || r.truncated {
                     out.manual_reset = Some(if r.truncated {

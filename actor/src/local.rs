@@ -52,6 +52,12 @@ pub struct LocalConfig {
     pub curves: CurveConfig,
     /// LNT's reset agent, abort threshold and reset reward (used by `lnt` only).
     pub lnt: LntConfig,
+    /// SAC also learns from the rule-based drive that takes the car on to the goal after an
+    /// abort or a time-out (its transitions go to the replay, never to the RND predictor).
+    /// A deviation from the paper's Algorithm 1, whose forward buffer holds forward-policy
+    /// transitions only; off by default (and then left out of the settings digest).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub learn_from_reset_drive: bool,
 }
 
 /// Settings of the distributed runtime.
@@ -159,6 +165,7 @@ impl Default for LocalConfig {
             runtime: RuntimeConfig::default(),
             curves: CurveConfig::default(),
             lnt: LntConfig::default(),
+            learn_from_reset_drive: false,
         }
     }
 }
@@ -258,6 +265,8 @@ pub struct LocalBrain {
     lnt: Option<ResetAgent>,
     /// [`Strategies::trains_policy`]: forward transitions are trained on.
     learns: bool,
+    /// [`LocalConfig::learn_from_reset_drive`].
+    reset_drive: bool,
 }
 
 impl LocalBrain {
@@ -333,6 +342,7 @@ impl LocalBrain {
             hidden,
             lnt,
             learns: s.trains_policy(),
+            reset_drive: cfg.learn_from_reset_drive,
         })
     }
 
@@ -443,6 +453,27 @@ impl Brain for LocalBrain {
         self.trainer.insert(&Transition {
             obs: t.obs,
             bev,
+            action: t.action.index(),
+            reward: t.reward,
+            next_obs: t.next_obs,
+            done: t.done,
+            truncated: t.truncated,
+        })?;
+        self.trainer.train_pending()?;
+        self.sync()
+    }
+
+    fn learns_from_reset_drive(&self) -> bool {
+        self.learns && self.reset_drive
+    }
+
+    fn reset_drive_transition(&mut self, t: &Step<'_>) -> Result<(), ActorError> {
+        if !self.learns_from_reset_drive() {
+            return Ok(());
+        }
+        self.trainer.insert_replay_only(&Transition {
+            obs: t.obs,
+            bev: &[],
             action: t.action.index(),
             reward: t.reward,
             next_obs: t.next_obs,

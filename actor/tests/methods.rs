@@ -510,3 +510,52 @@ fn proto_layout_constants_equal_sim() {
     assert_eq!(proto::layout::ACTION_COUNT, sim::Action::COUNT);
     assert_eq!(sim::Action::Stop as u8, 2);
 }
+
+/// `learn-from-reset-drive`: the rule-based drive on to the goal after an abort or a
+/// time-out reaches SAC's replay (so the forward policy sees the goal before it can reach
+/// it itself), never the RND predictor; off, the replay holds forward transitions only.
+#[test]
+fn the_reset_drive_reaches_sac_only_when_asked_and_never_the_predictor() {
+    for learn in [false, true] {
+        let mut cfg = small();
+        cfg.learner.replay.capacity = 20_000;
+        cfg.learner.predictor.updates_per_insert = 1.0;
+        cfg.learn_from_reset_drive = learn;
+        let m = Method::Ours;
+        let mut brain = LocalBrain::new(Task::ThreeWay, m.strategies(), &cfg, 2).unwrap();
+        let mut runner = EpisodeRunner::new(
+            Task::ThreeWay,
+            cfg.env.clone(),
+            m.strategies(),
+            2,
+            &mut brain,
+        )
+        .unwrap();
+        let (mut forward, mut resets, mut aborts, mut drove_on) = (0u64, 0u64, 0u64, false);
+        for _ in 0..6 {
+            let o = runner.run_episode(&mut brain).unwrap();
+            forward += u64::from(o.forward_steps);
+            resets += u64::from(o.reset_steps);
+            aborts += u64::from(o.aborted);
+            drove_on |= !o.reached_goal && o.manual_reset.is_none();
+        }
+        assert!(drove_on, "some episode handed over to the rule-based agent");
+        let replay = brain.trainer().replay().len() as u64;
+        if learn {
+            assert!(replay > forward, "{replay} vs {forward} forward steps");
+            assert!(
+                replay <= forward + resets,
+                "{replay} vs {forward} + {resets}"
+            );
+        } else {
+            assert_eq!(replay, forward);
+        }
+        // One predictor update per forward state (and per aborted state) at most: the
+        // reset drive's states never count.
+        let p = brain.trainer().predictor_updates();
+        assert!(
+            p > 0 && p <= forward + aborts,
+            "{p} vs {forward} + {aborts}"
+        );
+    }
+}

@@ -100,6 +100,17 @@ impl Trainer {
         Ok(())
     }
 
+    /// A transition for SAC's replay only: the predictor neither sees its state nor counts
+    /// it towards its schedule (the rule-based drive between an abort and the goal, whose
+    /// states must stay out of the predictor's training, as the paper's reset buffers do).
+    pub fn insert_replay_only(&mut self, t: &Transition<'_>) -> Result<(), Error> {
+        self.replay.insert(t)?;
+        if self.ready() {
+            self.credit += self.cfg.updates_per_insert;
+        }
+        Ok(())
+    }
+
     /// A forward-phase state without a transition — the state a novelty abort stopped at,
     /// where no action was taken: the predictor learns it (the car got there) and is
     /// credited as for an inserted transition; SAC and the replay are untouched. A no-op

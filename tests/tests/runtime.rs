@@ -342,6 +342,11 @@ fn bad_input_is_one_line_and_exit_2_with_nothing_started() {
             "[learner.replay]\ncapacity = 1000000000000\n",
             "learner.replay.capacity",
         ),
+        (
+            "reset-drive.toml",
+            "learn-from-reset-drive = true\n",
+            "learn-from-reset-drive",
+        ),
     ] {
         let f = root.join(name);
         std::fs::write(&f, text).unwrap();

@@ -16,6 +16,9 @@ use crate::error::RuntimeError;
 /// Why `lnt` runs in one process only.
 pub const LNT_IN_PROCESS: &str = "its reset agent learns from every reset-phase step and judges every forward action, and the runtime has no stream of reset-phase transitions to a learner nor of reset-agent weights to actors; use `actor local` or `reproduce`";
 
+/// Why `learn-from-reset-drive` runs in one process only.
+pub const RESET_DRIVE_IN_PROCESS: &str = "with learn-from-reset-drive: the rule-based drive's transitions reach SAC only in the in-process brain (the runtime has no stream of them to the learner); use `actor local` or `reproduce`";
+
 /// The episode strategies of a run of `kind`, refusing those this runtime cannot run: a
 /// learned reset agent (see [`LNT_IN_PROCESS`]).
 pub fn strategies_of(kind: RunKind) -> Result<Strategies, RuntimeError> {
@@ -29,6 +32,18 @@ pub fn strategies_of(kind: RunKind) -> Result<Strategies, RuntimeError> {
             })
         }
         RunKind::Train(method) => Ok(method.strategies()),
+    }
+}
+
+/// Refuses training settings only the in-process brain implements (see
+/// [`RESET_DRIVE_IN_PROCESS`]).
+pub fn check_in_process_only(kind: RunKind, cfg: &LocalConfig) -> Result<(), RuntimeError> {
+    match (kind, cfg.learn_from_reset_drive) {
+        (RunKind::Train(method), true) => Err(RuntimeError::Unsupported {
+            method,
+            why: RESET_DRIVE_IN_PROCESS,
+        }),
+        _ => Ok(()),
     }
 }
 
@@ -68,6 +83,7 @@ impl RunSpec {
         let strategies = strategies_of(kind)?;
         let training: LocalConfig =
             toml::from_str(&c.training).map_err(|e| RuntimeError::TrainingParse(Box::new(e)))?;
+        check_in_process_only(kind, &training)?;
         let names = ServiceNames::new(&c.run_id).map_err(|source| RuntimeError::RunId {
             id: c.run_id.clone(),
             source,

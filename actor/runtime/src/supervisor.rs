@@ -32,7 +32,7 @@ use crate::error::RuntimeError;
 use crate::reserve::SpaceReserve;
 use crate::run_lock::RunLock;
 use crate::signals;
-use crate::spec::{MANIFEST, RunSpec, strategies_of};
+use crate::spec::{MANIFEST, RunSpec, check_in_process_only, strategies_of};
 use crate::summary::{Accounting, actor_report, learner_report, read_all_logs};
 
 /// Restarts allowed per process before the run is given up.
@@ -219,6 +219,7 @@ pub fn prepare(opts: &SpawnOptions) -> Result<(RunSpec, RunLock), RuntimeError> 
         return Err(RuntimeError::NoBudget("--episodes must be ≥ 1"));
     }
     strategies_of(opts.kind)?;
+    check_in_process_only(opts.kind, &opts.config)?;
     let manifest_path = opts.out.join(MANIFEST);
     if opts.resume {
         let mut spec = RunSpec::load(&manifest_path)?;
