@@ -418,6 +418,19 @@ impl LocalBrain {
     }
 }
 
+/// The learner's record of an episode step (`bev` empty where no predictor learns it).
+fn transition<'a>(t: &Step<'a>, bev: &'a [u8]) -> Transition<'a> {
+    Transition {
+        obs: t.obs,
+        bev,
+        action: t.action.index(),
+        reward: t.reward,
+        next_obs: t.next_obs,
+        done: t.done,
+        truncated: t.truncated,
+    }
+}
+
 impl Brain for LocalBrain {
     fn act(&mut self, obs: &[f32]) -> Result<Action, ActorError> {
         let u = self.rng.next_f32();
@@ -450,15 +463,7 @@ impl Brain for LocalBrain {
         } else {
             &[]
         };
-        self.trainer.insert(&Transition {
-            obs: t.obs,
-            bev,
-            action: t.action.index(),
-            reward: t.reward,
-            next_obs: t.next_obs,
-            done: t.done,
-            truncated: t.truncated,
-        })?;
+        self.trainer.insert(&transition(t, bev))?;
         self.trainer.train_pending()?;
         self.sync()
     }
@@ -471,15 +476,7 @@ impl Brain for LocalBrain {
         if !self.learns_from_reset_drive() {
             return Ok(());
         }
-        self.trainer.insert_replay_only(&Transition {
-            obs: t.obs,
-            bev: &[],
-            action: t.action.index(),
-            reward: t.reward,
-            next_obs: t.next_obs,
-            done: t.done,
-            truncated: t.truncated,
-        })?;
+        self.trainer.insert_replay_only(&transition(t, &[]))?;
         self.trainer.train_pending()?;
         self.sync()
     }
