@@ -4,9 +4,11 @@
     python3 actor/harness/scripts/episode_bins.py [--bin 50] FILE...
 
 FILE is a `reproduce` run file (results/runs/*.json) or an `actor local` summary.json. Per
-bin of training episodes: aborts, forward-phase goals, manual resets, time-outs (the forward
-phase ran out of steps: the car stood or crawled), the median forward steps and the median
-step of the aborts; then the periodic evaluations' success rates and the final one.
+bin of training episodes: aborts, forward-phase goals, manual resets (and how many of them
+came after an abort, on the rule-based agent's drive), time-outs (the forward phase ran out
+of steps: the car stood or crawled), the median forward steps and the median step of the
+aborts; then the periodic evaluations' success rates, the final one, and the forward-phase
+collisions with their median step.
 """
 
 import argparse
@@ -34,21 +36,27 @@ def main():
         d = load(path)
         eps = d["curves"]["episodes"]
         print(f"{path}: {d.get('task')} {d.get('method')} seed {d.get('seed')}")
-        print("  episodes  aborts goals resets timeouts  med-fwd  med-abort-step")
+        print("  episodes  aborts goals resets (after-abort) timeouts  med-fwd  med-abort-step")
         for b in range(0, len(eps), a.bin):
             ch = eps[b : b + a.bin]
             aborts = [e["fwd"] for e in ch if e["abort"]]
             goals = sum(e["goal"] for e in ch)
             resets = sum(e["mr"] for e in ch)
+            after = sum(e["mr"] and e["abort"] for e in ch)
             timeouts = sum(1 for e in ch if not (e["abort"] or e["goal"] or e["mr"]))
             fwd = median([e["fwd"] for e in ch])
             print(
                 f"  {b:4d}-{b + len(ch) - 1:<4d} {len(aborts):6d} {goals:5d} {resets:6d}"
-                f" {timeouts:8d} {fwd:8d}  {median(aborts) if aborts else '-':>8}"
+                f" {after:13d} {timeouts:8d} {fwd:8d}  {median(aborts) if aborts else '-':>8}"
             )
         evals = [round(e["success_rate"], 2) for e in d["curves"]["evals"]]
         print(f"  evaluation SR every {d['curves']['evals'][0]['episode']} episodes: {evals}")
         print(f"  final SR {d['success_rate']:.2f}, manual resets {d['manual_resets']}")
+        crashes = [e["fwd"] for e in eps if e["mr"] and not e["abort"]]
+        print(
+            f"  forward-phase collisions {len(crashes)}, median step {median(crashes)};"
+            f" after an abort {sum(e['mr'] and e['abort'] for e in eps)}"
+        )
 
 
 if __name__ == "__main__":
