@@ -11,7 +11,7 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use common::{CONFIG, EXE, read_json, scratch};
+use common::{CONFIG, EXE, Run, read_json, scratch};
 
 /// The tmpfs: room for the run's files (~250 KB with the supervisor's 64 KiB reserve) and one
 /// checkpoint of the test network (~240 KB), not for a second one beside it.
@@ -133,29 +133,21 @@ fn a_full_disk_ends_the_run_loudly_and_resume_finishes_it() {
         "no child is left running"
     );
 
-    // On a disk with room: resume finishes the run from that checkpoint.
-    let status = {
-        let mut child = Command::new(EXE)
-            .args(["--resume", "--json", "--out"])
-            .arg(&copy)
-            .stdout(std::fs::File::create(root.join("stdout2")).unwrap())
-            .stderr(std::fs::File::create(root.join("stderr2")).unwrap())
-            .spawn()
-            .unwrap();
-        let t0 = Instant::now();
-        loop {
-            if let Some(s) = child.try_wait().unwrap() {
-                break s;
-            }
-            if t0.elapsed() > Duration::from_secs(300) {
-                let _ = child.kill();
-                panic!("the resume did not end");
-            }
-            std::thread::sleep(Duration::from_millis(50));
-        }
+    // On a disk with room: resume finishes the run from that checkpoint (a `Run`: killed,
+    // with its children, if the test fails; the folder removed when it passes).
+    let child = Command::new(EXE)
+        .args(["--resume", "--json", "--out"])
+        .arg(&copy)
+        .stdout(std::fs::File::create(root.join("stdout")).unwrap())
+        .stderr(std::fs::File::create(root.join("stderr")).unwrap())
+        .spawn()
+        .unwrap();
+    let mut run = Run {
+        child: Some(child),
+        dir: copy.clone(),
+        root: root.clone(),
     };
-    let stderr2 = std::fs::read_to_string(root.join("stderr2")).unwrap_or_default();
-    assert!(status.success(), "{status}: {stderr2}");
+    run.wait_success(Duration::from_secs(300));
     let s = read_json(&copy.join("summary.json"));
     assert_eq!(s["episodes"], episodes, "{s}");
     assert!(s["failed"].is_null(), "{s}");
@@ -168,5 +160,4 @@ fn a_full_disk_ends_the_run_loudly_and_resume_finishes_it() {
         l["resumed_from"].as_str().unwrap().ends_with(&ckpts[0]),
         "{l}"
     );
-    std::fs::remove_dir_all(&root).unwrap();
 }
