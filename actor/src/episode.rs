@@ -94,9 +94,10 @@ pub trait Brain {
     fn aborted_state(&mut self, s: &AbortedState<'_>) -> Result<(), ActorError>;
     /// A forward-phase transition (SAC, and RND on the rendered BEV).
     fn forward_transition(&mut self, t: &Step<'_>) -> Result<(), ActorError>;
-    /// Whether SAC learns from the rule-based drive on to the goal
-    /// ([`Self::reset_drive_transition`]); the runner only writes its observations then.
-    fn learns_from_reset_drive(&self) -> bool {
+    /// Whether SAC learns from the rule-based drive on to the goal that follows an abort
+    /// (`after_abort`) or a forward time-out ([`Self::reset_drive_transition`]); the runner
+    /// only writes its observations then.
+    fn learns_from_reset_drive(&self, _after_abort: bool) -> bool {
         false
     }
     /// A transition of the rule-based drive on to the goal after an abort or a time-out
@@ -282,7 +283,7 @@ impl EpisodeRunner {
             // Reset states feed e_i and, for every method that aborts on novelty, the
             // calibration anchor (ours-uniform included).
             let collect = s.uses_reset_buffers();
-            let learn = brain.learns_from_reset_drive();
+            let learn = brain.learns_from_reset_drive(out.aborted);
             if learn {
                 self.env.write_policy_obs(&mut self.obs)?;
             }

@@ -27,6 +27,8 @@ pub mod method;
 pub mod policy;
 /// Rule-based drives that prime the RND normaliser and fix its novelty unit.
 pub mod priming;
+/// Which rule-based drives on to the goal SAC learns from (a probe setting).
+pub mod reset_drive;
 /// The simulator's task and the records' name of it.
 pub mod task;
 /// The whole configuration checked before a run starts (ranges, memory).
@@ -47,3 +49,4 @@ pub use error::{ActorError, ConfigFileError};
 pub use lnt::{LntConfig, LntStats, ResetAgent, ResetRewardConfig};
 pub use local::{LocalBrain, LocalConfig, LocalSummary, RuntimeConfig, train_local};
 pub use method::{Method, MethodStrategies, Strategies};
+pub use reset_drive::ResetDriveLearning;

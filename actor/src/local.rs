@@ -16,6 +16,7 @@ use crate::lnt::{LntConfig, ResetAgent};
 use crate::method::{AbortRule, Driver, Method, MethodStrategies, NextInitialState, Strategies};
 use crate::policy::{action_of, sample_action};
 use crate::priming::{Primed, Unit};
+use crate::reset_drive::ResetDriveLearning;
 use learner::{InferencePolicy, RndPredictor, Trainer, TrainerConfig, Transition};
 use novelty::{
     CurriculumConfig, InitialStateSampler, InitialStateSet, ResetBuffers, Rnd, RndConfig, Rng64,
@@ -52,12 +53,13 @@ pub struct LocalConfig {
     pub curves: CurveConfig,
     /// LNT's reset agent, abort threshold and reset reward (used by `lnt` only).
     pub lnt: LntConfig,
-    /// SAC also learns from the rule-based drive that takes the car on to the goal after an
-    /// abort or a time-out (its transitions go to the replay, never to the RND predictor).
-    /// A deviation from the paper's Algorithm 1, whose forward buffer holds forward-policy
-    /// transitions only; off by default (and then left out of the settings digest).
-    #[serde(skip_serializing_if = "std::ops::Not::not")]
-    pub learn_from_reset_drive: bool,
+    /// Whether SAC also learns from the rule-based drive that takes the car on to the goal
+    /// after an abort or a time-out (its transitions go to the replay, never to the RND
+    /// predictor). A deviation from the paper's Algorithm 1, whose forward buffer holds
+    /// forward-policy transitions only; off by default (and then left out of the settings
+    /// digest).
+    #[serde(skip_serializing_if = "ResetDriveLearning::is_off")]
+    pub learn_from_reset_drive: ResetDriveLearning,
 }
 
 /// Settings of the distributed runtime.
@@ -165,7 +167,7 @@ impl Default for LocalConfig {
             runtime: RuntimeConfig::default(),
             curves: CurveConfig::default(),
             lnt: LntConfig::default(),
-            learn_from_reset_drive: false,
+            learn_from_reset_drive: ResetDriveLearning::Off,
         }
     }
 }
@@ -266,7 +268,7 @@ pub struct LocalBrain {
     /// [`Strategies::trains_policy`]: forward transitions are trained on.
     learns: bool,
     /// [`LocalConfig::learn_from_reset_drive`].
-    reset_drive: bool,
+    reset_drive: ResetDriveLearning,
 }
 
 impl LocalBrain {
@@ -468,12 +470,13 @@ impl Brain for LocalBrain {
         self.sync()
     }
 
-    fn learns_from_reset_drive(&self) -> bool {
-        self.learns && self.reset_drive
+    fn learns_from_reset_drive(&self, after_abort: bool) -> bool {
+        self.learns && self.reset_drive.learns(after_abort)
     }
 
     fn reset_drive_transition(&mut self, t: &Step<'_>) -> Result<(), ActorError> {
-        if !self.learns_from_reset_drive() {
+        // The runner asks `learns_from_reset_drive` per drive; this guards other callers.
+        if !self.learns || self.reset_drive.is_off() {
             return Ok(());
         }
         self.trainer.insert_replay_only(&transition(t, &[]))?;

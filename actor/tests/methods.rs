@@ -4,7 +4,7 @@
 
 use actor::{
     ActorError, Brain, EpisodeOutcome, EpisodeRunner, LocalBrain, LocalConfig, ManualReset, Method,
-    MethodStrategies, ResetStep, Step, train_local,
+    MethodStrategies, ResetDriveLearning, ResetStep, Step, train_local,
 };
 use sim::{Action, Task};
 
@@ -511,16 +511,23 @@ fn proto_layout_constants_equal_sim() {
     assert_eq!(sim::Action::Stop as u8, 2);
 }
 
-/// `learn-from-reset-drive`: the rule-based drive on to the goal after an abort or a
-/// time-out reaches SAC's replay (so the forward policy sees the goal before it can reach
-/// it itself), never the RND predictor; off, the replay holds forward transitions only.
+/// `learn-from-reset-drive`: the rule-based drive on to the goal reaches SAC's replay (so
+/// the forward policy sees the goal before it can reach it itself) only after the hand-overs
+/// asked for — every one, or forward time-outs only — and never the RND predictor; off, the
+/// replay holds forward transitions only.
 #[test]
 fn the_reset_drive_reaches_sac_only_when_asked_and_never_the_predictor() {
-    for learn in [false, true] {
+    for setting in [
+        ResetDriveLearning::Off,
+        ResetDriveLearning::AfterTimeOuts,
+        ResetDriveLearning::AfterAbortsAndTimeOuts,
+    ] {
         let mut cfg = small();
-        cfg.learner.replay.capacity = 20_000;
+        // Short enough that some forward phases time out before any abort.
+        cfg.env.max_steps = Some(120);
+        cfg.learner.replay.capacity = 50_000;
         cfg.learner.predictor.updates_per_insert = 1.0;
-        cfg.learn_from_reset_drive = learn;
+        cfg.learn_from_reset_drive = setting;
         let m = Method::Ours;
         let mut brain = LocalBrain::new(Task::ThreeWay, m.strategies(), &cfg, 2).unwrap();
         let mut runner = EpisodeRunner::new(
@@ -531,25 +538,53 @@ fn the_reset_drive_reaches_sac_only_when_asked_and_never_the_predictor() {
             &mut brain,
         )
         .unwrap();
-        let (mut forward, mut resets, mut aborts, mut drove_on) = (0u64, 0u64, 0u64, false);
-        for _ in 0..6 {
+        let (mut forward, mut aborts) = (0u64, 0u64);
+        // Hand-overs after an abort and after a time-out, and how many of each added
+        // rule-based transitions to the replay.
+        let (mut after_abort, mut after_time_out) = ([0u32; 2], [0u32; 2]);
+        for _ in 0..40 {
+            let before = brain.trainer().replay().len();
             let o = runner.run_episode(&mut brain).unwrap();
-            forward += u64::from(o.forward_steps);
-            resets += u64::from(o.reset_steps);
-            aborts += u64::from(o.aborted);
-            drove_on |= !o.reached_goal && o.manual_reset.is_none();
-        }
-        assert!(drove_on, "some episode handed over to the rule-based agent");
-        let replay = brain.trainer().replay().len() as u64;
-        if learn {
-            assert!(replay > forward, "{replay} vs {forward} forward steps");
+            let added = brain.trainer().replay().len() - before;
+            let drive = added - o.forward_steps as usize;
             assert!(
-                replay <= forward + resets,
-                "{replay} vs {forward} + {resets}"
+                drive <= o.reset_steps as usize,
+                "{drive} vs {}",
+                o.reset_steps
             );
-        } else {
-            assert_eq!(replay, forward);
+            forward += u64::from(o.forward_steps);
+            aborts += u64::from(o.aborted);
+            let handed_over = o.aborted || (!o.reached_goal && o.reset_steps > 0);
+            if handed_over {
+                let books = if o.aborted {
+                    &mut after_abort
+                } else {
+                    &mut after_time_out
+                };
+                books[0] += 1;
+                books[1] += u32::from(drive > 0);
+            } else {
+                assert_eq!(drive, 0, "no hand-over, no rule-based transition");
+            }
+            if after_abort[0] > 0 && after_time_out[0] > 0 {
+                break;
+            }
         }
+        assert!(
+            after_abort[0] > 0 && after_time_out[0] > 0,
+            "hand-overs after an abort {after_abort:?} and after a time-out {after_time_out:?}"
+        );
+        let want = |learns: bool, books: [u32; 2]| if learns { books[0] } else { 0 };
+        assert_eq!(
+            after_abort[1],
+            want(setting.learns(true), after_abort),
+            "{setting:?}: hand-overs after an abort that reached the replay"
+        );
+        assert_eq!(
+            after_time_out[1],
+            want(setting.learns(false), after_time_out),
+            "{setting:?}: hand-overs after a time-out that reached the replay"
+        );
         // One predictor update per forward state (and per aborted state) at most: the
         // reset drive's states never count.
         let p = brain.trainer().predictor_updates();

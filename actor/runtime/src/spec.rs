@@ -38,8 +38,8 @@ pub fn strategies_of(kind: RunKind) -> Result<Strategies, RuntimeError> {
 /// Refuses training settings only the in-process brain implements (see
 /// [`RESET_DRIVE_IN_PROCESS`]).
 pub fn check_in_process_only(kind: RunKind, cfg: &LocalConfig) -> Result<(), RuntimeError> {
-    match (kind, cfg.learn_from_reset_drive) {
-        (RunKind::Train(method), true) => Err(RuntimeError::Unsupported {
+    match (kind, cfg.learn_from_reset_drive.is_off()) {
+        (RunKind::Train(method), false) => Err(RuntimeError::Unsupported {
             method,
             why: RESET_DRIVE_IN_PROCESS,
         }),

@@ -1,0 +1,141 @@
+//! Which rule-based drives on to the goal SAC learns from (`learn-from-reset-drive`).
+//!
+//! By the paper's Algorithm 1 the forward buffer holds forward-policy transitions only. The
+//! probes of docs/RESULTS.md ("Why `ours` falls into the stop trap") also give SAC the
+//! rule-based drive that takes the car on to the goal, after every hand-over or only after
+//! a forward time-out; its states never train the RND predictor. In a TOML file the setting
+//! is `false` (the paper), `true` (after aborts and time-outs, the first probe's spelling) or
+//! `"time-outs"`; `"off"` and `"aborts-and-time-outs"` name the other two as well.
+
+use serde::de::{self, Visitor};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+use std::fmt;
+
+/// Which rule-based drives on to the goal reach SAC's replay.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ResetDriveLearning {
+    /// None (the paper's Algorithm 1).
+    #[default]
+    Off,
+    /// Only the drive after a forward-phase time-out (the car stood or crawled until the
+    /// step limit), never the drive after a novelty abort.
+    AfterTimeOuts,
+    /// The drive after an abort and after a time-out.
+    AfterAbortsAndTimeOuts,
+}
+
+impl ResetDriveLearning {
+    /// Whether SAC learns from the drive that follows an abort (`after_abort`) or a
+    /// time-out (`!after_abort`).
+    pub fn learns(self, after_abort: bool) -> bool {
+        match self {
+            Self::Off => false,
+            Self::AfterTimeOuts => !after_abort,
+            Self::AfterAbortsAndTimeOuts => true,
+        }
+    }
+
+    /// Whether SAC learns from any rule-based drive (left out of the settings digest when
+    /// not, so that runs of the paper's setting keep their digests).
+    pub fn is_off(&self) -> bool {
+        *self == Self::Off
+    }
+}
+
+impl Serialize for ResetDriveLearning {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        // The booleans keep the digests of the runs made when the setting was a flag.
+        match self {
+            Self::Off => s.serialize_bool(false),
+            Self::AfterTimeOuts => s.serialize_str("time-outs"),
+            Self::AfterAbortsAndTimeOuts => s.serialize_bool(true),
+        }
+    }
+}
+
+struct SettingVisitor;
+
+impl Visitor<'_> for SettingVisitor {
+    type Value = ResetDriveLearning;
+
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str(r#"false, true, "off", "time-outs" or "aborts-and-time-outs""#)
+    }
+
+    fn visit_bool<E: de::Error>(self, v: bool) -> Result<Self::Value, E> {
+        Ok(if v {
+            ResetDriveLearning::AfterAbortsAndTimeOuts
+        } else {
+            ResetDriveLearning::Off
+        })
+    }
+
+    fn visit_str<E: de::Error>(self, v: &str) -> Result<Self::Value, E> {
+        match v {
+            "off" => Ok(ResetDriveLearning::Off),
+            "time-outs" => Ok(ResetDriveLearning::AfterTimeOuts),
+            "aborts-and-time-outs" => Ok(ResetDriveLearning::AfterAbortsAndTimeOuts),
+            other => Err(E::invalid_value(de::Unexpected::Str(other), &self)),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for ResetDriveLearning {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_any(SettingVisitor)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Debug, Deserialize, Serialize)]
+    struct Doc {
+        v: ResetDriveLearning,
+    }
+
+    fn parse(v: &str) -> Result<ResetDriveLearning, toml::de::Error> {
+        toml::from_str::<Doc>(&format!("v = {v}")).map(|d| d.v)
+    }
+
+    #[test]
+    fn every_spelling_parses_and_round_trips() {
+        for (text, want) in [
+            ("false", ResetDriveLearning::Off),
+            ("true", ResetDriveLearning::AfterAbortsAndTimeOuts),
+            ("\"off\"", ResetDriveLearning::Off),
+            ("\"time-outs\"", ResetDriveLearning::AfterTimeOuts),
+            (
+                "\"aborts-and-time-outs\"",
+                ResetDriveLearning::AfterAbortsAndTimeOuts,
+            ),
+        ] {
+            let got = parse(text).unwrap();
+            assert_eq!(got, want, "{text}");
+            let back = toml::to_string(&Doc { v: got }).unwrap();
+            assert_eq!(parse(back.trim().trim_start_matches("v = ")).unwrap(), want);
+        }
+        // The flag's spelling serialises as before (settings digests of earlier probes).
+        let flag = toml::to_string(&Doc {
+            v: ResetDriveLearning::AfterAbortsAndTimeOuts,
+        })
+        .unwrap();
+        assert_eq!(flag.trim(), "v = true");
+    }
+
+    #[test]
+    fn a_misspelling_names_the_choices() {
+        let e = parse("\"timeouts\"").unwrap_err().to_string();
+        assert!(e.contains("time-outs") && e.contains("timeouts"), "{e}");
+        assert!(parse("1").is_err());
+    }
+
+    #[test]
+    fn only_the_chosen_drives_are_learned() {
+        use ResetDriveLearning::*;
+        assert!(!Off.learns(true) && !Off.learns(false));
+        assert!(!AfterTimeOuts.learns(true) && AfterTimeOuts.learns(false));
+        assert!(AfterAbortsAndTimeOuts.learns(true) && AfterAbortsAndTimeOuts.learns(false));
+    }
+}
