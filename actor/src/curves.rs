@@ -25,6 +25,10 @@ pub struct CurveConfig {
     /// Record the curriculum (every initial state's `e_i`, buffer size, membership of the
     /// informative set) every this many training episodes (0: never; RND methods only).
     pub curriculum_every: u64,
+    /// Check every abort's hand-over state for whether some driver could still reach the
+    /// goal from it (`sim::eval::escapable`, on clones of the simulator: training is
+    /// unchanged, so the setting is no part of a run's settings digest).
+    pub check_handovers: bool,
 }
 
 impl Default for CurveConfig {
@@ -35,6 +39,7 @@ impl Default for CurveConfig {
             novelty_maps_at: vec![1, 100, 300, 600],
             novelty_map_stride: 4,
             curriculum_every: 10,
+            check_handovers: true,
         }
     }
 }

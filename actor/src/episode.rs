@@ -137,6 +137,7 @@ pub struct EpisodeRunner {
     episode: u64,
     current: usize,
     counters: RunCounters,
+    check_handovers: bool,
 }
 
 impl EpisodeRunner {
@@ -162,6 +163,7 @@ impl EpisodeRunner {
             episode: 0,
             current: 0,
             counters: RunCounters::new(n),
+            check_handovers: false,
         };
         r.current = brain.next_initial_state(n)?;
         r.env.reset(r.current, r.episode_seed())?;
@@ -170,6 +172,13 @@ impl EpisodeRunner {
 
     fn episode_seed(&self) -> u64 {
         mix_seed(&[self.seed, self.episode])
+    }
+
+    /// Whether to check every abort's hand-over state for an escape
+    /// ([`EpisodeOutcome::handover_escapable`], `sim::eval::escapable`): twelve drives on
+    /// clones of the simulator, so the episode itself is unchanged.
+    pub fn check_handovers(&mut self, on: bool) {
+        self.check_handovers = on;
     }
 
     /// Counters so far.
@@ -207,6 +216,7 @@ impl EpisodeRunner {
             aborted: false,
             manual_reset: None,
             next_initial_state: i,
+            handover_escapable: None,
         };
         // RND needs the BEV of every forward state (abort check and predictor training).
         let novelty = s.abort == AbortRule::Novelty;
@@ -264,6 +274,11 @@ impl EpisodeRunner {
             if r.truncated {
                 break;
             }
+        }
+        if out.aborted && self.check_handovers {
+            let mut e = self.env.clone();
+            e.continue_to_goal();
+            out.handover_escapable = Some(sim::eval::escapable(&e));
         }
         if collided || s.way_back == WayBack::Teleport {
             out.manual_reset = Some(if collided {

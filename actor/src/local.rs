@@ -550,6 +550,7 @@ pub fn train_local(
     let s = method.strategies();
     let mut brain = LocalBrain::new(task, s, cfg, seed)?;
     let mut runner = EpisodeRunner::new(task, cfg.env.clone(), s, seed, &mut brain)?;
+    runner.check_handovers(cfg.curves.check_handovers);
     let mut curves = Curves::default();
     let cc = &cfg.curves;
     for _ in 0..episodes {

@@ -594,3 +594,44 @@ fn the_reset_drive_reaches_sac_only_when_asked_and_never_the_predictor() {
         );
     }
 }
+
+/// Every abort's hand-over state is checked for an escape when the run asks for it
+/// (`curves.check-handovers`, on by default), no other episode's; the check drives clones,
+/// so the episodes themselves are the same either way.
+#[test]
+fn hand_overs_are_checked_for_an_escape_without_changing_the_episodes() {
+    let mut runs = Vec::new();
+    for check in [true, false] {
+        let mut cfg = small();
+        cfg.curves.check_handovers = check;
+        let m = Method::Ours;
+        let mut brain = LocalBrain::new(Task::ThreeWay, m.strategies(), &cfg, 3).unwrap();
+        let mut runner = EpisodeRunner::new(
+            Task::ThreeWay,
+            cfg.env.clone(),
+            m.strategies(),
+            3,
+            &mut brain,
+        )
+        .unwrap();
+        runner.check_handovers(cfg.curves.check_handovers);
+        let mut outcomes = Vec::new();
+        for _ in 0..6 {
+            outcomes.push(runner.run_episode(&mut brain).unwrap());
+        }
+        assert!(outcomes.iter().any(|o| o.aborted), "some episode aborted");
+        for o in &outcomes {
+            assert_eq!(o.handover_escapable.is_some(), check && o.aborted, "{o:?}");
+        }
+        runs.push(outcomes);
+    }
+    let strip = |v: &[EpisodeOutcome]| -> Vec<EpisodeOutcome> {
+        v.iter()
+            .map(|o| EpisodeOutcome {
+                handover_escapable: None,
+                ..*o
+            })
+            .collect()
+    };
+    assert_eq!(strip(&runs[0]), strip(&runs[1]));
+}

@@ -33,6 +33,10 @@ pub struct EpisodePoint {
     /// Informative curriculum: size of the set the next initial state was drawn from.
     #[serde(default, skip_serializing_if = "is_zero_u16")]
     pub set: u16,
+    /// Aborted episodes whose hand-over was checked: whether some driver could have reached
+    /// the goal from it ([`EpisodeOutcome::handover_escapable`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub escapable: Option<bool>,
 }
 
 fn is_zero(x: &f32) -> bool {
@@ -131,6 +135,7 @@ impl Curves {
             scale: n.scale,
             anchored: n.anchored,
             set: n.set,
+            escapable: o.handover_escapable,
         });
     }
 }

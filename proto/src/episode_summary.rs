@@ -41,6 +41,12 @@ pub struct EpisodeOutcome {
     pub manual_reset: Option<ManualReset>,
     /// Initial state of the next episode.
     pub next_initial_state: usize,
+    /// Aborted episodes of runs that check their hand-overs: whether some driver could get
+    /// from the hand-over state to the goal without a collision (`sim::eval::escapable`);
+    /// `Some(false)`: the abort came too late for any driver tried, not just the rule-based
+    /// agent.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub handover_escapable: Option<bool>,
 }
 
 /// An aborted episode whose way back ends in a manual reset within this many steps counts

@@ -133,7 +133,7 @@ proptest! {
         ])),
     ) {
         let outcome = EpisodeOutcome { initial_state, forward_steps, reset_steps, reached_goal,
-            aborted, manual_reset, next_initial_state: 3 };
+            aborted, manual_reset, next_initial_state: 3, handover_escapable: aborted.then_some(reached_goal) };
         let e = EpisodeRecord { actor, incarnation, episode, outcome, policy_version: 9 };
         let line = serde_json::to_string(&e).unwrap();
         prop_assert!(!line.contains('\n'), "one line per record");

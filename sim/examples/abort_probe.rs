@@ -5,46 +5,38 @@
 //! (a standoff or a wait too long: a manual reset in training), or arrived.
 //!
 //! Every failure is also checked for whether any driver could have avoided it from the
-//! hand-over state: it is *doomed* when none of 12 alternatives — `go`, `crawl` or `stop`
-//! held for 5, 10, 20 or 40 steps, then the rule-based agent — reaches the goal without a
-//! collision. The rest are the agent's own failures.
+//! hand-over state (`sim::eval::escapable`): it is *doomed* when none of 12 alternatives —
+//! `go`, `crawl` or `stop` held for 5, 10, 20 or 40 steps, then the rule-based agent —
+//! reaches the goal without a collision. The rest are the agent's own failures.
 //!
-//! `cargo run --release -p sim --example abort_probe -- 400` (episodes per task and K)
-use sim::eval::{Outcome, drive_phase};
+//! `cargo run --release -p sim --example abort_probe -- 400` (episodes per task and K).
+//! `FORWARD=rush` draws the forward actions from `go` and `crawl` only (a policy that has
+//! learned to make progress but not to wait: the hand-overs a learned policy gives the
+//! agent); `TASKS=detour,four-way` limits the tasks.
+use sim::eval::{Outcome, drive_phase, escapable};
 use sim::{Action, Env, EnvConfig, Events, Task};
-
-/// Whether some driver reaches the goal from `env`'s state (see the module docs).
-fn avoidable(env: &Env) -> bool {
-    Action::ALL.iter().any(|&a| {
-        [5, 10, 20, 40].iter().any(|&h| {
-            let mut e = env.clone();
-            for _ in 0..h {
-                let r = e.step(a);
-                if r.events.contains(Events::COLLISION) {
-                    return false;
-                }
-                if r.done {
-                    return true;
-                }
-                if r.truncated {
-                    return false;
-                }
-            }
-            let mut steps = 0;
-            drive_phase(&mut e, &mut steps) == Outcome::Done
-        })
-    })
-}
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let episodes: u64 = match std::env::args().nth(1) {
         Some(s) => s.parse()?,
         None => 400,
     };
+    let rush = match std::env::var("FORWARD").as_deref() {
+        Ok("rush") => true,
+        Ok("random") | Err(_) => false,
+        Ok(other) => return Err(format!("FORWARD={other}: expected random or rush").into()),
+    };
+    let tasks: Vec<Task> = match std::env::var("TASKS") {
+        Ok(list) => list
+            .split(',')
+            .map(|t| t.parse::<Task>().map_err(|e| format!("TASKS: {e}")))
+            .collect::<Result<_, _>>()?,
+        Err(_) => Task::ALL.to_vec(),
+    };
     println!(
         "task        abort-at  handed | collided<=10 (doomed) collided (doomed) stuck (doomed)  ok"
     );
-    for task in Task::ALL {
+    for task in tasks {
         for k in [30u32, 60, 100, 150, 200] {
             let mut env = Env::new(task, EnvConfig::default());
             let n = env.num_initial_states();
@@ -59,7 +51,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     x ^= x << 13;
                     x ^= x >> 7;
                     x ^= x << 17;
-                    let a = Action::ALL[(x % 3) as usize];
+                    let a = Action::ALL[(x % if rush { 2 } else { 3 }) as usize];
                     let r = env.step(a);
                     if r.events.contains(Events::COLLISION)
                         || r.events.contains(Events::GOAL)
@@ -85,7 +77,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     Outcome::Collision => 1,
                     Outcome::Timeout => 2,
                 };
-                fails[kind][usize::from(!avoidable(&at_handover))] += 1;
+                fails[kind][usize::from(!escapable(&at_handover))] += 1;
             }
             let cell = |f: [u32; 2]| format!("{:>4} ({:>4})", f[0] + f[1], f[1]);
             println!(

@@ -231,3 +231,86 @@ pub fn drive_phase(env: &mut Env, steps: &mut u64) -> Outcome {
         }
     }
 }
+
+/// Whether some driver gets from `env`'s state to the end of its phase without a collision:
+/// one of `go`, `crawl` or `stop`, held for 5, 10, 20 or 40 steps, then the rule-based
+/// agent. A hand-over state from which none of these twelve drivers arrives is *doomed*:
+/// the abort came too late for any driver we can name, not just for the rule-based agent.
+/// Works on clones; `env` is left as it is.
+pub fn escapable(env: &Env) -> bool {
+    Action::ALL.iter().any(|&a| {
+        [5, 10, 20, 40].iter().any(|&hold| {
+            let mut e = env.clone();
+            for _ in 0..hold {
+                let r = e.step(a);
+                if r.events.contains(Events::COLLISION) {
+                    return false;
+                }
+                if r.done {
+                    return true;
+                }
+                if r.truncated {
+                    return false;
+                }
+            }
+            let mut steps = 0;
+            drive_phase(&mut e, &mut steps) == Outcome::Done
+        })
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_fresh_start_is_escapable_and_the_step_before_a_crash_at_speed_often_is_not() {
+        let (mut doomed, mut crashes, mut early_escapes) = (0, 0, 0);
+        for seed in 0..40u64 {
+            let mut env = Env::new(Task::FourWay, EnvConfig::default());
+            env.reset(seed as usize % env.num_initial_states(), seed)
+                .unwrap();
+            let start = env.clone();
+            let mut e = env.clone();
+            let mut steps = 0;
+            if drive_phase(&mut e, &mut steps) == Outcome::Done {
+                assert!(
+                    escapable(&start),
+                    "seed {seed}: the rule-based agent arrives"
+                );
+            }
+            // Always `go`: the state one step before the collision, at speed.
+            let mut history = Vec::new();
+            for _ in 0..2_000 {
+                let before = env.clone();
+                history.push(before.clone());
+                let r = env.step(Action::Go);
+                if r.events.contains(Events::COLLISION) {
+                    crashes += 1;
+                    // Three seconds before, stopping was still an option.
+                    if let Some(early) = history.len().checked_sub(31).map(|k| &history[k]) {
+                        early_escapes += usize::from(escapable(early));
+                    }
+                    let pose = before.ego_pose();
+                    doomed += usize::from(!escapable(&before));
+                    // `escapable` drives clones: the state it judged is untouched.
+                    assert_eq!(format!("{pose:?}"), format!("{:?}", before.ego_pose()));
+                    break;
+                }
+                if r.done || r.truncated {
+                    break;
+                }
+            }
+        }
+        eprintln!("{doomed} of {crashes} doomed; {early_escapes} escapable 3 s before");
+        assert!(crashes >= 5, "{crashes} crashes of always-go");
+        assert!(
+            doomed * 10 >= crashes * 9,
+            "{doomed} of {crashes} states one step before a crash doomed"
+        );
+        assert!(
+            early_escapes * 2 >= crashes,
+            "{early_escapes} of {crashes} states 3 s before a crash escapable"
+        );
+    }
+}

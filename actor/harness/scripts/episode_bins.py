@@ -7,13 +7,18 @@ FILE is a `reproduce` run file (results/runs/*.json) or an `actor local` summary
 bin of training episodes: aborts, forward-phase goals, manual resets (and how many of them
 came after an abort, on the rule-based agent's drive), time-outs (the forward phase ran out
 of steps: the car stood or crawled), the median forward steps and the median step of the
-aborts; then the periodic evaluations' success rates, the final one, and the forward-phase
+aborts, and the late aborts (a manual reset within 20 rule-based steps of the hand-over)
+with, where the run checked its hand-overs, how many of them were doomed (no driver tried
+could reach the goal from the hand-over state: the abort came too late); then the periodic evaluations' success rates, the final one, and the forward-phase
 collisions with their median step.
 """
 
 import argparse
 import json
 import statistics
+
+
+LATE_ABORT_STEPS = 20  # proto::LATE_ABORT_STEPS
 
 
 def load(path):
@@ -36,7 +41,10 @@ def main():
         d = load(path)
         eps = d["curves"]["episodes"]
         print(f"{path}: {d.get('task')} {d.get('method')} seed {d.get('seed')}")
-        print("  episodes  aborts goals resets (after-abort) timeouts  med-fwd  med-abort-step")
+        print(
+            "  episodes  aborts goals resets (after-abort) timeouts  med-fwd  med-abort-step"
+            "  late (doomed)"
+        )
         for b in range(0, len(eps), a.bin):
             ch = eps[b : b + a.bin]
             aborts = [e["fwd"] for e in ch if e["abort"]]
@@ -45,9 +53,13 @@ def main():
             after = sum(e["mr"] and e["abort"] for e in ch)
             timeouts = sum(1 for e in ch if not (e["abort"] or e["goal"] or e["mr"]))
             fwd = median([e["fwd"] for e in ch])
+            late = [e for e in ch if e["abort"] and e["mr"] and e["rst"] <= LATE_ABORT_STEPS]
+            checked = [e for e in late if "escapable" in e]
+            doomed = sum(not e["escapable"] for e in checked)
             print(
                 f"  {b:4d}-{b + len(ch) - 1:<4d} {len(aborts):6d} {goals:5d} {resets:6d}"
                 f" {after:13d} {timeouts:8d} {fwd:8d}  {median(aborts) if aborts else '-':>8}"
+                f"  {len(late):6d} ({doomed if checked else '-'})"
             )
         evals = [round(e["success_rate"], 2) for e in d["curves"]["evals"]]
         print(f"  evaluation SR every {d['curves']['evals'][0]['episode']} episodes: {evals}")
@@ -57,6 +69,16 @@ def main():
             f"  forward-phase collisions {len(crashes)}, median step {median(crashes)};"
             f" after an abort {sum(e['mr'] and e['abort'] for e in eps)}"
         )
+        checked = [e for e in eps if "escapable" in e]
+        if checked:
+            doomed = [e for e in checked if not e["escapable"]]
+            after = sum(e["mr"] for e in doomed)
+            print(
+                f"  hand-overs checked {len(checked)}: doomed {len(doomed)}"
+                f" ({after} of them ended in a manual reset);"
+                f" manual resets after an escapable hand-over"
+                f" {sum(e['mr'] for e in checked if e['escapable'])}"
+            )
 
 
 if __name__ == "__main__":

@@ -37,6 +37,10 @@ pub fn profile_digest(cfg: &LocalConfig, method: Method) -> String {
     // Sections the method never reads are left out of the hash altogether (not set to their
     // defaults), so a field added to one of them leaves the other methods' runs valid.
     let mut unused = vec!["runtime"];
+    // A recording setting that never changes what a run trains.
+    if let Some(c) = v.get_mut("curves").and_then(|c| c.as_object_mut()) {
+        c.remove("check-handovers");
+    }
     if s.abort != AbortRule::Novelty {
         unused.extend(["rnd", "rnd-train"]);
         if let Some(l) = v.get_mut("learner").and_then(|l| l.as_object_mut()) {
