@@ -511,6 +511,22 @@ fn proto_layout_constants_equal_sim() {
     assert_eq!(sim::Action::Stop as u8, 2);
 }
 
+/// `ours`' in-process brain and an episode runner over THREE-WAY, as `train_local` sets them up.
+fn ours_on_three_way(cfg: &LocalConfig, seed: u64) -> (LocalBrain, EpisodeRunner) {
+    let m = Method::Ours;
+    let mut brain = LocalBrain::new(Task::ThreeWay, m.strategies(), cfg, seed).unwrap();
+    let mut runner = EpisodeRunner::new(
+        Task::ThreeWay,
+        cfg.env.clone(),
+        m.strategies(),
+        seed,
+        &mut brain,
+    )
+    .unwrap();
+    runner.check_handovers(cfg.curves.check_handovers);
+    (brain, runner)
+}
+
 /// `learn-from-reset-drive`: the rule-based drive on to the goal reaches SAC's replay (so
 /// the forward policy sees the goal before it can reach it itself) only after the hand-overs
 /// asked for — every one, or forward time-outs only — and never the RND predictor; off, the
@@ -528,16 +544,7 @@ fn the_reset_drive_reaches_sac_only_when_asked_and_never_the_predictor() {
         cfg.learner.replay.capacity = 50_000;
         cfg.learner.predictor.updates_per_insert = 1.0;
         cfg.learn_from_reset_drive = setting;
-        let m = Method::Ours;
-        let mut brain = LocalBrain::new(Task::ThreeWay, m.strategies(), &cfg, 2).unwrap();
-        let mut runner = EpisodeRunner::new(
-            Task::ThreeWay,
-            cfg.env.clone(),
-            m.strategies(),
-            2,
-            &mut brain,
-        )
-        .unwrap();
+        let (mut brain, mut runner) = ours_on_three_way(&cfg, 2);
         let (mut forward, mut aborts) = (0u64, 0u64);
         // Hand-overs after an abort and after a time-out, and how many of each added
         // rule-based transitions to the replay.
@@ -604,17 +611,7 @@ fn hand_overs_are_checked_for_an_escape_without_changing_the_episodes() {
     for check in [true, false] {
         let mut cfg = small();
         cfg.curves.check_handovers = check;
-        let m = Method::Ours;
-        let mut brain = LocalBrain::new(Task::ThreeWay, m.strategies(), &cfg, 3).unwrap();
-        let mut runner = EpisodeRunner::new(
-            Task::ThreeWay,
-            cfg.env.clone(),
-            m.strategies(),
-            3,
-            &mut brain,
-        )
-        .unwrap();
-        runner.check_handovers(cfg.curves.check_handovers);
+        let (mut brain, mut runner) = ours_on_three_way(&cfg, 3);
         let mut outcomes = Vec::new();
         for _ in 0..6 {
             outcomes.push(runner.run_episode(&mut brain).unwrap());
