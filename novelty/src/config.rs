@@ -202,6 +202,29 @@ pub enum SamplerKind {
     Uniform,
 }
 
+/// What the informative rule draws from when no initial state's `e_i` lies in [λ₁, λ₂]
+/// (the paper does not say; every non-empty buffer is then outside the band).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EmptyBand {
+    /// The states whose `e_i` is nearest to the band (ties all kept). Once every `e_i` has
+    /// fallen below λ₁ this is the single state with the highest `e_i`, whatever the margin.
+    #[default]
+    Nearest,
+    /// Every state below the band (too familiar: nothing to prefer among them), drawn
+    /// uniformly; only when none is below, the states nearest to the band from above (the
+    /// least under-explored). A start too novel is never chosen while a familiar one exists.
+    Familiar,
+}
+
+impl EmptyBand {
+    /// Whether this is the first rule (left out of the settings digest then, so runs made
+    /// before the choice existed keep theirs).
+    pub fn is_nearest(&self) -> bool {
+        *self == Self::Nearest
+    }
+}
+
 /// Reset buffers and the informative-initial-state rule.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields, rename_all = "kebab-case")]
@@ -223,6 +246,9 @@ pub struct CurriculumConfig {
     /// informative set (0: the paper's rule, eq. 1; a deviation some profiles make, see
     /// [`crate::draw_initial_state`]).
     pub uniform_mix: f32,
+    /// What to draw from when no `e_i` lies in the band.
+    #[serde(skip_serializing_if = "EmptyBand::is_nearest")]
+    pub empty_band: EmptyBand,
 }
 
 impl Default for CurriculumConfig {
@@ -235,6 +261,7 @@ impl Default for CurriculumConfig {
             reset_buffer_capacity: 1000,
             e_samples: 128,
             uniform_mix: 0.0,
+            empty_band: EmptyBand::Nearest,
         }
     }
 }

@@ -6,12 +6,14 @@
 //! - An initial state whose reset buffer is empty (`e_i` unknown) is **included**: the paper
 //!   starts from a given `I₁` = all initial states, and a state is only excluded once there
 //!   is evidence against it.
-//! - If no state falls in the band, the set is the states whose `e_i` is **nearest to the
-//!   band** (distance `λ₁ − e_i` below it, `e_i − λ₂` above it; ties within 1e-6 relative all
-//!   kept), never the empty set.
+//! - If no state falls in the band, the set is never empty: by default
+//!   ([`EmptyBand::Nearest`]) it is the states whose `e_i` is **nearest to the band**
+//!   (distance `λ₁ − e_i` below it, `e_i − λ₂` above it; ties within 1e-6 relative all
+//!   kept); with [`EmptyBand::Familiar`] it is every state below the band, and only when
+//!   none is below, the nearest above.
 
 use crate::calibration::{Novelty, Units};
-use crate::config::{CurriculumConfig, SamplerKind};
+use crate::config::{CurriculumConfig, EmptyBand, SamplerKind};
 use crate::error::{Error, Result};
 use kernels::rng::Rng64;
 
@@ -91,6 +93,8 @@ pub struct Informative {
     pub lambda2: f32,
     /// units `e_i` is compared in
     pub units: Units,
+    /// what to draw from when no `e_i` lies in the band
+    pub empty_band: EmptyBand,
 }
 
 impl Default for Informative {
@@ -100,6 +104,7 @@ impl Default for Informative {
             lambda1: c.lambda1,
             lambda2: c.lambda2,
             units: c.units,
+            empty_band: c.empty_band,
         }
     }
 }
@@ -127,6 +132,14 @@ impl InitialStateSampler for Informative {
                 None => set.push(i),
                 Some(n) if self.distance(n.get(self.units)) == 0.0 => set.push(i),
                 Some(_) => {}
+            }
+        }
+        if set.is_empty() && self.empty_band == EmptyBand::Familiar {
+            // Every buffer is non-empty and outside the band: every too-familiar state.
+            for (i, ei) in e.iter().enumerate() {
+                if ei.is_some_and(|n| n.get(self.units) < self.lambda1) {
+                    set.push(i);
+                }
             }
         }
         if set.is_empty() {
@@ -200,6 +213,7 @@ pub fn sampler(cfg: &CurriculumConfig) -> Result<Box<dyn InitialStateSampler>> {
             lambda1: cfg.lambda1,
             lambda2: cfg.lambda2,
             units: cfg.units,
+            empty_band: cfg.empty_band,
         }),
         SamplerKind::Uniform => Box::new(Uniform),
     })
@@ -232,6 +246,7 @@ mod tests {
             lambda1: 10.0,
             lambda2: 17.0,
             units: Units::Raw,
+            ..Informative::default()
         };
         let e = [n(0.5), n(1.2), n(2.0)];
         let mut set = InitialStateSet::new();
@@ -263,6 +278,28 @@ mod tests {
         let e = [n(0.0), n(0.0), n(0.0)];
         s.select(&e, &mut set).unwrap();
         assert_eq!(set.members(), &[0, 1, 2]);
+    }
+
+    #[test]
+    fn an_empty_band_can_fall_back_to_every_familiar_state() {
+        let s = Informative {
+            empty_band: EmptyBand::Familiar,
+            ..Informative::default()
+        };
+        let mut set = InitialStateSet::new();
+        // Below the band (0.1, 0.7, 0.65) and above it (2.0, 3.7): every familiar state, not
+        // the one nearest to λ₁, and never the too novel one nearer to the band.
+        let e = [n(0.1), n(0.7), n(2.0), n(3.7), n(0.65)];
+        s.select(&e, &mut set).unwrap();
+        assert_eq!(set.members(), &[0, 1, 4]);
+        // None below: the nearest above, as under `Nearest`.
+        let e = [n(2.0), n(3.7), n(1.9)];
+        s.select(&e, &mut set).unwrap();
+        assert_eq!(set.members(), &[2]);
+        // Something in the band: the band, whatever the fallback.
+        let e = [n(0.1), n(1.2), n(3.7)];
+        s.select(&e, &mut set).unwrap();
+        assert_eq!(set.members(), &[1]);
     }
 
     #[test]

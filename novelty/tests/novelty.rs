@@ -445,6 +445,7 @@ fn informativeness_and_band_selection_on_constructed_buffers() {
         lambda1: 0.99 * c,
         lambda2: 1.01 * c,
         units: Units::Calibrated,
+        ..Informative::default()
     };
     band.select(all, &mut set).unwrap();
     assert_eq!(set.members(), &[2, 3]);
@@ -453,6 +454,7 @@ fn informativeness_and_band_selection_on_constructed_buffers() {
         lambda1: 0.0,
         lambda2: 1.01 * e[0].raw,
         units: Units::Raw,
+        ..Informative::default()
     };
     band.select(all, &mut set).unwrap();
     assert_eq!(set.members(), &[0, 3]);
@@ -462,6 +464,7 @@ fn informativeness_and_band_selection_on_constructed_buffers() {
         lambda1: 10.0 * e[1].calibrated,
         lambda2: 20.0 * e[1].calibrated,
         units: Units::Calibrated,
+        ..Informative::default()
     };
     above.select(full, &mut set).unwrap();
     assert_eq!(set.members(), &[1]);
@@ -469,6 +472,7 @@ fn informativeness_and_band_selection_on_constructed_buffers() {
         lambda1: -2.0,
         lambda2: -1.0,
         units: Units::Calibrated,
+        ..Informative::default()
     };
     below.select(full, &mut set).unwrap();
     assert_eq!(set.members(), &[0]);
