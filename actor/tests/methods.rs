@@ -25,6 +25,19 @@ fn small() -> LocalConfig {
     c
 }
 
+/// An episode runner over THREE-WAY for `m`, set up as `train_local` sets it up.
+fn three_way_runner(
+    cfg: &LocalConfig,
+    m: Method,
+    seed: u64,
+    brain: &mut dyn Brain,
+) -> EpisodeRunner {
+    let mut runner =
+        EpisodeRunner::new(Task::ThreeWay, cfg.env.clone(), m.strategies(), seed, brain).unwrap();
+    runner.check_handovers(cfg.curves.check_handovers);
+    runner
+}
+
 #[test]
 fn teleport_methods_reset_after_every_episode_and_never_drive_back() {
     for m in [Method::Random, Method::Oracle] {
@@ -66,14 +79,7 @@ fn rule_based_methods_drive_back_and_reset_only_on_failures() {
         let judge = (m == Method::Ours).then_some((cfg.rnd.units, cfg.rnd.lambda0));
         let inner = LocalBrain::new(Task::ThreeWay, m.strategies(), &cfg, 2).unwrap();
         let mut brain = Counting::new(inner, judge);
-        let mut runner = EpisodeRunner::new(
-            Task::ThreeWay,
-            cfg.env.clone(),
-            m.strategies(),
-            2,
-            &mut brain,
-        )
-        .unwrap();
+        let mut runner = three_way_runner(&cfg, m, 2, &mut brain);
         for _ in 0..6 {
             let o = runner.run_episode(&mut brain).unwrap();
             match o.manual_reset {
@@ -115,9 +121,7 @@ fn novelty_methods_abort() {
             c.rnd.lambda0 = lambda0;
             let inner = LocalBrain::new(Task::ThreeWay, m.strategies(), &c, 3).unwrap();
             let mut brain = Counting::new(inner, Some((c.rnd.units, lambda0)));
-            let mut runner =
-                EpisodeRunner::new(Task::ThreeWay, c.env.clone(), m.strategies(), 3, &mut brain)
-                    .unwrap();
+            let mut runner = three_way_runner(&c, m, 3, &mut brain);
             let n = usize::from(runner.run_episode(&mut brain).unwrap().aborted);
             assert_eq!(
                 brain.aborted.len(),
@@ -160,14 +164,7 @@ fn ours_first_episodes_get_past_their_start() {
                 let m = Method::Ours;
                 let inner = LocalBrain::new(Task::ThreeWay, m.strategies(), &cfg, seed).unwrap();
                 let mut brain = Counting::new(inner, judge);
-                let mut runner = EpisodeRunner::new(
-                    Task::ThreeWay,
-                    cfg.env.clone(),
-                    m.strategies(),
-                    seed,
-                    &mut brain,
-                )
-                .unwrap();
+                let mut runner = three_way_runner(&cfg, m, seed, &mut brain);
                 let o = runner.run_episode(&mut brain).unwrap();
                 let at_start = o.aborted && o.forward_steps == 0;
                 // Counting checked every decision against the state's novelty; the first
@@ -513,17 +510,8 @@ fn proto_layout_constants_equal_sim() {
 
 /// `ours`' in-process brain and an episode runner over THREE-WAY, as `train_local` sets them up.
 fn ours_on_three_way(cfg: &LocalConfig, seed: u64) -> (LocalBrain, EpisodeRunner) {
-    let m = Method::Ours;
-    let mut brain = LocalBrain::new(Task::ThreeWay, m.strategies(), cfg, seed).unwrap();
-    let mut runner = EpisodeRunner::new(
-        Task::ThreeWay,
-        cfg.env.clone(),
-        m.strategies(),
-        seed,
-        &mut brain,
-    )
-    .unwrap();
-    runner.check_handovers(cfg.curves.check_handovers);
+    let mut brain = LocalBrain::new(Task::ThreeWay, Method::Ours.strategies(), cfg, seed).unwrap();
+    let runner = three_way_runner(cfg, Method::Ours, seed, &mut brain);
     (brain, runner)
 }
 
