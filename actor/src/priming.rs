@@ -22,6 +22,8 @@ pub struct PrimingDrives {
     /// The first state of each of those drives: each initial state as the rule-based agent
     /// hands it over, in the same order.
     pub starts: Vec<u8>,
+    /// The initial state of each state in `states`, in the same order.
+    pub state_starts: Vec<u16>,
 }
 
 /// Drives the rule-based agent `drives` times from each initial state of `task` to the goal
@@ -44,6 +46,7 @@ pub fn priming_drives(
                 if t % STRIDE == 0 {
                     env.write_bev(&mut bev)?;
                     out.states.extend_from_slice(&bev);
+                    out.state_starts.push(i as u16);
                 }
                 let a = env.rule_based_action();
                 let r = env.step(a);
@@ -101,6 +104,7 @@ pub fn prime(
     let unit = rnd
         .calibrate_unit(
             &drives.states,
+            &drives.state_starts,
             train,
             cfg.unit_updates,
             mix_seed(&[seed, 0x9818]),

@@ -61,7 +61,7 @@ fn main() -> anyhow::Result<()> {
             .copied()
             .collect();
         let unit = rnd
-            .calibrate_unit(&every4, &tc, unit_updates, 7, &|| false)?
+            .calibrate_unit(&every4, &[], &tc, unit_updates, 7, &|| false)?
             .unwrap_or(f32::NAN);
         let mut states = Vec::new();
         for d in &train {

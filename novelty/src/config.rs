@@ -52,6 +52,9 @@ pub struct RndConfig {
     /// networks' initial offset, which lowers novelty everywhere), so 1.0 is the novelty of a
     /// well-known state and λ₀ = 1.4 aborts where the car is clearly beyond what it knows.
     pub unit_updates: u64,
+    /// Which held-out priming states the `primed` unit is the 90th percentile of.
+    #[serde(skip_serializing_if = "UnitPooling::is_pooled")]
+    pub unit_pooling: UnitPooling,
     /// Most updates the predictor takes, before training, on the initial states (their BEVs
     /// at the hand-over of every priming drive) until each scores at most 1.0 — as well known
     /// as the unit's well-known states — so that an episode is not aborted before its first
@@ -86,6 +89,7 @@ impl Default for RndConfig {
             calibration_source: Source::Primed,
             prime_drives: 2,
             unit_updates: 400,
+            unit_pooling: UnitPooling::Pooled,
             start_updates: 200,
             calibration_rate: 0.05,
             calibration_quantile: 0.9,
@@ -200,6 +204,29 @@ pub enum SamplerKind {
     Informative,
     /// every initial state (baselines and the "w/o Curr" ablation)
     Uniform,
+}
+
+/// Which held-out priming states the `primed` unit is measured on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum UnitPooling {
+    /// The 90th percentile over every held-out state (the first rule). States the predictor
+    /// cannot learn — the ablation's shuffled BEVs — raise it to their own level, and then
+    /// nothing else is ever novel.
+    #[default]
+    Pooled,
+    /// The 90th percentile per initial state, and the unit the lower quartile of those: the
+    /// novelty of states of the starts the predictor learned best, unmoved by up to three
+    /// quarters of starts it cannot learn.
+    PerStart,
+}
+
+impl UnitPooling {
+    /// Whether this is the first rule (left out of the settings digest then, so runs made
+    /// before the choice existed keep theirs).
+    pub fn is_pooled(&self) -> bool {
+        *self == Self::Pooled
+    }
 }
 
 /// What the informative rule draws from when no initial state's `e_i` lies in [λ₁, λ₂]

@@ -69,7 +69,9 @@ pub const NOVELTY_VERSION: u32 = 3;
 
 pub use blob::{BLOB_HEADER_LEN, RndBlobHeader};
 pub use calibration::{Novelty, Source, Units};
-pub use config::{CurriculumConfig, EmptyBand, NoveltyConfig, RndConfig, SamplerKind, TrainConfig};
+pub use config::{
+    CurriculumConfig, EmptyBand, NoveltyConfig, RndConfig, SamplerKind, TrainConfig, UnitPooling,
+};
 pub use curriculum::{
     Informative, InitialStateSampler, InitialStateSet, Uniform, draw_initial_state, sampler,
 };

@@ -4,7 +4,7 @@
 
 use super::Rnd;
 use crate::calibration::{Calibration, Novelty};
-use crate::config::RndConfig;
+use crate::config::{RndConfig, UnitPooling};
 use crate::error::{Error, Result};
 use crate::{ForwardBuffer, TrainConfig, Trainer};
 use kernels::rng::SplitMix64;
@@ -40,12 +40,16 @@ impl Rnd {
     /// drive order): a throwaway copy of this predictor takes `updates` updates on the first
     /// half with `train`'s batch size and optimiser, and the unit is the 90th percentile of
     /// its raw novelty on the second half — "a state of a kind the predictor knows well".
+    /// With `starts` (the initial state of every state's drive, or empty) and
+    /// [`UnitPooling::PerStart`] it is the lower quartile of the per-start 90th percentiles
+    /// instead.
     /// The networks themselves are left untrained. Returns the unit, or `None` (and nothing
     /// changed) when `stop` turned true between two updates: at Table I sizes the
     /// measurement takes tens of seconds, and a process asked to stop must not wait for it.
     pub fn calibrate_unit(
         &mut self,
         states: &[u8],
+        starts: &[u16],
         train: &TrainConfig,
         updates: u64,
         seed: u64,
@@ -79,9 +83,23 @@ impl Rnd {
         let held = &states[half * len..n * len];
         let mut out = vec![Novelty::default(); n - half];
         copy.novelty_batch(held, &mut out)?;
-        let mut raw: Vec<f32> = out.iter().map(|x| x.raw).collect();
-        raw.sort_by(f32::total_cmp);
-        let unit = raw[((raw.len() - 1) as f64 * 0.9).round() as usize];
+        let raw: Vec<f32> = out.iter().map(|x| x.raw).collect();
+        let unit = if self.cfg.unit_pooling == UnitPooling::PerStart && starts.len() == n {
+            let held_starts = &starts[half..n];
+            let mut groups = held_starts.to_vec();
+            groups.sort_unstable();
+            groups.dedup();
+            let per_start = groups
+                .iter()
+                .map(|&g| {
+                    let of_g = raw.iter().zip(held_starts).filter(|&(_, &s)| s == g);
+                    quantile(of_g.map(|(&r, _)| r).collect(), 0.9)
+                })
+                .collect();
+            quantile(per_start, 0.25)
+        } else {
+            quantile(raw, 0.9)
+        };
         self.fix_unit(unit)?;
         Ok(Some(unit))
     }
@@ -149,4 +167,10 @@ impl Rnd {
     pub fn normaliser_primed(&self) -> bool {
         self.normaliser_primed
     }
+}
+
+/// The `q` quantile of `xs` (nearest rank; `xs` non-empty).
+fn quantile(mut xs: Vec<f32>, q: f64) -> f32 {
+    xs.sort_by(f32::total_cmp);
+    xs[((xs.len() - 1) as f64 * q).round() as usize]
 }
