@@ -12,7 +12,8 @@ episodes: each initial state's calibrated e_i and the set drawn from) and the vi
 - the median size of the set drawn from, and the start visited most with its share of
   the episodes;
 - the median e_i over states and refreshes in the first and the last fifth of the run;
-- with --non-informative, the share of episodes started from those states (the ablation).
+- with --non-informative, the share of episodes started from those states (the ablation),
+  and the final evaluation's success rate on the informative starts alone.
 """
 
 import argparse
@@ -68,6 +69,11 @@ def main():
         if non_inf:
             share = sum(visits[i] for i in non_inf if i < len(visits)) / total
             line += f"; non-informative starts {share:.0%}"
+            by = d.get("eval", {}).get("by_initial_state") or []
+            inf = [b for i, b in enumerate(by) if i not in non_inf]
+            if inf and sum(b[0] for b in inf):
+                sr = sum(b[1] for b in inf) / sum(b[0] for b in inf)
+                line += f"; evaluation SR on the informative starts {sr:.2f}"
         print(line)
 
 
