@@ -160,3 +160,27 @@ fn a_per_start_unit_ignores_starts_that_cannot_be_learned() {
         "per start {per_start} vs the learnable starts alone {clean_unit}"
     );
 }
+
+/// Asked for a per-start unit without the start of every state, the measurement refuses
+/// instead of quietly pooling.
+#[test]
+fn a_per_start_unit_needs_every_states_start() {
+    let mut rng = SplitMix64::new(47);
+    let route: Vec<u8> = (0..8).flat_map(|_| crossing(4, &mut rng)).collect();
+    let cfg = RndConfig {
+        threads: 1,
+        unit_pooling: novelty::UnitPooling::PerStart,
+        ..RndConfig::default()
+    };
+    let mut rnd = Rnd::new(cfg, 4).unwrap();
+    rnd.prime_normaliser(&route).unwrap();
+    let train = TrainConfig {
+        batch_size: 4,
+        ..TrainConfig::default()
+    };
+    let e = rnd
+        .calibrate_unit(&route, &[0, 1], &train, 2, 3, &|| false)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("per-start") && e.contains('8'), "{e}");
+}

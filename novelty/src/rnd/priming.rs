@@ -40,9 +40,9 @@ impl Rnd {
     /// drive order): a throwaway copy of this predictor takes `updates` updates on the first
     /// half with `train`'s batch size and optimiser, and the unit is the 90th percentile of
     /// its raw novelty on the second half — "a state of a kind the predictor knows well".
-    /// With `starts` (the initial state of every state's drive, or empty) and
-    /// [`UnitPooling::PerStart`] it is the lower quartile of the per-start 90th percentiles
-    /// instead.
+    /// Under [`UnitPooling::PerStart`] it is the lower quartile of the per-start 90th
+    /// percentiles instead, with `starts` the initial state of every state's drive (an error
+    /// if it does not have one per state; ignored, and may be empty, when pooled).
     /// The networks themselves are left untrained. Returns the unit, or `None` (and nothing
     /// changed) when `stop` turned true between two updates: at Table I sizes the
     /// measurement takes tens of seconds, and a process asked to stop must not wait for it.
@@ -84,7 +84,15 @@ impl Rnd {
         let mut out = vec![Novelty::default(); n - half];
         copy.novelty_batch(held, &mut out)?;
         let raw: Vec<f32> = out.iter().map(|x| x.raw).collect();
-        let unit = if self.cfg.unit_pooling == UnitPooling::PerStart && starts.len() == n {
+        let per_start = self.cfg.unit_pooling == UnitPooling::PerStart;
+        if per_start && starts.len() != n {
+            return Err(Error::Config(format!(
+                "unit-pooling per-start needs the initial state of each of the {n} priming \
+                 states, got {}",
+                starts.len()
+            )));
+        }
+        let unit = if per_start {
             let held_starts = &starts[half..n];
             let mut groups = held_starts.to_vec();
             groups.sort_unstable();
