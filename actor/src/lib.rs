@@ -29,8 +29,6 @@ pub mod policy;
 pub mod priming;
 /// Which rule-based drives on to the goal SAC learns from (a probe setting).
 pub mod reset_drive;
-/// The simulator's task and the records' name of it.
-pub mod task;
 /// The whole configuration checked before a run starts (ranges, memory).
 pub mod validate;
 

@@ -600,7 +600,7 @@ pub fn train_local(
     )?;
     curves.evals.push(EvalPoint::new(counters.episodes, &eval));
     Ok(LocalSummary {
-        task: crate::task::to_proto(task),
+        task,
         method,
         seed,
         env_steps: counters.env_steps(),

@@ -60,8 +60,6 @@ pub mod run_record;
 pub mod run_summary;
 /// Per-run service names and run-id validation.
 pub mod service_names;
-/// The five tasks by name.
-pub mod task;
 /// The transition record and its flags.
 pub mod transition;
 /// serde for the transition record.
@@ -70,6 +68,8 @@ mod transition_serde;
 pub mod weight_blob;
 
 pub use actor_to_learner::{BATCH_K, BatchHeader, TransitionBatch};
+/// The five tasks, defined once for the simulator and the records alike.
+pub use av_task::{Task, UnknownTask};
 pub use curriculum_to_actor::InitialStateSet;
 pub use curves::{CurriculumPoint, Curves, EpisodePoint, EvalPoint, NoveltyMap, NoveltyState};
 pub use episode_summary::{EpisodeOutcome, EpisodeRecord, LATE_ABORT_STEPS, ManualReset};
@@ -89,6 +89,5 @@ pub use run_logs::{ChildPid, CurriculumLine, LearnerMetricsLine, LocalEpisodeLin
 pub use run_record::{LntStats, LocalSummary, RunCounters, RunRecord};
 pub use run_summary::{Accounting, IngestResult, Segment, SpawnSummary};
 pub use service_names::{MAX_RUN_ID_LEN, RunId, ServiceNames};
-pub use task::{Task, UnknownTask};
 pub use transition::{Phase, Transition, TransitionFlags};
 pub use weight_blob::{BlobHeaderError, PolicyBlobHeader, RndBlobHeader};

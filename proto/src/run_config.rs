@@ -3,8 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::Task;
 use crate::error::RunConfigError;
-use crate::task::Task;
 
 /// A training method of the paper's Table II (the strategies each combines — abort rule,
 /// way back, next initial state — are the actor's method table).

@@ -5,11 +5,11 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::Task;
 use crate::curves::Curves;
 use crate::episode_summary::{EpisodeOutcome, ManualReset};
 use crate::evaluation::Evaluation;
 use crate::run_config::Method;
-use crate::task::Task;
 
 /// Counters over a run (one process's, or the supervisor's over all actors).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]

@@ -4,10 +4,10 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::Task;
 use crate::evaluation::Evaluation;
 use crate::run_config::Method;
 use crate::run_record::RunCounters;
-use crate::task::Task;
 
 /// `DIR/summary.json`.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]

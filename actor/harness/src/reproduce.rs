@@ -210,7 +210,7 @@ fn run_one(
     let t0 = clock();
     let mut at = Vec::new();
     let s: LocalSummary = train_local(
-        actor::task::to_sim(k.task),
+        k.task,
         k.method,
         plan.episodes_of(k.task),
         k.seed,

@@ -78,7 +78,7 @@ impl RunSpec {
     pub fn from_manifest(manifest: RunManifest) -> Result<Self, RuntimeError> {
         manifest.check().map_err(RuntimeError::ForeignManifest)?;
         let c = &manifest.config;
-        let task = actor::task::to_sim(c.task);
+        let task = c.task;
         let kind = c.kind().map_err(RuntimeError::RunConfig)?;
         let strategies = strategies_of(kind)?;
         let training: LocalConfig =

@@ -247,7 +247,7 @@ pub fn prepare(opts: &SpawnOptions) -> Result<(RunSpec, RunLock), RuntimeError> 
     let rt = &opts.config.runtime;
     let config = RunConfig {
         run_id: fresh_run_id(),
-        task: actor::task::to_proto(opts.task),
+        task: opts.task,
         method: match opts.kind {
             RunKind::Train(m) => Some(m),
             RunKind::IngestOnly | RunKind::IngestInference => None,

@@ -1,5 +1,6 @@
 //! The five tasks of the paper, each a closed road network with numbered initial states,
 //! one goal, the ego's forward and return routes, and the routes surrounding traffic uses.
+//! The list of tasks itself (names, step limits) is `av_task`'s, shared with the records.
 
 mod detour;
 mod intersection;
@@ -7,85 +8,7 @@ mod roundabout;
 
 use crate::math::Real;
 use crate::road::{LaneId, RoadMap};
-use serde::{Deserialize, Serialize};
-use std::fmt;
-use std::str::FromStr;
-
-/// One of the five urban driving tasks.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Task {
-    /// Pass a blocked lane through the oncoming lane.
-    Detour,
-    /// Unsignalised T-junction, left turn from the stem.
-    ThreeWay,
-    /// Unsignalised four-way crossing, straight through.
-    FourWay,
-    /// Unsignalised five-way junction.
-    FiveWay,
-    /// Single-lane roundabout, third exit.
-    Roundabout,
-}
-
-impl Task {
-    /// Every task, in the paper's order.
-    pub const ALL: [Task; 5] = [
-        Task::Detour,
-        Task::ThreeWay,
-        Task::FourWay,
-        Task::FiveWay,
-        Task::Roundabout,
-    ];
-
-    /// The command-line name (`four-way`).
-    pub fn name(self) -> &'static str {
-        match self {
-            Task::Detour => "detour",
-            Task::ThreeWay => "three-way",
-            Task::FourWay => "four-way",
-            Task::FiveWay => "five-way",
-            Task::Roundabout => "roundabout",
-        }
-    }
-
-    /// Step limit of a forward episode on this task (10 Hz steps), part of the task's
-    /// definition: training, evaluation and every `sim` command use it unless a
-    /// configuration overrides it (`EnvConfig::max_steps`).
-    pub fn step_limit(self) -> u32 {
-        match self {
-            Task::Detour => 390,
-            Task::ThreeWay => 390,
-            Task::FourWay | Task::FiveWay => 410,
-            Task::Roundabout => 750,
-        }
-    }
-
-    /// Whether the task uses the detour reward (paper eq. 3) rather than eq. 4.
-    pub fn is_detour(self) -> bool {
-        self == Task::Detour
-    }
-}
-
-impl fmt::Display for Task {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-/// Error for an unknown task name.
-#[derive(Debug, thiserror::Error)]
-#[error("unknown task '{0}' (expected one of: detour, three-way, four-way, five-way, roundabout)")]
-pub struct UnknownTask(pub String);
-
-impl FromStr for Task {
-    type Err = UnknownTask;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Task::ALL
-            .into_iter()
-            .find(|t| t.name() == s)
-            .ok_or_else(|| UnknownTask(s.to_owned()))
-    }
-}
+pub use av_task::{Task, UnknownTask};
 
 /// A numbered initial state: the ego's place on the approach plus a traffic scenario.
 #[derive(Clone, Copy, Debug, PartialEq)]
