@@ -7,7 +7,9 @@
 //! roundabout (unseen tasks). Run: `cargo run --release -p novelty --example calibration`.
 
 use novelty::{ForwardBuffer, Novelty, Rnd, RndConfig, SplitMix64, TrainConfig, Trainer};
-use sim::{BEV_CHANNELS, BEV_LEN, Env, EnvConfig, Task};
+use sim::{BEV_CHANNELS, BEV_LEN, Task};
+
+mod common;
 
 /// BEVs every `every` steps of rule-based episodes from each initial state of `task`.
 fn collect(
@@ -16,26 +18,8 @@ fn collect(
     every: usize,
     max_steps: usize,
 ) -> anyhow::Result<Vec<u8>> {
-    let mut env = Env::new(task, EnvConfig::default());
-    let mut out = Vec::new();
-    let mut bev = vec![0u8; BEV_LEN];
-    for seed in seeds {
-        for i in 0..env.num_initial_states() {
-            env.reset(i, seed * 131 + i as u64)?;
-            for t in 0..max_steps {
-                let a = env.rule_based_action();
-                let r = env.step(a);
-                if t % every == 0 {
-                    env.write_bev(&mut bev)?;
-                    out.extend_from_slice(&bev);
-                }
-                if r.done || r.truncated {
-                    break;
-                }
-            }
-        }
-    }
-    Ok(out)
+    let drives = common::drives(task, seeds, |seed, i| seed * 131 + i as u64, max_steps)?;
+    Ok(common::every(&drives, every))
 }
 
 /// One line of statistics for `states`: raw quantiles, then, for each way of expressing

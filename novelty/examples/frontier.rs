@@ -7,28 +7,20 @@
 
 use novelty::{ForwardBuffer, Novelty, Rnd, RndConfig, SplitMix64, TrainConfig, Trainer};
 use sim::math::mix_seed;
-use sim::{BEV_CHANNELS, BEV_LEN, Env, EnvConfig, Task};
+use sim::{BEV_CHANNELS, BEV_LEN, Task};
 
-/// Per drive: the BEVs of every step.
+mod common;
+
+/// Per drive: the BEVs of every step (the states the car acts in; not the final one).
 fn drives(task: Task, seeds: std::ops::Range<u64>) -> anyhow::Result<Vec<Vec<u8>>> {
-    let mut env = Env::new(task, EnvConfig::default());
-    let mut out = Vec::new();
-    let mut bev = vec![0u8; BEV_LEN];
-    for seed in seeds {
-        for i in 0..env.num_initial_states() {
-            env.reset(i, mix_seed(&[seed, i as u64]))?;
-            let mut d = Vec::new();
-            loop {
-                env.write_bev(&mut bev)?;
-                d.extend_from_slice(&bev);
-                let a = env.rule_based_action();
-                let r = env.step(a);
-                if r.done || r.truncated {
-                    break;
-                }
-            }
-            out.push(d);
-        }
+    let mut out = common::drives(
+        task,
+        seeds,
+        |seed, i| mix_seed(&[seed, i as u64]),
+        usize::MAX,
+    )?;
+    for d in &mut out {
+        d.truncate(d.len() - BEV_LEN);
     }
     Ok(out)
 }

@@ -11,29 +11,19 @@
 
 use novelty::{ForwardBuffer, Init, Novelty, Rnd, RndConfig, SplitMix64, TrainConfig, Trainer};
 use sim::math::{Rng, mix_seed};
-use sim::{BEV_CHANNELS, BEV_LEN, Env, EnvConfig, Task};
+use sim::{BEV_CHANNELS, BEV_LEN, Task};
 
+mod common;
+
+/// BEVs every `every` steps of rule-based drives from each initial state of `task`.
 fn collect(task: Task, seeds: std::ops::Range<u64>, every: usize) -> anyhow::Result<Vec<u8>> {
-    let mut env = Env::new(task, EnvConfig::default());
-    let mut out = Vec::new();
-    let mut bev = vec![0u8; BEV_LEN];
-    for seed in seeds {
-        for i in 0..env.num_initial_states() {
-            env.reset(i, mix_seed(&[seed, i as u64]))?;
-            for t in 0.. {
-                let a = env.rule_based_action();
-                let r = env.step(a);
-                if t % every == 0 {
-                    env.write_bev(&mut bev)?;
-                    out.extend_from_slice(&bev);
-                }
-                if r.done || r.truncated {
-                    break;
-                }
-            }
-        }
-    }
-    Ok(out)
+    let drives = common::drives(
+        task,
+        seeds,
+        |seed, i| mix_seed(&[seed, i as u64]),
+        usize::MAX,
+    )?;
+    Ok(common::every(&drives, every))
 }
 
 fn shuffled(states: &[u8]) -> Vec<u8> {

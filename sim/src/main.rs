@@ -22,32 +22,33 @@ struct Cli {
     cmd: Cmd,
 }
 
+/// The task, episode count, seed and output form of `drive` and `roundtrip`.
+#[derive(clap::Args, Debug)]
+struct Episodes {
+    #[arg(long)]
+    task: Task,
+    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..))]
+    episodes: u64,
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Print one JSON object.
+    #[arg(long)]
+    json: bool,
+}
+
 #[derive(Subcommand, Debug)]
 enum Cmd {
     /// Drive N episodes of a task with a fixed agent and report outcomes.
     Drive {
-        #[arg(long)]
-        task: Task,
         #[arg(long, default_value = "rule-based")]
         agent: AgentKind,
-        #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..))]
-        episodes: u64,
-        #[arg(long, default_value_t = 0)]
-        seed: u64,
-        /// Print one JSON object.
-        #[arg(long)]
-        json: bool,
+        #[command(flatten)]
+        run: Episodes,
     },
     /// The rule-based agent drives initial state → goal → a drawn initial state, N times.
     Roundtrip {
-        #[arg(long)]
-        task: Task,
-        #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..))]
-        episodes: u64,
-        #[arg(long, default_value_t = 0)]
-        seed: u64,
-        #[arg(long)]
-        json: bool,
+        #[command(flatten)]
+        run: Episodes,
     },
     /// Single-thread simulation speed, with and without the BEV mask: medians over repeats.
     Bench {
@@ -88,13 +89,13 @@ fn main() -> std::process::ExitCode {
 
 fn run(cli: Cli) -> Result<()> {
     match cli.cmd {
-        Cmd::Drive {
-            task,
-            agent,
-            episodes,
-            seed,
-            json,
-        } => {
+        Cmd::Drive { agent, run } => {
+            let Episodes {
+                task,
+                episodes,
+                seed,
+                json,
+            } = run;
             let t0 = Instant::now();
             let r = drive(task, agent, episodes as usize, seed, EnvConfig::default())?;
             let secs = t0.elapsed().as_secs_f64();
@@ -108,12 +109,13 @@ fn run(cli: Cli) -> Result<()> {
             });
             print_report(&out, json);
         }
-        Cmd::Roundtrip {
-            task,
-            episodes,
-            seed,
-            json,
-        } => {
+        Cmd::Roundtrip { run } => {
+            let Episodes {
+                task,
+                episodes,
+                seed,
+                json,
+            } = run;
             let r = roundtrip(task, episodes as usize, seed, EnvConfig::default())?;
             let out = json!({
                 "task": r.task, "trips": r.trips,

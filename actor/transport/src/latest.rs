@@ -297,6 +297,23 @@ impl LatestValue for LearnerStatus {
     const TOPIC: &'static str = "learner-status";
 }
 
+/// The run's service for `T`, opened or created with the latest-value settings.
+fn value_service<S: iceoryx2::service::Service, T: LatestValue>(
+    node: &Node<S>,
+    names: &ServiceNames,
+    sizing: &TransportSizing,
+) -> Result<
+    (
+        String,
+        iceoryx2::service::port_factory::publish_subscribe::PortFactory<S, T, Handshake>,
+    ),
+    TransportError,
+> {
+    let service = T::service(names);
+    let factory = latest_service!(node, &service, sizing, T, Handshake);
+    Ok((service, factory))
+}
+
 impl<S: iceoryx2::service::Service, T: LatestValue> LatestPublisher<S, T> {
     /// Opens the run's service for `T` as its writer.
     pub fn open(
@@ -304,8 +321,7 @@ impl<S: iceoryx2::service::Service, T: LatestValue> LatestPublisher<S, T> {
         names: &ServiceNames,
         sizing: &TransportSizing,
     ) -> Result<Self, TransportError> {
-        let service = T::service(names);
-        let factory = latest_service!(node, &service, sizing, T, Handshake);
+        let (service, factory) = value_service::<S, T>(node, names, sizing)?;
         let publisher = factory
             .publisher_builder()
             .max_loaned_samples(1)
@@ -353,8 +369,7 @@ impl<S: iceoryx2::service::Service, T: LatestValue> LatestSubscriber<S, T> {
         names: &ServiceNames,
         sizing: &TransportSizing,
     ) -> Result<Self, TransportError> {
-        let service = T::service(names);
-        let factory = latest_service!(node, &service, sizing, T, Handshake);
+        let (service, factory) = value_service::<S, T>(node, names, sizing)?;
         let subscriber = factory
             .subscriber_builder()
             .buffer_size(1)
