@@ -6,7 +6,7 @@
 //! (other seeds: familiar distribution, unseen states), and the five-way intersection and
 //! roundabout (unseen tasks). Run: `cargo run --release -p novelty --example calibration`.
 
-use novelty::{ForwardBuffer, Novelty, Rnd, RndConfig, SplitMix64, TrainConfig, Trainer};
+use novelty::{ForwardBuffer, Rnd, RndConfig, SplitMix64, TrainConfig, Trainer};
 use sim::{BEV_CHANNELS, BEV_LEN, Task};
 
 mod common;
@@ -27,12 +27,8 @@ fn collect(
 /// scale), the mean (what `e_i` of a buffer of these states would be) and the share of
 /// states at or above λ₀ = 1.4.
 fn report(rnd: &Rnd, states: &[u8], mean_scale: f32) -> anyhow::Result<(f32, String)> {
-    let n = states.len() / rnd.bev_len();
-    let mut out = vec![Novelty::default(); n];
-    rnd.novelty_batch(states, &mut out)?;
-    let mut raw: Vec<f32> = out.iter().map(|x| x.raw).collect();
-    let mean = raw.iter().sum::<f32>() / n as f32;
-    raw.sort_by(f32::total_cmp);
+    let (raw, mean) = common::sorted_raw(rnd, states)?;
+    let n = raw.len();
     let q = |p: f64| raw[((n - 1) as f64 * p).round() as usize];
     let share = |scale: f32| raw.iter().filter(|&&x| x / scale >= 1.4).count() as f64 / n as f64;
     let cal = rnd.calibration_scale();

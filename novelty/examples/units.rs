@@ -9,7 +9,7 @@
 //!
 //! `cargo run --release -p novelty --example units -- [batch] [updates]`
 
-use novelty::{ForwardBuffer, Init, Novelty, Rnd, RndConfig, SplitMix64, TrainConfig, Trainer};
+use novelty::{ForwardBuffer, Init, Rnd, RndConfig, SplitMix64, TrainConfig, Trainer};
 use sim::math::{Rng, mix_seed};
 use sim::{BEV_CHANNELS, BEV_LEN, Task};
 
@@ -42,12 +42,8 @@ fn shuffled(states: &[u8]) -> Vec<u8> {
 }
 
 fn quantiles(rnd: &Rnd, states: &[u8]) -> anyhow::Result<String> {
-    let n = states.len() / BEV_LEN;
-    let mut out = vec![Novelty::default(); n];
-    rnd.novelty_batch(states, &mut out)?;
-    let mut raw: Vec<f32> = out.iter().map(|x| x.raw).collect();
-    let mean = raw.iter().sum::<f32>() / n as f32;
-    raw.sort_by(f32::total_cmp);
+    let (raw, mean) = common::sorted_raw(rnd, states)?;
+    let n = raw.len();
     let q = |p: f64| raw[((n - 1) as f64 * p).round() as usize];
     Ok(format!(
         "p10 {:7.3} p50 {:7.3} p90 {:7.3} mean {:7.3}",

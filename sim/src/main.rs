@@ -90,14 +90,14 @@ fn main() -> std::process::ExitCode {
 fn run(cli: Cli) -> Result<()> {
     match cli.cmd {
         Cmd::Drive { agent, run } => {
-            let Episodes {
-                task,
-                episodes,
-                seed,
-                json,
-            } = run;
             let t0 = Instant::now();
-            let r = drive(task, agent, episodes as usize, seed, EnvConfig::default())?;
+            let r = drive(
+                run.task,
+                agent,
+                run.episodes as usize,
+                run.seed,
+                EnvConfig::default(),
+            )?;
             let secs = t0.elapsed().as_secs_f64();
             let n = r.episodes as f64;
             let out = json!({
@@ -107,23 +107,22 @@ fn run(cli: Cli) -> Result<()> {
                 "steps_per_sec": r.steps as f64 / secs,
                 "digest": format!("{:016x}", r.digest),
             });
-            print_report(&out, json);
+            print_report(&out, run.json);
         }
         Cmd::Roundtrip { run } => {
-            let Episodes {
-                task,
-                episodes,
-                seed,
-                json,
-            } = run;
-            let r = roundtrip(task, episodes as usize, seed, EnvConfig::default())?;
+            let r = roundtrip(
+                run.task,
+                run.episodes as usize,
+                run.seed,
+                EnvConfig::default(),
+            )?;
             let out = json!({
                 "task": r.task, "trips": r.trips,
                 "return_success_rate": r.returned as f64 / r.trips as f64,
                 "goal_success_rate": r.reached_goal as f64 / r.trips as f64,
                 "collisions": r.collisions, "avg_steps": r.steps as f64 / r.trips as f64,
             });
-            print_report(&out, json);
+            print_report(&out, run.json);
         }
         Cmd::Bench {
             task,

@@ -87,14 +87,14 @@ impl Adam {
                 }
                 None => g.fill(0.0),
             }
-            adam_step(
-                &mut params[start..end],
+            let slices = Slices {
+                p: &mut params[start..end],
                 g,
-                &mut self.m[start..end],
-                &mut self.v[start..end],
-                None,
-                &coef,
-            );
+                m: &mut self.m[start..end],
+                v: &mut self.v[start..end],
+                tgt: None,
+            };
+            adam_step(slices, &coef);
             start = end;
         }
     }
@@ -141,67 +141,84 @@ pub struct Segment {
     pub target: Option<usize>,
 }
 
-/// One Adam step over equal-length slices (optionally blending `tgt` towards the new `p` with
-/// `tau`), compiled for the widest vector unit the CPU reports.
-pub fn adam_step(
-    p: &mut [f32],
-    g: &[f32],
-    m: &mut [f32],
-    v: &mut [f32],
-    tgt: Option<&mut [f32]>,
-    c: &AdamCoef,
-) {
+/// The equal-length slices one Adam step works on: parameters, gradient, both moments and
+/// an optional target range blended towards the new parameters.
+#[derive(Debug)]
+pub struct Slices<'a> {
+    pub p: &'a mut [f32],
+    pub g: &'a [f32],
+    pub m: &'a mut [f32],
+    pub v: &'a mut [f32],
+    pub tgt: Option<&'a mut [f32]>,
+}
+
+impl<'a> Slices<'a> {
+    /// The first `mid` elements of every slice, and the rest.
+    fn split_at(self, mid: usize) -> (Slices<'a>, Slices<'a>) {
+        let (p0, p1) = self.p.split_at_mut(mid);
+        let (g0, g1) = self.g.split_at(mid);
+        let (m0, m1) = self.m.split_at_mut(mid);
+        let (v0, v1) = self.v.split_at_mut(mid);
+        let (t0, t1) = match self.tgt {
+            Some(t) => {
+                let (a, b) = t.split_at_mut(mid);
+                (Some(a), Some(b))
+            }
+            None => (None, None),
+        };
+        (
+            Slices {
+                p: p0,
+                g: g0,
+                m: m0,
+                v: v0,
+                tgt: t0,
+            },
+            Slices {
+                p: p1,
+                g: g1,
+                m: m1,
+                v: v1,
+                tgt: t1,
+            },
+        )
+    }
+}
+
+/// One Adam step over `s` (blending `s.tgt` towards the new `s.p` with `tau`), compiled for
+/// the widest vector unit the CPU reports.
+pub fn adam_step(s: Slices<'_>, c: &AdamCoef) {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx512f") {
             // SAFETY: the CPU supports the feature this function was compiled for.
-            return unsafe { kernel_avx512(p, g, m, v, tgt, c) };
+            return unsafe { kernel_avx512(s, c) };
         }
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: as above.
-            return unsafe { kernel_avx2(p, g, m, v, tgt, c) };
+            return unsafe { kernel_avx2(s, c) };
         }
     }
-    kernel_body(p, g, m, v, tgt, c);
+    kernel_body(s, c);
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-fn kernel_avx512(
-    p: &mut [f32],
-    g: &[f32],
-    m: &mut [f32],
-    v: &mut [f32],
-    tgt: Option<&mut [f32]>,
-    c: &AdamCoef,
-) {
-    kernel_body(p, g, m, v, tgt, c);
+fn kernel_avx512(s: Slices<'_>, c: &AdamCoef) {
+    kernel_body(s, c);
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn kernel_avx2(
-    p: &mut [f32],
-    g: &[f32],
-    m: &mut [f32],
-    v: &mut [f32],
-    tgt: Option<&mut [f32]>,
-    c: &AdamCoef,
-) {
-    kernel_body(p, g, m, v, tgt, c);
+fn kernel_avx2(s: Slices<'_>, c: &AdamCoef) {
+    kernel_body(s, c);
 }
 
 /// The kernel body; zipped iterators so it vectorises (no fused multiply-add, so every
 /// variant rounds identically and results do not depend on the CPU).
 #[inline(always)]
-fn kernel_body(
-    p: &mut [f32],
-    g: &[f32],
-    m: &mut [f32],
-    v: &mut [f32],
-    tgt: Option<&mut [f32]>,
-    c: &AdamCoef,
-) {
+fn kernel_body(s: Slices<'_>, c: &AdamCoef) {
+    let Slices { p, g, m, v, tgt } = s;
     for (((p, g), m), v) in p.iter_mut().zip(g).zip(m.iter_mut()).zip(v.iter_mut()) {
         *m = c.beta1 * *m + c.one_m_beta1 * g;
         *v = c.beta2 * *v + c.one_m_beta2 * g * g;
@@ -217,36 +234,15 @@ fn kernel_body(
 }
 
 /// Splits the work in halves with `rayon::join` (stack jobs, no allocation) down to `chunk`.
-fn split(
-    p: &mut [f32],
-    g: &[f32],
-    m: &mut [f32],
-    v: &mut [f32],
-    tgt: Option<&mut [f32]>,
-    c: &AdamCoef,
-    parts: usize,
-) {
-    if parts <= 1 || p.len() < 16_384 {
-        adam_step(p, g, m, v, tgt, c);
+fn split(s: Slices<'_>, c: &AdamCoef, parts: usize) {
+    if parts <= 1 || s.p.len() < 16_384 {
+        adam_step(s, c);
         return;
     }
-    let mid = p.len() / 2;
-    let (p0, p1) = p.split_at_mut(mid);
-    let (g0, g1) = g.split_at(mid);
-    let (m0, m1) = m.split_at_mut(mid);
-    let (v0, v1) = v.split_at_mut(mid);
-    let (t0, t1) = match tgt {
-        Some(t) => {
-            let (a, b) = t.split_at_mut(mid);
-            (Some(a), Some(b))
-        }
-        None => (None, None),
-    };
+    let mid = s.p.len() / 2;
+    let (a, b) = s.split_at(mid);
     let half = parts / 2;
-    rayon::join(
-        || split(p0, g0, m0, v0, t0, c, half),
-        || split(p1, g1, m1, v1, t1, c, parts - half),
-    );
+    rayon::join(|| split(a, c, half), || split(b, c, parts - half));
 }
 
 /// Applies one Adam step to `params` (the online vector) from `grads`, and blends every
@@ -265,26 +261,27 @@ pub fn adam_polyak(
     for s in segments {
         let r = s.start..s.start + s.len;
         let tgt = s.target.map(|t| &mut target[t..t + s.len]);
-        let (p, g, m, v) = (
-            &mut params[r.clone()],
-            &grads[r.clone()],
-            &mut m[r.clone()],
-            &mut v[r],
-        );
-        split(p, g, m, v, tgt, coef, threads);
+        let slices = Slices {
+            p: &mut params[r.clone()],
+            g: &grads[r.clone()],
+            m: &mut m[r.clone()],
+            v: &mut v[r],
+            tgt,
+        };
+        split(slices, coef, threads);
     }
 }
 
 /// Adam on one scalar (the log-temperature).
 pub fn adam_scalar(p: &mut f32, g: f32, m: &mut f32, v: &mut f32, c: &AdamCoef) {
-    adam_step(
-        std::slice::from_mut(p),
-        &[g],
-        std::slice::from_mut(m),
-        std::slice::from_mut(v),
-        None,
-        c,
-    );
+    let slices = Slices {
+        p: std::slice::from_mut(p),
+        g: &[g],
+        m: std::slice::from_mut(m),
+        v: std::slice::from_mut(v),
+        tgt: None,
+    };
+    adam_step(slices, c);
 }
 
 #[cfg(test)]

@@ -1,5 +1,6 @@
 //! Rule-based drives shared by the examples: the BEV states of one drive per initial state.
 
+use novelty::{Novelty, Rnd};
 use sim::{BEV_LEN, Env, EnvConfig, Task};
 
 /// Per drive (one per seed and initial state, in that order): the BEVs of the states
@@ -44,4 +45,16 @@ pub fn every(drives: &[Vec<u8>], every: usize) -> Vec<u8> {
         .flatten()
         .copied()
         .collect()
+}
+
+/// The raw novelty of every state, sorted, and its mean.
+#[allow(dead_code)] // not every example reports quantiles
+pub fn sorted_raw(rnd: &Rnd, states: &[u8]) -> anyhow::Result<(Vec<f32>, f32)> {
+    let n = states.len() / rnd.bev_len();
+    let mut out = vec![Novelty::default(); n];
+    rnd.novelty_batch(states, &mut out)?;
+    let mut raw: Vec<f32> = out.iter().map(|x| x.raw).collect();
+    let mean = raw.iter().sum::<f32>() / n as f32;
+    raw.sort_by(f32::total_cmp);
+    Ok((raw, mean))
 }
