@@ -89,6 +89,12 @@ pub trait Brain {
     fn forward_bev(&mut self) -> Result<&mut [u8], ActorError>;
     /// Whether the state whose BEV is in [`Self::forward_bev`] is novel enough to abort.
     fn should_abort(&mut self) -> Result<bool, ActorError>;
+    /// The drive of the forward phase is over: the car reached the goal (itself, or on the
+    /// rule-based drive after an abort or a time-out), or it needed a manual reset first
+    /// (`manual_reset`). Where the predictor holds forward states back, this decides them.
+    fn forward_drive_ended(&mut self, _manual_reset: bool) -> Result<(), ActorError> {
+        Ok(())
+    }
     /// The state in [`Self::forward_bev`] aborted the episode: the RND predictor learns it
     /// (the car reached it), SAC gets no transition (no action was taken there).
     fn aborted_state(&mut self, s: &AbortedState<'_>) -> Result<(), ActorError>;
@@ -281,6 +287,7 @@ impl EpisodeRunner {
             out.handover_escapable = Some(sim::eval::escapable(&e));
         }
         if collided || s.way_back == WayBack::Teleport {
+            brain.forward_drive_ended(collided)?;
             out.manual_reset = Some(if collided {
                 ManualReset::Collision
             } else {
@@ -328,6 +335,7 @@ impl EpisodeRunner {
                 }
                 out.reset_steps += 1;
                 if r.events.contains(Events::COLLISION) || r.truncated {
+                    brain.forward_drive_ended(true)?;
                     out.manual_reset = Some(if r.truncated {
                         ManualReset::GoalFailure
                     } else {
@@ -341,6 +349,7 @@ impl EpisodeRunner {
                 }
             }
         }
+        brain.forward_drive_ended(false)?;
         // Back to the next initial state.
         let next = brain.next_initial_state(self.env.num_initial_states())?;
         out.next_initial_state = next;

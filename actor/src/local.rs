@@ -450,6 +450,15 @@ impl Brain for LocalBrain {
         }
     }
 
+    fn forward_drive_ended(&mut self, manual_reset: bool) -> Result<(), ActorError> {
+        if !self.learns {
+            return Ok(());
+        }
+        self.trainer.end_forward_drive(manual_reset)?;
+        self.trainer.train_pending()?;
+        self.sync()
+    }
+
     fn aborted_state(&mut self, _s: &AbortedState<'_>) -> Result<(), ActorError> {
         self.trainer.observe_state(&self.bev)?;
         self.trainer.train_pending()?;

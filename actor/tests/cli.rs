@@ -75,3 +75,41 @@ fn bad_values_are_refused_before_anything_starts() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A reader that closes the pipe early (`actor local … --json | head -c 100`) ends the
+/// process quietly, by SIGPIPE as `cat` would end, with its run files written: printing
+/// the summary used to panic with a backtrace.
+#[cfg(unix)]
+#[test]
+fn a_closed_stdout_ends_the_run_without_a_panic() {
+    use std::os::unix::process::ExitStatusExt;
+    use std::process::Stdio;
+    let dir = std::env::temp_dir().join(format!("av-actor-pipe-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let cfg = dir.with_extension("toml");
+    std::fs::write(&cfg, "eval-episodes = 2\n").unwrap();
+    let mut child = Command::new(EXE)
+        .args(["local", "--task", "four-way", "--method", "random"])
+        .args(["--episodes", "1", "--json", "--config"])
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&dir)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take()); // the reader is gone before anything is printed
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(out.status.signal(), Some(libc_sigpipe()), "{:?} {err}", out.status);
+    assert!(dir.join("summary.json").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_file(&cfg);
+}
+
+/// SIGPIPE's number on the platforms this workspace builds for.
+#[cfg(unix)]
+fn libc_sigpipe() -> i32 {
+    13
+}

@@ -620,3 +620,39 @@ fn hand_overs_are_checked_for_an_escape_without_changing_the_episodes() {
     };
     assert_eq!(strip(&runs[0]), strip(&runs[1]));
 }
+
+/// `learner.predictor.hold-back`: every episode's forward states are learned once its
+/// drive to the goal ended safely, and all but the last `K` when it ended in a collision in
+/// the forward phase (those led to the manual reset); nothing stays held between episodes.
+#[test]
+fn held_back_states_are_learned_after_a_safe_drive_and_dropped_before_a_crash() {
+    const K: u64 = 15;
+    let mut cfg = small();
+    cfg.learner.predictor.updates_per_insert = 1.0;
+    cfg.learner.predictor.hold_back = K as usize;
+    let (mut brain, mut runner) = ours_on_three_way(&cfg, 5);
+    let (mut safe, mut crashed) = (0, 0);
+    for _ in 0..60 {
+        let before = brain.trainer().predictor_updates();
+        let o = runner.run_episode(&mut brain).unwrap();
+        assert_eq!(brain.trainer().held_states(), 0, "{o:?}");
+        let learned = brain.trainer().predictor_updates() - before;
+        // The forward states: one per step, and the state an abort stopped at.
+        let states = u64::from(o.forward_steps) + u64::from(o.aborted);
+        match o.manual_reset {
+            None => {
+                assert_eq!(learned, states, "{o:?}");
+                safe += 1;
+            }
+            Some(ManualReset::Collision) if o.reset_steps == 0 => {
+                assert_eq!(learned, states.saturating_sub(K), "{o:?}");
+                crashed += 1;
+            }
+            Some(_) => {}
+        }
+        if safe > 0 && crashed > 0 {
+            break;
+        }
+    }
+    assert!(safe > 0 && crashed > 0, "safe {safe}, crashed {crashed}");
+}

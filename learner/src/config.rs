@@ -108,12 +108,26 @@ pub struct PredictorSchedule {
     /// Predictor gradient steps per inserted transition (may be fractional, e.g. 0.25; the
     /// predictor's own configuration sets its batch size).
     pub updates_per_insert: f64,
+    /// Forward steps a state waits before the predictor learns it; the states of the last
+    /// `hold-back` steps before a manual reset are never learned (a deviation from the
+    /// paper; 0, the default, shows every state at once). See `Trainer::end_forward_drive`.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub hold_back: usize,
 }
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
+}
+
+/// Most forward steps a state may be held back from the predictor (a forward episode is at
+/// most a task's step limit, 750 steps).
+pub const MAX_HOLD_BACK: usize = 1000;
 
 impl Default for PredictorSchedule {
     fn default() -> Self {
         Self {
             updates_per_insert: novelty::TrainConfig::default().updates_per_inserted_state,
+            hold_back: 0,
         }
     }
 }
@@ -245,6 +259,13 @@ impl TrainerConfig {
                 &format!("{prefix}.predictor.updates-per-insert"),
                 "finite and non-negative",
                 self.predictor.updates_per_insert,
+            ));
+        }
+        if self.predictor.hold_back > MAX_HOLD_BACK {
+            return Err(bad(
+                &format!("{prefix}.predictor.hold-back"),
+                &format!("at most {MAX_HOLD_BACK}"),
+                self.predictor.hold_back,
             ));
         }
         if self.keep_checkpoints == 0 {

@@ -44,6 +44,8 @@ mod config;
 mod critic;
 /// Error types.
 mod error;
+/// Forward states held back from the predictor until the drive proves safe.
+mod held;
 /// Parameter layout of the five networks and layout hashes.
 mod layout;
 /// Layers 2–3 of one MLP, forward and backward, and element-wise kernels.

@@ -143,6 +143,7 @@ mod tests {
             warmup: 8,
             predictor: PredictorSchedule {
                 updates_per_insert: 1.0,
+                ..Default::default()
             },
             ..TrainerConfig::default()
         };

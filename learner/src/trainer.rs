@@ -5,7 +5,8 @@
 use crate::Rng;
 use crate::config::TrainerConfig;
 use crate::error::{Error, TrainError};
-use crate::predictor::ForwardStateTrainer;
+use crate::held::HeldStates;
+use crate::predictor::{ForwardStateTrainer, PredictorError};
 use crate::replay::{Batch, ReplayBuffer, Transition};
 use crate::sac::{SacAgent, UpdateStats};
 
@@ -31,6 +32,8 @@ pub struct Trainer {
     pub(crate) predictor: Option<Box<dyn ForwardStateTrainer>>,
     pub(crate) predictor_credit: f64,
     pub(crate) predictor_updates: u64,
+    /// Forward states not yet shown to the predictor (`predictor.hold-back`).
+    held: HeldStates,
     pub(crate) halted: Option<String>,
     last_stats: Option<UpdateStats>,
 }
@@ -49,6 +52,7 @@ impl Trainer {
             predictor: None,
             predictor_credit: 0.0,
             predictor_updates: 0,
+            held: HeldStates::new(0, 0),
             halted: None,
             last_stats: None,
             agent,
@@ -65,6 +69,7 @@ impl Trainer {
                 "replay.bev-len {r} differs from the predictor's mask length {q}"
             )));
         }
+        self.held = HeldStates::new(self.cfg.predictor.hold_back, q);
         self.predictor = Some(p);
         Ok(self)
     }
@@ -83,21 +88,71 @@ impl Trainer {
             .into());
         }
         self.replay.insert(t)?;
-        if let Some(p) = self.predictor.as_mut()
-            && let Err(e) = p.observe(t.bev)
-        {
-            self.halted = Some(e.to_string());
-            return Err(TrainError::Predictor(e).into());
+        if self.predictor.is_some() {
+            self.show_predictor(t.bev)?;
         }
         if self.ready() {
             self.credit += self.cfg.updates_per_insert;
         }
-        // The predictor's schedule runs from its first state on: it does not wait for SAC's
-        // warm-up (an RND run that aborts early has few forward transitions to offer).
-        if self.predictor.is_some() {
-            self.predictor_credit += self.cfg.predictor.updates_per_insert;
-        }
         Ok(())
+    }
+
+    /// Shows a forward state to the predictor now, or holds it back (`predictor.hold-back`)
+    /// and shows the oldest held state instead once the hold is full.
+    fn show_predictor(&mut self, bev: &[u8]) -> Result<(), Error> {
+        let Self {
+            predictor,
+            held,
+            predictor_credit,
+            halted,
+            cfg,
+            ..
+        } = self;
+        let Some(p) = predictor.as_mut() else {
+            return Ok(());
+        };
+        // The predictor's schedule runs from its first state on: it does not wait for SAC's
+        // warm-up (an RND run that aborts early has few forward transitions to offer). It is
+        // credited per state shown, so held states cost no updates until they are learned.
+        let rate = cfg.predictor.updates_per_insert;
+        let mut learn = |mask: &[u8]| learn_state(p.as_mut(), predictor_credit, rate, mask);
+        let r = if held.holds() {
+            held.hold(bev, learn)
+        } else {
+            learn(bev)
+        };
+        r.map_err(|e| halt(halted, e))
+    }
+
+    /// The forward drive of an episode is over: `manual_reset` says whether the car then
+    /// needed a manual reset before it reached the goal (a collision, in the forward phase
+    /// or on the rule-based drive after an abort or a time-out, or a failure to reach the
+    /// goal). Under `predictor.hold-back` the states still held are then learned (the drive
+    /// was safe) or dropped (they led to the reset); otherwise a no-op.
+    pub fn end_forward_drive(&mut self, manual_reset: bool) -> Result<(), Error> {
+        if manual_reset {
+            self.held.forget();
+            return Ok(());
+        }
+        let Self {
+            predictor,
+            held,
+            predictor_credit,
+            halted,
+            cfg,
+            ..
+        } = self;
+        let Some(p) = predictor.as_mut() else {
+            return Ok(());
+        };
+        let rate = cfg.predictor.updates_per_insert;
+        held.release_all(|mask| learn_state(p.as_mut(), predictor_credit, rate, mask))
+            .map_err(|e| halt(halted, e))
+    }
+
+    /// Forward states held back from the predictor now (`predictor.hold-back`).
+    pub fn held_states(&self) -> usize {
+        self.held.count()
     }
 
     /// A transition for SAC's replay only: the predictor neither sees its state nor counts
@@ -117,7 +172,7 @@ impl Trainer {
     /// without a predictor.
     pub fn observe_state(&mut self, bev: &[u8]) -> Result<(), Error> {
         self.check_halted()?;
-        let Some(p) = self.predictor.as_mut() else {
+        let Some(p) = self.predictor.as_ref() else {
             return Ok(());
         };
         if bev.len() != p.bev_len() {
@@ -128,12 +183,7 @@ impl Trainer {
             }
             .into());
         }
-        if let Err(e) = p.observe(bev) {
-            self.halted = Some(e.to_string());
-            return Err(TrainError::Predictor(e).into());
-        }
-        self.predictor_credit += self.cfg.predictor.updates_per_insert;
-        Ok(())
+        self.show_predictor(bev)
     }
 
     /// True once the buffer holds `warmup` transitions.
@@ -283,6 +333,24 @@ impl Trainer {
     }
 }
 
+/// The predictor learns `mask` and is credited `rate` updates for it.
+fn learn_state(
+    p: &mut dyn ForwardStateTrainer,
+    credit: &mut f64,
+    rate: f64,
+    mask: &[u8],
+) -> Result<(), PredictorError> {
+    p.observe(mask)?;
+    *credit += rate;
+    Ok(())
+}
+
+/// A predictor failure halts the trainer (every later call reports it).
+fn halt(halted: &mut Option<String>, e: PredictorError) -> Error {
+    *halted = Some(e.to_string());
+    TrainError::Predictor(e).into()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -333,6 +401,7 @@ mod tests {
             warmup: 4,
             predictor: crate::config::PredictorSchedule {
                 updates_per_insert: 0.5,
+                ..Default::default()
             },
             ..TrainerConfig::default()
         }
@@ -361,6 +430,72 @@ mod tests {
         // (0.5 per insert) runs from the first insert: it does not wait for SAC's warm-up.
         assert_eq!(steps, 7);
         assert_eq!(t.agent().updates(), 7);
+        assert_eq!(t.predictor_updates(), 5);
+        Ok(())
+    }
+
+    /// Records the first byte of every mask it learns.
+    #[derive(Debug, Default)]
+    struct Recording(std::sync::Arc<std::sync::Mutex<Vec<u8>>>);
+    impl ForwardStateTrainer for Recording {
+        fn bev_len(&self) -> usize {
+            5
+        }
+        fn observe(&mut self, bev: &[u8]) -> Result<(), crate::predictor::PredictorError> {
+            self.0.lock().unwrap().push(bev[0]);
+            Ok(())
+        }
+        fn step(&mut self) -> Result<f32, crate::predictor::PredictorError> {
+            Ok(0.5)
+        }
+        fn export(&self, _out: &mut Vec<u8>) {}
+        fn save(&self, _dir: &std::path::Path) -> Result<(), crate::predictor::PredictorError> {
+            Ok(())
+        }
+        fn load(&mut self, _dir: &std::path::Path) -> Result<(), crate::predictor::PredictorError> {
+            Ok(())
+        }
+    }
+
+    /// Under `hold-back` 3 a state is learned three forward steps later, the held states
+    /// are learned when the drive ends safely and dropped when it ends in a manual reset,
+    /// and the predictor is credited only for the states it learned.
+    #[test]
+    fn held_states_are_learned_after_a_safe_drive_and_dropped_before_a_reset() -> Result<(), Error>
+    {
+        let mut c = cfg();
+        c.predictor.hold_back = 3;
+        c.predictor.updates_per_insert = 1.0;
+        let learned = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+        let mut t = Trainer::new(c)?.with_predictor(Box::new(Recording(learned.clone())))?;
+        let o = [0.1f32, 0.2, 0.3];
+        let insert = |t: &mut Trainer, k: u8| {
+            let bev = [k; 5];
+            t.insert(&Transition {
+                obs: &o,
+                bev: &bev,
+                action: 1,
+                reward: 0.0,
+                next_obs: &o,
+                done: false,
+                truncated: false,
+            })
+        };
+        for k in 1..=5 {
+            insert(&mut t, k)?;
+        }
+        assert_eq!(*learned.lock().unwrap(), vec![1, 2]);
+        assert_eq!(t.held_states(), 3);
+        t.end_forward_drive(true)?; // 3, 4, 5 led to a manual reset
+        assert_eq!(t.held_states(), 0);
+        for k in 6..=7 {
+            insert(&mut t, k)?;
+        }
+        t.observe_state(&[8; 5])?; // the state an abort stopped at is held too
+        assert_eq!(*learned.lock().unwrap(), vec![1, 2]);
+        t.end_forward_drive(false)?;
+        assert_eq!(*learned.lock().unwrap(), vec![1, 2, 6, 7, 8]);
+        t.train_pending()?;
         assert_eq!(t.predictor_updates(), 5);
         Ok(())
     }

@@ -360,6 +360,13 @@ fn bad_input_is_one_line_and_exit_2_with_nothing_started() {
             key,
         );
     }
+    // A setting only the in-process brain implements is refused for the method it affects.
+    let f = root.join("hold-back.toml");
+    std::fs::write(&f, "[learner.predictor]\nhold-back = 20\n").unwrap();
+    assert_refused(
+        &run(with(&["--method", "ours", "--config", f.to_str().unwrap()])),
+        "learner.predictor.hold-back",
+    );
     assert!(!dir.exists(), "nothing may be created for refused input");
     assert_refused(
         &bad(&[

@@ -98,6 +98,7 @@ pub fn main<C: clap::Parser>(
     name: &str,
     run: impl FnOnce(C) -> anyhow::Result<ExitCode>,
 ) -> ExitCode {
+    restore_sigpipe();
     let cli = C::parse();
     match run(cli) {
         Ok(code) => code,
@@ -105,6 +106,18 @@ pub fn main<C: clap::Parser>(
             eprintln!("{name}: {}", one_line(&e));
             ExitCode::from(if is_bad_input(&e) { BAD_INPUT } else { FAILURE })
         }
+    }
+}
+
+/// A closed pipe on stdout (`… --json | head -c 100`) ends the process quietly, as it does
+/// `cat` or `grep`, instead of making the next `println!` panic: Rust starts every program
+/// with SIGPIPE ignored, so writes fail with EPIPE; this restores the default action.
+fn restore_sigpipe() {
+    #[cfg(unix)]
+    // SAFETY: `signal` with a valid signal number and `SIG_DFL` has no preconditions; it runs
+    // first thing in `main`, before this process starts any thread or installs a handler.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
 }
 
