@@ -54,6 +54,7 @@ pub fn novelty_map(
     novelty: &mut dyn FnMut(&[u8]) -> Result<f32, ActorError>,
 ) -> Result<Vec<(f32, f32, f32)>, ActorError> {
     let mut env = Env::new(task, cfg.clone());
+    let mut rule_based = sim::RuleBasedAgent::default();
     let mut bev = vec![0u8; BEV_LEN];
     let mut out = Vec::new();
     for i in 0..env.num_initial_states() {
@@ -64,7 +65,7 @@ pub fn novelty_map(
                 let (p, _) = env.ego_pose();
                 out.push((p.x, p.y, novelty(&bev)?));
             }
-            let a = env.rule_based_action();
+            let a = rule_based.act(&env);
             let r = env.step(a);
             if r.done || r.truncated || r.events.contains(Events::COLLISION) {
                 break;

@@ -12,7 +12,7 @@ use crate::error::ActorError;
 use crate::method::{AbortRule, Driver, Strategies, WayBack};
 pub use proto::{EpisodeOutcome, Evaluation, LATE_ABORT_STEPS, ManualReset, RunCounters};
 use sim::math::{Rng, mix_seed};
-use sim::{Action, Env, EnvConfig, Events, POLICY_OBS_LEN, Task};
+use sim::{Action, Env, EnvConfig, Events, POLICY_OBS_LEN, RuleBasedAgent, Task};
 
 /// One forward-phase step as the runner saw it. The BEV of `obs`'s state, when rendered,
 /// is in the brain's [`Brain::forward_bev`] buffer.
@@ -135,6 +135,8 @@ pub trait Brain {
 #[derive(Debug)]
 pub struct EpisodeRunner {
     env: Env,
+    /// The reset policy: drives on to the goal and back.
+    rule_based: RuleBasedAgent,
     strategies: Strategies,
     obs: Vec<f32>,
     next_obs: Vec<f32>,
@@ -161,6 +163,7 @@ impl EpisodeRunner {
         let n = env.num_initial_states();
         let mut r = Self {
             env,
+            rule_based: RuleBasedAgent::default(),
             strategies,
             obs: vec![0.0; POLICY_OBS_LEN],
             next_obs: vec![0.0; POLICY_OBS_LEN],
@@ -314,7 +317,7 @@ impl EpisodeRunner {
                     self.env.write_bev(brain.reset_bev()?)?;
                     brain.reset_state(i)?;
                 }
-                let a = self.env.rule_based_action();
+                let a = self.rule_based.act(&self.env);
                 let r = self.env.step(a);
                 if learn {
                     self.env.write_policy_obs(&mut self.next_obs)?;
@@ -355,7 +358,7 @@ impl EpisodeRunner {
         out.next_initial_state = next;
         self.env.begin_return(next)?;
         loop {
-            let a = self.env.rule_based_action();
+            let a = self.rule_based.act(&self.env);
             let r = self.env.step(a);
             out.reset_steps += 1;
             if r.events.contains(Events::COLLISION) || r.truncated {

@@ -35,6 +35,7 @@ pub fn priming_drives(
     seed: u64,
 ) -> Result<PrimingDrives, ActorError> {
     let mut env = Env::new(task, env_cfg.clone());
+    let mut rule_based = sim::RuleBasedAgent::default();
     let mut bev = vec![0u8; BEV_LEN];
     let mut out = PrimingDrives::default();
     for d in 0..drives {
@@ -48,7 +49,7 @@ pub fn priming_drives(
                     out.states.extend_from_slice(&bev);
                     out.state_starts.push(i as u16);
                 }
-                let a = env.rule_based_action();
+                let a = rule_based.act(&env);
                 let r = env.step(a);
                 if r.done || r.truncated {
                     break;

@@ -595,12 +595,13 @@ fn sim_states(
     max_steps: usize,
 ) -> Vec<Vec<u8>> {
     let mut env = sim::Env::new(task, sim::EnvConfig::default());
+    let mut rule_based = sim::RuleBasedAgent::default();
     let mut out = Vec::new();
     for seed in seeds {
         for i in 0..env.num_initial_states() {
             env.reset(i, seed * 131 + i as u64).unwrap();
             for t in 0..max_steps {
-                let a = env.rule_based_action();
+                let a = rule_based.act(&env);
                 let r = env.step(a);
                 if t % every == 0 {
                     let mut bev = vec![0u8; sim::BEV_LEN];

@@ -25,6 +25,7 @@ fn main() {
                 ..EnvConfig::default()
             };
             let mut env = Env::new(task, cfg);
+            let mut rule_based = sim::RuleBasedAgent::default();
             let mut rng = Rng::new(mix_seed(&[seed, 0xa9e7]));
             let (mut ok, mut coll, mut to) = (0, 0, 0);
             let mut steps = Vec::new();
@@ -35,7 +36,7 @@ fn main() {
                 loop {
                     let a = match agent {
                         AgentKind::Random => Action::ALL[rng.below(Action::COUNT)],
-                        _ => env.rule_based_action(),
+                        _ => rule_based.act(&env),
                     };
                     let r = env.step(a);
                     n += 1;

@@ -56,6 +56,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         };
         for agent in ["rule", "random", "go", "stop", "crawl"] {
             let mut env = Env::new(task, cfg.clone());
+            let mut rule_based = sim::RuleBasedAgent::default();
             let mut rng = Rng::new(mix_seed(&[1, 0xa9e7]));
             let (mut succ, mut coll, mut to, mut steps, mut unsafe_, mut cl) =
                 (0, 0, 0, 0u64, 0u64, 0u64);
@@ -67,7 +68,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let mut g = 1.0f64;
                 loop {
                     let a = match agent {
-                        "rule" => env.rule_based_action(),
+                        "rule" => rule_based.act(&env),
                         "random" => Action::ALL[rng.below(Action::COUNT)],
                         "go" => Action::Go,
                         "crawl" => Action::Crawl,

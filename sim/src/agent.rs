@@ -67,18 +67,43 @@ impl Default for AgentParams {
     }
 }
 
-/// What the agent remembers between steps (reset whenever a phase begins).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct AgentState {
-    /// Arc length up to which it has committed to a conflict cluster.
-    pub commit: Real,
+/// The rule-based driving agent: its tuning and what it remembers between steps, the arc
+/// length up to which it has committed to a conflict cluster — forgotten whenever the
+/// simulator begins a phase (a forward episode or a return drive). It reads the simulator
+/// and never changes it, so one agent can drive any number of phases and any clone.
+#[derive(Clone, Copy, Debug)]
+pub struct RuleBasedAgent {
+    params: AgentParams,
+    commit: Real,
+    /// The simulator's phase count when `commit` was last set.
+    phase: u64,
 }
 
-impl Default for AgentState {
+impl Default for RuleBasedAgent {
     fn default() -> Self {
+        Self::new(AgentParams::default())
+    }
+}
+
+impl RuleBasedAgent {
+    /// An agent with explicit tuning.
+    pub fn new(params: AgentParams) -> Self {
         Self {
+            params,
             commit: Real::NEG_INFINITY,
+            phase: u64::MAX,
         }
+    }
+
+    /// The agent's high-level action in `env`'s current state.
+    pub fn act(&mut self, env: &Env) -> Action {
+        if self.phase != env.phases_begun {
+            self.phase = env.phases_begun;
+            self.commit = Real::NEG_INFINITY;
+        }
+        let (a, commit) = env.rule_based_decision(&self.params, self.commit);
+        self.commit = commit;
+        a
     }
 }
 
@@ -118,17 +143,11 @@ pub(crate) fn time_to_cover(d: Real, v: Real, a: Real, vmax: Real) -> Real {
 }
 
 impl Env {
-    /// The rule-based agent's high-level action for the current state.
-    pub fn rule_based_action(&mut self) -> Action {
-        let (a, commit) = self.rule_based_decision(&AgentParams::default());
-        self.agent.commit = commit;
-        a
-    }
-
-    /// The rule-based agent's action with explicit tuning, and the arc length up to which
-    /// it is then committed (it has entered a conflict cluster it found clear).
-    pub fn rule_based_decision(&self, p: &AgentParams) -> (Action, Real) {
-        let mut commit = self.agent.commit;
+    /// The rule-based agent's action under tuning `p` when it has committed up to arc
+    /// length `commit`, and the arc length up to which it is then committed (it has entered
+    /// a conflict cluster it found clear).
+    pub(crate) fn rule_based_decision(&self, p: &AgentParams, commit: Real) -> (Action, Real) {
+        let mut commit = commit;
         let len = self.cfg.car.length;
         let s = self.ego_s;
         let v = self.ego.v;

@@ -3,7 +3,7 @@
 //! high-level action, switch the ego between its forward and return routes, and read
 //! events, rewards and observations.
 
-use crate::agent::{AgentState, static_clusters};
+use crate::agent::static_clusters;
 use crate::config::EnvConfig;
 use crate::conflict::ConflictTable;
 use crate::error::SimError;
@@ -70,8 +70,9 @@ pub struct Env {
     pub(crate) phase: Phase,
     pub(crate) steps_in_phase: u32,
     pub(crate) step_count: u64,
-    /// What the rule-based agent remembers between steps.
-    pub(crate) agent: AgentState,
+    /// Phases begun so far (forward episodes and return drives): a `RuleBasedAgent`
+    /// forgets its commitments when this changes.
+    pub(crate) phases_begun: u64,
     /// Static conflict clusters of the forward and return routes.
     pub(crate) ego_clusters: [Vec<(Real, Real)>; 2],
 }
@@ -147,7 +148,7 @@ impl Env {
             phase: Phase::Forward,
             steps_in_phase: 0,
             step_count: 0,
-            agent: AgentState::default(),
+            phases_begun: 0,
             ego_clusters,
         };
         // A valid state from the start; index 0 always exists.
@@ -311,7 +312,7 @@ impl Env {
             .0;
         self.phase = Phase::Forward;
         self.steps_in_phase = 0;
-        self.agent = AgentState::default();
+        self.phases_begun += 1;
         let rng = Rng::new(mix_seed(&[seed, st.traffic_seed, self.spec.task as u64]));
         let count = if self.informative {
             self.traffic.scaled(st.npc_count)
@@ -362,7 +363,7 @@ impl Env {
             .0;
         self.phase = Phase::Return;
         self.steps_in_phase = 0;
-        self.agent = AgentState::default();
+        self.phases_begun += 1;
         Ok(())
     }
 

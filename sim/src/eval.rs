@@ -1,6 +1,7 @@
 //! Episode loops behind the `sim` commands: driving many episodes with a fixed agent, and
 //! round trips of the rule-based agent without teleports.
 
+use crate::agent::RuleBasedAgent;
 use crate::config::EnvConfig;
 use crate::digest::TrajectoryDigest;
 use crate::env::Env;
@@ -108,12 +109,13 @@ pub fn drive(
     };
     let mut digest = TrajectoryDigest::new();
     let mut obs = [0.0f32; POLICY_OBS_LEN];
+    let mut rule_based = RuleBasedAgent::default();
     for ep in 0..episodes {
         let i = ep % env.num_initial_states();
         env.reset(i, mix_seed(&[seed, ep as u64]))?;
         loop {
             let a = match agent {
-                AgentKind::RuleBased => env.rule_based_action(),
+                AgentKind::RuleBased => rule_based.act(&env),
                 AgentKind::AlwaysGo => Action::Go,
                 AgentKind::AlwaysStop => Action::Stop,
                 AgentKind::Random => Action::ALL[rng.below(Action::COUNT)],
@@ -214,10 +216,12 @@ pub enum Outcome {
     Timeout,
 }
 
-/// Lets the rule-based agent drive the current phase to its end; adds the steps to `steps`.
+/// Lets a rule-based agent (a fresh one: it has committed to nothing yet) drive the current
+/// phase to its end; adds the steps to `steps`.
 pub fn drive_phase(env: &mut Env, steps: &mut u64) -> Outcome {
+    let mut agent = RuleBasedAgent::default();
     loop {
-        let a = env.rule_based_action();
+        let a = agent.act(env);
         let r = env.step(a);
         *steps += 1;
         if r.events.contains(Events::COLLISION) {

@@ -11,12 +11,13 @@
 //! into caller buffers. No wall clock, no global randomness: seed in, same trajectory out.
 //!
 //! ```
-//! use sim::{Action, Env, EnvConfig, Task, POLICY_OBS_LEN};
+//! use sim::{Action, Env, EnvConfig, RuleBasedAgent, Task, POLICY_OBS_LEN};
 //! let mut env = Env::new(Task::FourWay, EnvConfig::default());
 //! env.reset(0, 42).unwrap();
+//! let mut agent = RuleBasedAgent::default();
 //! let mut obs = [0.0f32; POLICY_OBS_LEN];
 //! loop {
-//!     let action = env.rule_based_action();
+//!     let action = agent.act(&env);
 //!     let r = env.step(action);
 //!     env.write_policy_obs(&mut obs).unwrap();
 //!     if r.done || r.truncated { break; }
@@ -66,7 +67,7 @@ pub mod vehicle;
 /// drivers who will see it in time and judges each zone by its own times.
 pub const DYNAMICS_VERSION: u32 = 3;
 
-pub use agent::AgentParams;
+pub use agent::{AgentParams, RuleBasedAgent};
 pub use config::{EnvConfig, RewardConfig};
 pub use env::{Env, Phase, VehicleView};
 pub use error::SimError;

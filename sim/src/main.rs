@@ -6,7 +6,7 @@ use clap::{Parser, Subcommand};
 use kernels::CountingAlloc;
 use serde_json::json;
 use sim::eval::{AgentKind, drive, roundtrip};
-use sim::{Action, BEV_LEN, Env, EnvConfig, POLICY_OBS_LEN, Task};
+use sim::{Action, BEV_LEN, Env, EnvConfig, POLICY_OBS_LEN, RuleBasedAgent, Task};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -157,8 +157,9 @@ fn run(cli: Cli) -> Result<()> {
         } => {
             let mut env = Env::new(task, EnvConfig::default());
             env.reset(initial_state, seed).map_err(av_cli::bad_input)?;
+            let mut agent = RuleBasedAgent::default();
             for _ in 0..steps {
-                let a = env.rule_based_action();
+                let a = agent.act(&env);
                 if env.step(a).done {
                     break;
                 }
@@ -226,9 +227,10 @@ fn bench_rule_based(task: Task, steps: u64) -> Result<f64> {
     let n_init = env.num_initial_states();
     let mut episode = 0u64;
     env.reset(0, 0)?;
+    let mut agent = RuleBasedAgent::default();
     let t0 = Instant::now();
     for _ in 0..steps {
-        let a = env.rule_based_action();
+        let a = agent.act(&env);
         let r = env.step(a);
         if r.done || r.truncated {
             episode += 1;

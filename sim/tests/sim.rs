@@ -54,6 +54,7 @@ fn always_stop_never_reaches_the_goal_and_always_go_collides_at_junctions() {
 fn same_seed_same_trajectory_bit_for_bit() {
     let run = |seed: u64| {
         let mut env = Env::new(Task::Roundabout, EnvConfig::default());
+        let mut rule_based = sim::RuleBasedAgent::default();
         env.reset(2, seed).unwrap();
         let mut digest = 0u64;
         let mut obs = vec![0.0f32; POLICY_OBS_LEN];
@@ -62,7 +63,7 @@ fn same_seed_same_trajectory_bit_for_bit() {
             let a = if k % 7 == 3 {
                 Action::Crawl
             } else {
-                env.rule_based_action()
+                rule_based.act(&env)
             };
             let r = env.step(a);
             env.write_policy_obs(&mut obs).unwrap();
@@ -140,6 +141,7 @@ fn detour_flags_the_centre_line_while_passing() {
 #[test]
 fn agent_yields_to_a_vehicle_that_will_not_yield() {
     let mut env = Env::new(Task::FourWay, EnvConfig::default());
+    let mut rule_based = sim::RuleBasedAgent::default();
     let i = env.num_initial_states() - 1; // 47 m before the junction: room to stop
     // Route 0 comes from the east arm straight through to the west: it crosses the ego.
     let crossing = (0..env.spec().traffic_routes.len())
@@ -160,7 +162,7 @@ fn agent_yields_to_a_vehicle_that_will_not_yield() {
         }
         let (mut min_gap, mut min_v, mut moved) = (f32::INFINITY, f32::INFINITY, false);
         for t in 0..1000 {
-            let a = env.rule_based_action();
+            let a = rule_based.act(&env);
             let r = env.step(a);
             assert!(!r.events.contains(Events::COLLISION));
             moved |= env.ego_speed() > 3.0;
@@ -232,12 +234,13 @@ fn non_informative_initial_states_spawn_no_traffic() {
 #[test]
 fn detour_agent_keeps_a_safe_distance_while_waiting_for_oncoming_traffic() {
     let mut env = Env::new(Task::Detour, EnvConfig::default());
+    let mut rule_based = sim::RuleBasedAgent::default();
     let (mut unsafe_steps, mut goals) = (0, 0);
     for ep in 0..16u64 {
         env.reset(ep as usize % env.num_initial_states(), ep)
             .unwrap();
         loop {
-            let a = env.rule_based_action();
+            let a = rule_based.act(&env);
             let r = env.step(a);
             unsafe_steps += usize::from(r.events.contains(Events::UNSAFE_DISTANCE));
             if r.done || r.truncated {
@@ -459,6 +462,7 @@ fn drive_digest_is_the_trajectory_digest_of_its_episodes() {
     };
     let r = run(21).unwrap();
     let mut env = Env::new(task, EnvConfig::default());
+    let mut rule_based = sim::RuleBasedAgent::default();
     let mut d = TrajectoryDigest::new();
     let mut obs = [0.0f32; POLICY_OBS_LEN];
     let mut steps = 0;
@@ -466,7 +470,7 @@ fn drive_digest_is_the_trajectory_digest_of_its_episodes() {
         env.reset(k % env.num_initial_states(), mix_seed(&[21, k as u64]))
             .unwrap();
         loop {
-            let a = env.rule_based_action();
+            let a = rule_based.act(&env);
             let s = env.step(a);
             env.write_policy_obs(&mut obs).unwrap();
             d.push(a, &s, &obs);

@@ -13,6 +13,7 @@ pub fn drives(
     max_steps: usize,
 ) -> anyhow::Result<Vec<Vec<u8>>> {
     let mut env = Env::new(task, EnvConfig::default());
+    let mut rule_based = sim::RuleBasedAgent::default();
     let mut out = Vec::new();
     let mut bev = vec![0u8; BEV_LEN];
     for seed in seeds {
@@ -22,7 +23,7 @@ pub fn drives(
             env.write_bev(&mut bev)?;
             d.extend_from_slice(&bev);
             for _ in 0..max_steps {
-                let a = env.rule_based_action();
+                let a = rule_based.act(&env);
                 let r = env.step(a);
                 env.write_bev(&mut bev)?;
                 d.extend_from_slice(&bev);

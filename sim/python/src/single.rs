@@ -3,7 +3,10 @@ use crate::functions::{parse_config, parse_task};
 use crate::stream::EpisodeStream;
 use numpy::{PyArray1, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
-use sim::{Action, BEV_CHANNELS, BEV_SIZE, Env, POLICY_OBS_LEN, Phase, SimError, StepResult};
+use sim::{
+    Action, BEV_CHANNELS, BEV_SIZE, Env, POLICY_OBS_LEN, Phase, RuleBasedAgent, SimError,
+    StepResult,
+};
 
 /// Observation arrays of one call: the policy vector and the BEV, each when requested.
 type ObsArrays<'py> = (
@@ -29,6 +32,8 @@ type StepOut<'py> = (
 #[derive(Debug)]
 pub(crate) struct Sim {
     env: Env,
+    /// The rule-based agent behind `rule_based_action`.
+    rule_based: RuleBasedAgent,
     stream: EpisodeStream,
     /// The current episode (or return drive) has ended; `step` refuses until a restart.
     over: bool,
@@ -131,6 +136,7 @@ impl Sim {
         Ok(Self {
             // Building a task's world (conflict zones, map raster) takes tens of ms.
             env: py.detach(|| Env::new(task, cfg)),
+            rule_based: RuleBasedAgent::default(),
             stream: EpisodeStream::new(0),
             over: false,
         })
@@ -242,7 +248,7 @@ impl Sim {
 
     /// The rule-based driving agent's action (0, 1 or 2) for the current state.
     fn rule_based_action(&mut self) -> u8 {
-        self.env.rule_based_action() as u8
+        self.rule_based.act(&self.env) as u8
     }
 
     /// After an abort: drive on to the goal on the same route (the reset step budget).

@@ -7,7 +7,7 @@ use numpy::{
     PyUntypedArrayMethods,
 };
 use pyo3::prelude::*;
-use sim::{Action, BEV_LEN, Env, POLICY_OBS_LEN, SimError, StepResult};
+use sim::{Action, BEV_LEN, Env, POLICY_OBS_LEN, RuleBasedAgent, SimError, StepResult};
 
 /// `num_envs` environments of one task, stepped in one call with the GIL released, each
 /// writing into its row of caller-owned numpy arrays: the Python call is paid once per
@@ -18,6 +18,8 @@ use sim::{Action, BEV_LEN, Env, POLICY_OBS_LEN, SimError, StepResult};
 #[derive(Debug)]
 pub(crate) struct VecSim {
     envs: Vec<Env>,
+    /// One rule-based agent per environment, behind `rule_based_actions`.
+    rule_based: Vec<RuleBasedAgent>,
     streams: Vec<EpisodeStream>,
     /// Environment `j` ended its episode on the last step and resets on the next.
     pending: Vec<bool>,
@@ -90,6 +92,7 @@ impl VecSim {
         let envs = py.detach(|| (0..num_envs).map(|_| Env::new(task, cfg.clone())).collect());
         Ok(Self {
             envs,
+            rule_based: vec![RuleBasedAgent::default(); num_envs],
             streams: (0..num_envs as u64).map(EpisodeStream::new).collect(),
             pending: vec![false; num_envs],
             actions: vec![Action::Stop; num_envs],
@@ -244,11 +247,18 @@ impl VecSim {
     fn rule_based_actions(&mut self, mut out: PyReadwriteArray1<'_, i64>) -> PyResult<()> {
         let n = self.envs.len();
         let o = rows("out", out.as_slice_mut(), n)?;
-        for ((env, slot), &p) in self.envs.iter_mut().zip(o.iter_mut()).zip(&self.pending) {
+        let agents = self.rule_based.iter_mut();
+        for (((env, agent), slot), &p) in self
+            .envs
+            .iter()
+            .zip(agents)
+            .zip(o.iter_mut())
+            .zip(&self.pending)
+        {
             *slot = if p {
                 Action::Stop as i64
             } else {
-                env.rule_based_action() as i64
+                agent.act(env) as i64
             };
         }
         Ok(())
