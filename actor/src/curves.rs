@@ -54,7 +54,7 @@ pub fn novelty_map(
     novelty: &mut dyn FnMut(&[u8]) -> Result<f32, ActorError>,
 ) -> Result<Vec<(f32, f32, f32)>, ActorError> {
     let mut env = Env::new(task, cfg.clone());
-    let mut rule_based = sim::RuleBasedAgent::default();
+    let mut rule_based = sim::RuleBasedAgent::new(&env);
     let mut bev = vec![0u8; BEV_LEN];
     let mut out = Vec::new();
     for i in 0..env.num_initial_states() {

@@ -161,9 +161,10 @@ impl EpisodeRunner {
     ) -> Result<Self, ActorError> {
         let env = Env::new(task, env);
         let n = env.num_initial_states();
+        let rule_based = RuleBasedAgent::new(&env);
         let mut r = Self {
             env,
-            rule_based: RuleBasedAgent::default(),
+            rule_based,
             strategies,
             obs: vec![0.0; POLICY_OBS_LEN],
             next_obs: vec![0.0; POLICY_OBS_LEN],

@@ -35,7 +35,7 @@ pub fn priming_drives(
     seed: u64,
 ) -> Result<PrimingDrives, ActorError> {
     let mut env = Env::new(task, env_cfg.clone());
-    let mut rule_based = sim::RuleBasedAgent::default();
+    let mut rule_based = sim::RuleBasedAgent::new(&env);
     let mut bev = vec![0u8; BEV_LEN];
     let mut out = PrimingDrives::default();
     for d in 0..drives {

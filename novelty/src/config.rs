@@ -5,8 +5,18 @@ use serde::{Deserialize, Serialize};
 
 use crate::calibration::{Source, Units};
 use crate::error::{Error, Result};
-use crate::rnd::init::Init;
 use kernels::adam::AdamConfig;
+
+/// How the networks' weights are drawn.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Init {
+    /// Orthogonal weights with gain √2, zero biases (Burda et al.).
+    #[default]
+    Orthogonal,
+    /// PyTorch's default uniform initialisation.
+    Uniform,
+}
 
 /// Everything the crate can be configured with, as one TOML/JSON table.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]

@@ -70,7 +70,8 @@ pub const NOVELTY_VERSION: u32 = 3;
 pub use blob::{BLOB_HEADER_LEN, RndBlobHeader};
 pub use calibration::{Novelty, Source, Units};
 pub use config::{
-    CurriculumConfig, EmptyBand, NoveltyConfig, RndConfig, SamplerKind, TrainConfig, UnitPooling,
+    CurriculumConfig, EmptyBand, Init, NoveltyConfig, RndConfig, SamplerKind, TrainConfig,
+    UnitPooling,
 };
 pub use curriculum::{
     Informative, InitialStateSampler, InitialStateSet, Uniform, draw_initial_state, sampler,
@@ -80,6 +81,5 @@ pub use forward_buffer::ForwardBuffer;
 pub use kernels::{AdamConfig, Rng64, SplitMix64};
 pub use reset_buffer::ResetBuffers;
 pub use rnd::Rnd;
-pub use rnd::init::Init;
 pub use rnd::layout::{BEV_SIZE, FEATURES, Layout, MAX_CHANNELS};
 pub use trainer::{StepReport, Trainer};

@@ -595,7 +595,7 @@ fn sim_states(
     max_steps: usize,
 ) -> Vec<Vec<u8>> {
     let mut env = sim::Env::new(task, sim::EnvConfig::default());
-    let mut rule_based = sim::RuleBasedAgent::default();
+    let mut rule_based = sim::RuleBasedAgent::new(&env);
     let mut out = Vec::new();
     for seed in seeds {
         for i in 0..env.num_initial_states() {

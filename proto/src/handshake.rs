@@ -1,9 +1,10 @@
-//! Protocol version and the handshake carried in every sample's user header.
+//! Protocol version and the handshake carried in every sample's user header. This build's
+//! own handshake (`Handshake::CURRENT`, the default, and `check`) is defined with the layout
+//! hash it carries, in `layout_hash.rs`, which knows every payload.
 
 use iceoryx2::prelude::ZeroCopySend;
 
 use crate::error::HandshakeError;
-use crate::layout_hash::LAYOUT_HASH;
 
 /// Version of the wire protocol. Bump it with any change to a payload, a header or a
 /// service's semantics; the layout hash catches the layout changes one forgets to bump for.
@@ -23,18 +24,6 @@ pub struct Handshake {
 }
 
 impl Handshake {
-    /// This build's handshake.
-    pub const CURRENT: Handshake = Handshake {
-        protocol_version: PROTOCOL_VERSION,
-        _reserved: 0,
-        layout_hash: LAYOUT_HASH,
-    };
-
-    /// Checks a peer's handshake against this build's.
-    pub const fn check(&self) -> Result<(), HandshakeError> {
-        self.check_against(&Handshake::CURRENT)
-    }
-
     /// Checks this (peer's) handshake against `ours`.
     pub const fn check_against(&self, ours: &Handshake) -> Result<(), HandshakeError> {
         if self.protocol_version != ours.protocol_version {
@@ -53,16 +42,10 @@ impl Handshake {
     }
 }
 
-impl Default for Handshake {
-    /// This build's handshake, so a loaned sample's header is valid before it is touched.
-    fn default() -> Self {
-        Handshake::CURRENT
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::layout_hash::LAYOUT_HASH;
 
     #[test]
     fn mismatches_are_typed() {

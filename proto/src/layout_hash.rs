@@ -6,7 +6,8 @@ use std::mem::{align_of, offset_of, size_of};
 
 use crate::actor_to_learner::{BatchHeader, TransitionBatch};
 use crate::curriculum_to_actor::InitialStateSet;
-use crate::handshake::Handshake;
+use crate::error::HandshakeError;
+use crate::handshake::{Handshake, PROTOCOL_VERSION};
 use crate::learner_status::LearnerStatus;
 use crate::learner_to_actor::WeightBlobHeader;
 use crate::transition::Transition;
@@ -176,6 +177,27 @@ pub fn layout_description() -> String {
 /// FNV-1a (64 bit) of `bytes`.
 pub const fn fnv1a(bytes: &[u8]) -> u64 {
     feed_bytes(FNV_OFFSET, bytes)
+}
+
+impl Handshake {
+    /// This build's handshake.
+    pub const CURRENT: Handshake = Handshake {
+        protocol_version: PROTOCOL_VERSION,
+        _reserved: 0,
+        layout_hash: LAYOUT_HASH,
+    };
+
+    /// Checks a peer's handshake against this build's.
+    pub const fn check(&self) -> Result<(), HandshakeError> {
+        self.check_against(&Handshake::CURRENT)
+    }
+}
+
+impl Default for Handshake {
+    /// This build's handshake, so a loaned sample's header is valid before it is touched.
+    fn default() -> Self {
+        Handshake::CURRENT
+    }
 }
 
 #[cfg(test)]

@@ -25,7 +25,7 @@ fn main() {
                 ..EnvConfig::default()
             };
             let mut env = Env::new(task, cfg);
-            let mut rule_based = sim::RuleBasedAgent::default();
+            let mut rule_based = sim::RuleBasedAgent::new(&env);
             let mut rng = Rng::new(mix_seed(&[seed, 0xa9e7]));
             let (mut ok, mut coll, mut to) = (0, 0, 0);
             let mut steps = Vec::new();

@@ -56,7 +56,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         };
         for agent in ["rule", "random", "go", "stop", "crawl"] {
             let mut env = Env::new(task, cfg.clone());
-            let mut rule_based = sim::RuleBasedAgent::default();
+            let mut rule_based = sim::RuleBasedAgent::new(&env);
             let mut rng = Rng::new(mix_seed(&[1, 0xa9e7]));
             let (mut succ, mut coll, mut to, mut steps, mut unsafe_, mut cl) =
                 (0, 0, 0, 0u64, 0u64, 0u64);

@@ -9,11 +9,11 @@
 //! put until the ego has cleared the zone that holds it — without that, a car stopped in a
 //! junction and the queue it caused waited for each other for ever.
 
-use crate::conflict::{Conflict, ConflictKind};
-use crate::env::{Env, Phase};
+use crate::conflict::{Conflict, ConflictKind, merge_zones};
+use crate::env::{Env, FORWARD, Phase, RETURN};
 use crate::events::Action;
 use crate::math::Real;
-use crate::traffic::Held;
+use crate::traffic::{Held, TRAFFIC0};
 
 /// Tuning of the rule-based agent.
 #[derive(Clone, Copy, Debug)]
@@ -67,29 +67,45 @@ impl Default for AgentParams {
     }
 }
 
-/// The rule-based driving agent: its tuning and what it remembers between steps, the arc
-/// length up to which it has committed to a conflict cluster — forgotten whenever the
-/// simulator begins a phase (a forward episode or a return drive). It reads the simulator
-/// and never changes it, so one agent can drive any number of phases and any clone.
-#[derive(Clone, Copy, Debug)]
+/// The rule-based driving agent for one task's simulator: its tuning, the conflict clusters
+/// of the ego's two routes under that tuning (static, computed once), and what it remembers
+/// between steps — the arc length up to which it has committed to a cluster, forgotten
+/// whenever the simulator begins a phase (a forward episode or a return drive). It reads
+/// the simulator and never changes it, so one agent drives any number of phases, and any
+/// clone of the simulator it was built for.
+#[derive(Clone, Debug)]
 pub struct RuleBasedAgent {
     params: AgentParams,
+    /// Gap-acceptance clusters of the forward and the return route.
+    clusters: [Vec<(Real, Real)>; 2],
     commit: Real,
     /// The simulator's phase count when `commit` was last set.
     phase: u64,
 }
 
-impl Default for RuleBasedAgent {
-    fn default() -> Self {
-        Self::new(AgentParams::default())
-    }
-}
-
 impl RuleBasedAgent {
-    /// An agent with explicit tuning.
-    pub fn new(params: AgentParams) -> Self {
+    /// The agent with the default tuning, for `env`'s task.
+    pub fn new(env: &Env) -> Self {
+        Self::with_params(env, AgentParams::default())
+    }
+
+    /// The agent with explicit tuning, for `env`'s task.
+    pub fn with_params(env: &Env, params: AgentParams) -> Self {
+        let n = env.paths.len();
+        let clusters = [FORWARD, RETURN].map(|e| {
+            let zones = (TRAFFIC0..n)
+                .flat_map(|t| {
+                    env.conflicts
+                        .get(e, t)
+                        .iter()
+                        .map(|c| zone_on_ego(c, &params))
+                })
+                .collect();
+            merge_zones(zones, env.cfg.car.length)
+        });
         Self {
             params,
+            clusters,
             commit: Real::NEG_INFINITY,
             phase: u64::MAX,
         }
@@ -101,7 +117,8 @@ impl RuleBasedAgent {
             self.phase = env.phases_begun;
             self.commit = Real::NEG_INFINITY;
         }
-        let (a, commit) = env.rule_based_decision(&self.params, self.commit);
+        let clusters = &self.clusters[env.ego_path];
+        let (a, commit) = env.rule_based_decision(&self.params, clusters, self.commit);
         self.commit = commit;
         a
     }
@@ -146,7 +163,13 @@ impl Env {
     /// The rule-based agent's action under tuning `p` when it has committed up to arc
     /// length `commit`, and the arc length up to which it is then committed (it has entered
     /// a conflict cluster it found clear).
-    pub(crate) fn rule_based_decision(&self, p: &AgentParams, commit: Real) -> (Action, Real) {
+    /// `clusters` are the agent's clusters of the ego's current route.
+    fn rule_based_decision(
+        &self,
+        p: &AgentParams,
+        clusters: &[(Real, Real)],
+        commit: Real,
+    ) -> (Action, Real) {
         let mut commit = commit;
         let len = self.cfg.car.length;
         let s = self.ego_s;
@@ -177,7 +200,7 @@ impl Env {
         let mut cluster_start = Real::INFINITY;
         let held = self.held_by_ego();
         let mut blocked = false;
-        for &(a0, a1) in &self.ego_clusters[self.ego_path] {
+        for &(a0, a1) in clusters {
             if s - len / 2.0 > a1 {
                 continue;
             }
@@ -372,22 +395,6 @@ impl Env {
             }
         }
     }
-}
-
-/// Merges the gap-acceptance parts of every zone between the ego's path `ego` and any
-/// traffic path into ordered clusters that the ego must clear in one go (zones closer
-/// than a car length plus 2 m cannot be stopped between).
-pub(crate) fn static_clusters(
-    table: &crate::conflict::ConflictTable,
-    ego: usize,
-    traffic: std::ops::Range<usize>,
-    car_len: Real,
-) -> Vec<(Real, Real)> {
-    let p = AgentParams::default();
-    let zones = traffic
-        .flat_map(|t| table.get(ego, t).iter().map(|c| zone_on_ego(c, &p)))
-        .collect();
-    crate::conflict::merge_zones(zones, car_len)
 }
 
 /// The part of a zone on the ego's path that matters for gap acceptance.

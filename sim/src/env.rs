@@ -3,14 +3,13 @@
 //! high-level action, switch the ego between its forward and return routes, and read
 //! events, rewards and observations.
 
-use crate::agent::static_clusters;
 use crate::config::EnvConfig;
 use crate::conflict::ConflictTable;
 use crate::error::SimError;
 use crate::events::{Action, Events, StepResult};
 use crate::math::{Iso2, Point2, Real, Rng, cross, mix_seed, unit};
-use crate::obs::raster::MapRaster;
 use crate::reward;
+use crate::road::raster::MapRaster;
 use crate::road::{LANE_WIDTH, Path, SpeedProfile};
 use crate::tasks::{Task, TaskSpec};
 use crate::traffic::rules::crossing_boxes;
@@ -73,8 +72,6 @@ pub struct Env {
     /// Phases begun so far (forward episodes and return drives): a `RuleBasedAgent`
     /// forgets its commitments when this changes.
     pub(crate) phases_begun: u64,
-    /// Static conflict clusters of the forward and return routes.
-    pub(crate) ego_clusters: [Vec<(Real, Real)>; 2],
 }
 
 impl Env {
@@ -116,8 +113,6 @@ impl Env {
         }
         let conflicts = ConflictTable::new(&paths.iter().collect::<Vec<_>>());
         let n_paths = paths.len();
-        let ego_clusters = [FORWARD, RETURN]
-            .map(|e| static_clusters(&conflicts, e, TRAFFIC0..n_paths, cfg.car.length));
         let boxes = (0..n_paths)
             .map(|p| crossing_boxes(&conflicts, p, cfg.car.length))
             .collect();
@@ -149,7 +144,6 @@ impl Env {
             steps_in_phase: 0,
             step_count: 0,
             phases_begun: 0,
-            ego_clusters,
         };
         // A valid state from the start; index 0 always exists.
         let _ = env.reset(0, 0);

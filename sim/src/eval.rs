@@ -109,7 +109,7 @@ pub fn drive(
     };
     let mut digest = TrajectoryDigest::new();
     let mut obs = [0.0f32; POLICY_OBS_LEN];
-    let mut rule_based = RuleBasedAgent::default();
+    let mut rule_based = RuleBasedAgent::new(&env);
     for ep in 0..episodes {
         let i = ep % env.num_initial_states();
         env.reset(i, mix_seed(&[seed, ep as u64]))?;
@@ -219,7 +219,7 @@ pub enum Outcome {
 /// Lets a rule-based agent (a fresh one: it has committed to nothing yet) drive the current
 /// phase to its end; adds the steps to `steps`.
 pub fn drive_phase(env: &mut Env, steps: &mut u64) -> Outcome {
-    let mut agent = RuleBasedAgent::default();
+    let mut agent = RuleBasedAgent::new(env);
     loop {
         let a = agent.act(env);
         let r = env.step(a);

@@ -14,7 +14,7 @@
 //! use sim::{Action, Env, EnvConfig, RuleBasedAgent, Task, POLICY_OBS_LEN};
 //! let mut env = Env::new(Task::FourWay, EnvConfig::default());
 //! env.reset(0, 42).unwrap();
-//! let mut agent = RuleBasedAgent::default();
+//! let mut agent = RuleBasedAgent::new(&env);
 //! let mut obs = [0.0f32; POLICY_OBS_LEN];
 //! loop {
 //!     let action = agent.act(&env);

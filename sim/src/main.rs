@@ -157,7 +157,7 @@ fn run(cli: Cli) -> Result<()> {
         } => {
             let mut env = Env::new(task, EnvConfig::default());
             env.reset(initial_state, seed).map_err(av_cli::bad_input)?;
-            let mut agent = RuleBasedAgent::default();
+            let mut agent = RuleBasedAgent::new(&env);
             for _ in 0..steps {
                 let a = agent.act(&env);
                 if env.step(a).done {
@@ -227,7 +227,7 @@ fn bench_rule_based(task: Task, steps: u64) -> Result<f64> {
     let n_init = env.num_initial_states();
     let mut episode = 0u64;
     env.reset(0, 0)?;
-    let mut agent = RuleBasedAgent::default();
+    let mut agent = RuleBasedAgent::new(&env);
     let t0 = Instant::now();
     for _ in 0..steps {
         let a = agent.act(&env);

@@ -54,7 +54,7 @@ fn always_stop_never_reaches_the_goal_and_always_go_collides_at_junctions() {
 fn same_seed_same_trajectory_bit_for_bit() {
     let run = |seed: u64| {
         let mut env = Env::new(Task::Roundabout, EnvConfig::default());
-        let mut rule_based = sim::RuleBasedAgent::default();
+        let mut rule_based = sim::RuleBasedAgent::new(&env);
         env.reset(2, seed).unwrap();
         let mut digest = 0u64;
         let mut obs = vec![0.0f32; POLICY_OBS_LEN];
@@ -141,7 +141,7 @@ fn detour_flags_the_centre_line_while_passing() {
 #[test]
 fn agent_yields_to_a_vehicle_that_will_not_yield() {
     let mut env = Env::new(Task::FourWay, EnvConfig::default());
-    let mut rule_based = sim::RuleBasedAgent::default();
+    let mut rule_based = sim::RuleBasedAgent::new(&env);
     let i = env.num_initial_states() - 1; // 47 m before the junction: room to stop
     // Route 0 comes from the east arm straight through to the west: it crosses the ego.
     let crossing = (0..env.spec().traffic_routes.len())
@@ -234,7 +234,7 @@ fn non_informative_initial_states_spawn_no_traffic() {
 #[test]
 fn detour_agent_keeps_a_safe_distance_while_waiting_for_oncoming_traffic() {
     let mut env = Env::new(Task::Detour, EnvConfig::default());
-    let mut rule_based = sim::RuleBasedAgent::default();
+    let mut rule_based = sim::RuleBasedAgent::new(&env);
     let (mut unsafe_steps, mut goals) = (0, 0);
     for ep in 0..16u64 {
         env.reset(ep as usize % env.num_initial_states(), ep)
@@ -462,7 +462,7 @@ fn drive_digest_is_the_trajectory_digest_of_its_episodes() {
     };
     let r = run(21).unwrap();
     let mut env = Env::new(task, EnvConfig::default());
-    let mut rule_based = sim::RuleBasedAgent::default();
+    let mut rule_based = sim::RuleBasedAgent::new(&env);
     let mut d = TrajectoryDigest::new();
     let mut obs = [0.0f32; POLICY_OBS_LEN];
     let mut steps = 0;

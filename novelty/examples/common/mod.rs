@@ -13,7 +13,7 @@ pub fn drives(
     max_steps: usize,
 ) -> anyhow::Result<Vec<Vec<u8>>> {
     let mut env = Env::new(task, EnvConfig::default());
-    let mut rule_based = sim::RuleBasedAgent::default();
+    let mut rule_based = sim::RuleBasedAgent::new(&env);
     let mut out = Vec::new();
     let mut bev = vec![0u8; BEV_LEN];
     for seed in seeds {

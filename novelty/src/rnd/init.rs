@@ -10,21 +10,10 @@
 //!   in `±1/√fan_in`), the first design; its raw errors start below 1 and are mostly a
 //!   constant offset the predictor removes within a few updates.
 
-use serde::{Deserialize, Serialize};
+use crate::config::Init;
 
 use super::layout::Layout;
 use kernels::rng::Rng64;
-
-/// How the networks' weights are drawn.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Init {
-    /// Orthogonal weights with gain √2, zero biases (Burda et al.).
-    #[default]
-    Orthogonal,
-    /// PyTorch's default uniform initialisation.
-    Uniform,
-}
 
 impl Layout {
     /// Fresh parameters of one network under `init`, in storage order.

@@ -133,10 +133,11 @@ impl Sim {
     fn new(py: Python<'_>, task: &str, config: Option<&str>) -> PyResult<Self> {
         let task = parse_task(task)?;
         let cfg = parse_config(config)?;
+        // Building a task's world (conflict zones, map raster) takes tens of ms.
+        let env = py.detach(|| Env::new(task, cfg));
         Ok(Self {
-            // Building a task's world (conflict zones, map raster) takes tens of ms.
-            env: py.detach(|| Env::new(task, cfg)),
-            rule_based: RuleBasedAgent::default(),
+            rule_based: RuleBasedAgent::new(&env),
+            env,
             stream: EpisodeStream::new(0),
             over: false,
         })

@@ -89,10 +89,11 @@ impl VecSim {
         }
         let task = parse_task(task)?;
         let cfg = parse_config(config)?;
-        let envs = py.detach(|| (0..num_envs).map(|_| Env::new(task, cfg.clone())).collect());
+        let envs: Vec<Env> =
+            py.detach(|| (0..num_envs).map(|_| Env::new(task, cfg.clone())).collect());
         Ok(Self {
+            rule_based: envs.iter().map(RuleBasedAgent::new).collect(),
             envs,
-            rule_based: vec![RuleBasedAgent::default(); num_envs],
             streams: (0..num_envs as u64).map(EpisodeStream::new).collect(),
             pending: vec![false; num_envs],
             actions: vec![Action::Stop; num_envs],

@@ -3,7 +3,6 @@
 
 pub mod bev;
 pub mod policy;
-pub(crate) mod raster;
 
 pub use bev::{BEV_CHANNELS, BEV_LEN, BEV_SIZE};
 pub use policy::{K_NEAREST, POLICY_OBS_LEN};

@@ -2,6 +2,8 @@
 
 pub mod map;
 pub mod path;
+/// The drivable area as a fixed raster the BEV samples.
+pub(crate) mod raster;
 pub mod segment;
 
 pub use map::{CentreLine, LANE_WIDTH, Lane, LaneId, LaneKind, Obstacle, RoadMap};

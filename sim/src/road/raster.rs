@@ -1,8 +1,8 @@
 //! A fixed raster of the map's drivable area, built once per task, which the BEV samples
 //! with a rotation per pixel instead of rasterising road polygons every step.
 
+use super::{LANE_WIDTH, RoadMap};
 use crate::math::{Point2, Real};
-use crate::road::{LANE_WIDTH, RoadMap};
 
 /// Drivable-area bitmap in world coordinates.
 #[derive(Clone, Debug, Default)]
