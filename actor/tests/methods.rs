@@ -402,6 +402,10 @@ fn deploy_profiles_configure_lnt() {
     let mut ablation = LocalConfig::from_file(&dir.join("profile-ablation.toml")).unwrap();
     assert_eq!(ablation.env.non_informative, [0, 2, 4, 6]);
     ablation.env.non_informative.clear();
+    assert_eq!(ablation.rnd.unit_pooling, novelty::UnitPooling::PerStart);
+    ablation.rnd.unit_pooling = cpu.rnd.unit_pooling;
+    assert_eq!(ablation.curriculum.empty_band, novelty::EmptyBand::Familiar);
+    ablation.curriculum.empty_band = cpu.curriculum.empty_band;
     assert_eq!(
         ablation, cpu,
         "profile-ablation.toml drifted from profile-cpu.toml"
