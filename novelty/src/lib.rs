@@ -37,7 +37,7 @@
 pub mod bench;
 /// Flat little-endian weight blob export/import.
 mod blob;
-/// Novelty calibration: raw error in units of the training states' 90th-percentile novelty.
+/// Calibrated novelty: raw error divided by the run's unit.
 mod calibration;
 /// Safetensors checkpoints via candle.
 mod checkpoint;
