@@ -1,7 +1,7 @@
 //! Throughput benchmark: predictor updates per second (targets cached, and while the input
 //! normaliser still moves), novelty inference of one state, and per-state inference cost at
 //! batch 256. Medians over repetitions, for the shapes of each profile training runs under
-//! ([`SHAPES`]: Table I's and the cpu profile's).
+//! ([`SHAPES`](crate::bench::SHAPES): Table I's and the cpu profile's).
 
 use std::time::Instant;
 
