@@ -97,9 +97,9 @@ impl Trainer {
         Ok(())
     }
 
-    /// Shows a forward state to the predictor now, or holds it back (`predictor.hold-back`)
-    /// and shows the oldest held state instead once the hold is full.
-    fn show_predictor(&mut self, bev: &[u8]) -> Result<(), Error> {
+    /// The predictor with its credit, the held states and the halt slot, borrowed apart;
+    /// `None` without a predictor.
+    fn predictor_parts(&mut self) -> Option<(Learn<'_>, &mut HeldStates, &mut Option<String>)> {
         let Self {
             predictor,
             held,
@@ -108,18 +108,27 @@ impl Trainer {
             cfg,
             ..
         } = self;
-        let Some(p) = predictor.as_mut() else {
+        let learn = Learn {
+            p: predictor.as_mut()?.as_mut(),
+            credit: predictor_credit,
+            rate: cfg.predictor.updates_per_insert,
+        };
+        Some((learn, held, halted))
+    }
+
+    /// Shows a forward state to the predictor now, or holds it back (`predictor.hold-back`)
+    /// and shows the oldest held state instead once the hold is full. The predictor's
+    /// schedule runs from its first state on: it does not wait for SAC's warm-up (an RND run
+    /// that aborts early has few forward transitions to offer). It is credited per state
+    /// shown, so held states cost no updates until they are learned.
+    fn show_predictor(&mut self, bev: &[u8]) -> Result<(), Error> {
+        let Some((mut learn, held, halted)) = self.predictor_parts() else {
             return Ok(());
         };
-        // The predictor's schedule runs from its first state on: it does not wait for SAC's
-        // warm-up (an RND run that aborts early has few forward transitions to offer). It is
-        // credited per state shown, so held states cost no updates until they are learned.
-        let rate = cfg.predictor.updates_per_insert;
-        let mut learn = |mask: &[u8]| learn_state(p.as_mut(), predictor_credit, rate, mask);
         let r = if held.holds() {
-            held.hold(bev, learn)
+            held.hold(bev, |m| learn.state(m))
         } else {
-            learn(bev)
+            learn.state(bev)
         };
         r.map_err(|e| halt(halted, e))
     }
@@ -134,19 +143,10 @@ impl Trainer {
             self.held.forget();
             return Ok(());
         }
-        let Self {
-            predictor,
-            held,
-            predictor_credit,
-            halted,
-            cfg,
-            ..
-        } = self;
-        let Some(p) = predictor.as_mut() else {
+        let Some((mut learn, held, halted)) = self.predictor_parts() else {
             return Ok(());
         };
-        let rate = cfg.predictor.updates_per_insert;
-        held.release_all(|mask| learn_state(p.as_mut(), predictor_credit, rate, mask))
+        held.release_all(|m| learn.state(m))
             .map_err(|e| halt(halted, e))
     }
 
@@ -333,16 +333,20 @@ impl Trainer {
     }
 }
 
-/// The predictor learns `mask` and is credited `rate` updates for it.
-fn learn_state(
-    p: &mut dyn ForwardStateTrainer,
-    credit: &mut f64,
+/// The predictor, and the update credit it earns per state it learns.
+struct Learn<'a> {
+    p: &'a mut dyn ForwardStateTrainer,
+    credit: &'a mut f64,
     rate: f64,
-    mask: &[u8],
-) -> Result<(), PredictorError> {
-    p.observe(mask)?;
-    *credit += rate;
-    Ok(())
+}
+
+impl Learn<'_> {
+    /// The predictor learns `mask` and is credited `rate` updates for it.
+    fn state(&mut self, mask: &[u8]) -> Result<(), PredictorError> {
+        self.p.observe(mask)?;
+        *self.credit += self.rate;
+        Ok(())
+    }
 }
 
 /// A predictor failure halts the trainer (every later call reports it).
@@ -360,6 +364,8 @@ mod tests {
     struct Counting {
         observed: usize,
         steps: usize,
+        /// The first byte of every mask learned.
+        learned: std::sync::Arc<std::sync::Mutex<Vec<u8>>>,
     }
     impl ForwardStateTrainer for Counting {
         fn bev_len(&self) -> usize {
@@ -368,6 +374,7 @@ mod tests {
         fn observe(&mut self, bev: &[u8]) -> Result<(), crate::predictor::PredictorError> {
             assert_eq!(bev.len(), 5);
             self.observed += 1;
+            self.learned.lock().unwrap().push(bev[0]);
             Ok(())
         }
         fn step(&mut self) -> Result<f32, crate::predictor::PredictorError> {
@@ -434,29 +441,6 @@ mod tests {
         Ok(())
     }
 
-    /// Records the first byte of every mask it learns.
-    #[derive(Debug, Default)]
-    struct Recording(std::sync::Arc<std::sync::Mutex<Vec<u8>>>);
-    impl ForwardStateTrainer for Recording {
-        fn bev_len(&self) -> usize {
-            5
-        }
-        fn observe(&mut self, bev: &[u8]) -> Result<(), crate::predictor::PredictorError> {
-            self.0.lock().unwrap().push(bev[0]);
-            Ok(())
-        }
-        fn step(&mut self) -> Result<f32, crate::predictor::PredictorError> {
-            Ok(0.5)
-        }
-        fn export(&self, _out: &mut Vec<u8>) {}
-        fn save(&self, _dir: &std::path::Path) -> Result<(), crate::predictor::PredictorError> {
-            Ok(())
-        }
-        fn load(&mut self, _dir: &std::path::Path) -> Result<(), crate::predictor::PredictorError> {
-            Ok(())
-        }
-    }
-
     /// Under `hold-back` 3 a state is learned three forward steps later, the held states
     /// are learned when the drive ends safely and dropped when it ends in a manual reset,
     /// and the predictor is credited only for the states it learned.
@@ -467,7 +451,10 @@ mod tests {
         c.predictor.hold_back = 3;
         c.predictor.updates_per_insert = 1.0;
         let learned = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
-        let mut t = Trainer::new(c)?.with_predictor(Box::new(Recording(learned.clone())))?;
+        let mut t = Trainer::new(c)?.with_predictor(Box::new(Counting {
+            learned: learned.clone(),
+            ..Counting::default()
+        }))?;
         let o = [0.1f32, 0.2, 0.3];
         let insert = |t: &mut Trainer, k: u8| {
             let bev = [k; 5];
