@@ -138,7 +138,10 @@ fn cycles(graph: &BTreeMap<String, BTreeSet<String>>) -> Vec<Vec<String>> {
 }
 
 fn workspace_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .unwrap()
+        .to_path_buf()
 }
 
 #[test]
@@ -163,7 +166,11 @@ fn no_crate_has_an_import_cycle_between_its_modules() {
             problems.push(format!("{}: {}", src.display(), c.join(" <-> ")));
         }
     }
-    assert!(problems.is_empty(), "module import cycles:\n{}", problems.join("\n"));
+    assert!(
+        problems.is_empty(),
+        "module import cycles:\n{}",
+        problems.join("\n")
+    );
 }
 
 #[test]
@@ -191,7 +198,10 @@ fn the_cycle_finder_finds_a_cycle() {
     g.insert("b".into(), ["c".into()].into());
     g.insert("c".into(), ["a".into()].into());
     g.insert("d".into(), ["a".into()].into());
-    assert_eq!(cycles(&g), vec![vec!["a".to_owned(), "b".into(), "c".into()]]);
+    assert_eq!(
+        cycles(&g),
+        vec![vec!["a".to_owned(), "b".into(), "c".into()]]
+    );
     assert_eq!(
         crate_paths("use crate::env::Env; $crate::x; let y = crate::obs::f();"),
         ["env".to_owned(), "obs".into()].into()
