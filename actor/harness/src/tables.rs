@@ -153,6 +153,52 @@ pub fn success_steps_table(records: &[RunRecord]) -> String {
     )
 }
 
+/// Markdown for an ablation whose initial states `non_informative` carry no information
+/// (Figures 6–7): per (task, method), the share of training episodes started from them and
+/// the final evaluation's SR on the informative starts alone (mean ± 95 % interval over the
+/// seeds; seeds) — the evaluation covers every start, and no method learns the ones it was
+/// not trained from, so the overall SR mixes that in.
+pub fn informative_table(records: &[RunRecord], non_informative: &[usize]) -> String {
+    let caption = format!(
+        "The ablation's initial states {non_informative:?} are non-informative: share of training episodes started from them · final evaluation SR on the other (informative) starts only (mean ± 95 % interval over seeds; seeds)."
+    );
+    per_task_table(records, &caption, |rs| {
+        let shares: Vec<f64> = rs
+            .iter()
+            .filter_map(|r| {
+                let v = &r.detail.counters.visits;
+                let total: u64 = v.iter().sum();
+                let from: u64 = non_informative.iter().filter_map(|&i| v.get(i)).sum();
+                (total > 0).then(|| from as f64 / total as f64)
+            })
+            .collect();
+        let srs: Vec<f64> = rs
+            .iter()
+            .filter_map(|r| {
+                r.eval
+                    .as_ref()?
+                    .success_rate_of(|i| !non_informative.contains(&i))
+            })
+            .collect();
+        let share = if shares.is_empty() {
+            "–".to_owned()
+        } else {
+            format!("{:.0} %", 100.0 * mean_std(&shares).0)
+        };
+        let sr = if srs.is_empty() {
+            "–".to_owned()
+        } else {
+            format!(
+                "{:.2} ± {:.2} ({})",
+                mean_std(&srs).0,
+                ci95(&srs),
+                srs.len()
+            )
+        };
+        format!("{share} · {sr}")
+    })
+}
+
 /// Evaluations behind a time-to-SR figure must have at least this many episodes: the
 /// 10-episode periodic evaluations of earlier runs could not separate methods.
 pub const TIME_TO_SR_MIN_EPISODES: u64 = 50;
@@ -537,6 +583,24 @@ mod tests {
         });
         let t = success_steps_table(&[a, b]);
         assert!(t.contains("| oracle | – | – | 200.0 ± 0.0 (1) |"), "{t}");
+    }
+
+    #[test]
+    fn informative_table_reads_the_visits_and_the_informative_starts_only() {
+        let mut a = rec("five-way", "ours", 0, 80, 0.5);
+        a.detail.counters.visits = vec![1, 9, 0, 10];
+        a.eval = Some(Evaluation {
+            episodes: 4,
+            successes: 2,
+            by_initial_state: vec![[1, 0], [1, 1], [1, 0], [1, 1]],
+            ..Evaluation::default()
+        });
+        let t = informative_table(&[a], &[0, 2]);
+        // 1 of 20 episodes from starts 0 and 2; both informative-start episodes succeeded.
+        assert!(
+            t.contains("| ours | – | – | – | 5 % · 1.00 ± 0.00 (1) | – |"),
+            "{t}"
+        );
     }
 
     #[test]

@@ -109,6 +109,13 @@ fn run(cli: Cli) -> Result<ExitCode> {
     let mut table = harness::tables::table(&all, &cli.profile, paper_reference);
     table.push('\n');
     table.push_str(&harness::tables::success_steps_table(&all));
+    if !paper_reference {
+        table.push('\n');
+        table.push_str(&harness::tables::informative_table(
+            &all,
+            &cfg.env.non_informative,
+        ));
+    }
     table.push('\n');
     table.push_str(&harness::tables::time_table(&all, 0.85));
     table.push('\n');
