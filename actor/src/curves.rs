@@ -1,5 +1,5 @@
 //! What a training run records over time, for the learning-curve figures (the records are
-//! `proto`'s [`Curves`]): when to evaluate, and the probe behind the novelty maps — the
+//! `proto`'s [`proto::Curves`]): when to evaluate, and the probe behind the novelty maps — the
 //! calibrated novelty of the states the rule-based agent passes from every initial state to
 //! the goal, with their positions.
 

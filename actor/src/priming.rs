@@ -16,7 +16,7 @@ const STRIDE: u32 = 4;
 /// The BEV masks of the priming drives.
 #[derive(Debug, Clone, Default)]
 pub struct PrimingDrives {
-    /// Every [`STRIDE`]th state of `drives` rule-based drives from each initial state of the
+    /// Every `STRIDE`th state of `drives` rule-based drives from each initial state of the
     /// task to the goal, drive by drive (all initial states for drive 0, then drive 1, …).
     pub states: Vec<u8>,
     /// The first state of each of those drives: each initial state as the rule-based agent

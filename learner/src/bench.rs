@@ -2,7 +2,7 @@
 //! (sampling from a full replay buffer included), RND predictor updates through the learner's
 //! hook (targets cached, and while the input normaliser still moves) and batch-1 policy
 //! inference latency, each the median over repetitions, for the shapes of each profile
-//! training runs under ([`SHAPES`]).
+//! training runs under ([`SHAPES`](crate::bench::SHAPES)).
 
 use std::time::Instant;
 

@@ -1,5 +1,5 @@
 //! The policy weight blob that the learner publishes and actors import: `proto`'s 32-byte
-//! [`PolicyBlobHeader`] (magic, version counter, layout hash, parameter count), then the
+//! `PolicyBlobHeader` (magic, version counter, layout hash, parameter count), then the
 //! actor's parameters as little-endian `f32` in the order `l1.weight [h, obs], l1.bias,
 //! l2.weight [h, h], l2.bias, l3.weight [3, h], l3.bias` (weights output-major).
 

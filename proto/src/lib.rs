@@ -3,7 +3,7 @@
 //!
 //! Hot-path payloads are `#[repr(C)]`, fixed-size, pointer-free [`ZeroCopySend`] types written
 //! in place into iceoryx2 shared memory; each service carries a [`Handshake`] (protocol
-//! version + [`layout_hash`]) so a peer from another build fails with a typed error. Control
+//! version + [`layout_hash()`]) so a peer from another build fails with a typed error. Control
 //! plane messages are serde types encoded only through [`codec`]. Run files (manifest,
 //! reports, summaries, logs, run records) are serde types read and written only through
 //! [`json_file`]; the two weight blobs' headers are [`weight_blob`]'s.

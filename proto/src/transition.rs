@@ -98,7 +98,7 @@ impl std::fmt::Debug for TransitionFlags {
 ///
 /// Field order puts the small scalars between the two policy vectors and the mask so that the
 /// struct has no implicit padding (`_reserved` is explicit and always zero): every byte is
-/// initialised, and the layout is pinned by [`crate::layout_hash`].
+/// initialised, and the layout is pinned by [`crate::layout_hash()`].
 #[repr(C)]
 #[derive(Clone, PartialEq, ZeroCopySend)]
 #[type_name("proto::Transition")]

@@ -1,4 +1,4 @@
-//! serde for [`Transition`], for the serialised path (the socket baseline of the transport
+//! serde for [`crate::Transition`], for the serialised path (the socket baseline of the transport
 //! benchmark, recordings). serde's derives stop at 32-element arrays, so the arrays are
 //! written by hand: policy vectors as fixed tuples of f32, the BEV mask as one byte string.
 //! Fields travel in declaration order as a sequence; this suits the project's codec

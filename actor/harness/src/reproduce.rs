@@ -25,7 +25,7 @@ pub fn run_path(out: &Path, task: Task, method: Method, seed: u64) -> PathBuf {
 /// A fingerprint of the settings a run of `method` is trained under (FNV-1a of the canonical
 /// JSON of the configuration without the sections the method never reads, plus the
 /// behavioural versions of the code it runs: [`sim::DYNAMICS_VERSION`],
-/// [`crate::ACTOR_VERSION`], [`learner::LEARNER_VERSION`] and, for methods using RND,
+/// [`actor::ACTOR_VERSION`], [`learner::LEARNER_VERSION`] and, for methods using RND,
 /// [`novelty::NOVELTY_VERSION`]): a run is only reused by a later `reproduce` if it was
 /// trained under the same settings and code behaviour, not merely under a profile of the
 /// same name — and retuning, say, the RND does not throw away the baselines, which never

@@ -1,7 +1,7 @@
 //! The `spawn-actors` command line: a distributed training run on this host — the learner,
 //! the curriculum daemon and N actor processes over shared memory — with live progress,
 //! restarts, and a summary at the end. The hidden subcommands are the child processes it
-//! starts (it re-executes itself), so any binary that calls [`main`] is a complete runtime.
+//! starts (it re-executes itself), so any binary that calls `main` is a complete runtime.
 
 use std::process::ExitCode;
 

@@ -1,5 +1,5 @@
 //! The runtime's one error enum: every failure keeps its source, I/O failures name their
-//! file, and bad input has variants of its own (see [`RuntimeError::is_bad_input`]).
+//! file, and bad input has variants of its own (see `RuntimeError::is_bad_input`).
 
 use std::path::{Path, PathBuf};
 use std::process::ExitStatus;

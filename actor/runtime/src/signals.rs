@@ -3,8 +3,8 @@
 //! one place that decides what a signal means.
 //!
 //! A supervisor may ask a child to stop at any moment, even before the child has reached
-//! [`install`]: children are therefore started with both signals blocked ([`block_in_child`],
-//! inherited across `exec`), and [`install`] unblocks them only once the handlers are in
+//! `install`: children are therefore started with both signals blocked (`block_in_child`,
+//! inherited across `exec`), and `install` unblocks them only once the handlers are in
 //! place — a request that came early is pending, not fatal, and is seen as a stop.
 
 use std::sync::atomic::{AtomicBool, Ordering};

@@ -1,6 +1,6 @@
 //! Removing what crashed processes left behind, so a stale node never blocks the next run.
 //!
-//! iceoryx2 0.10's own cleanup ([`DeadNodeView::try_remove_stale_resources`]) gives up on a
+//! iceoryx2 0.10's own cleanup (`DeadNodeView::try_remove_stale_resources`) gives up on a
 //! node killed while it was being created or torn down: 60 actor processes SIGKILLed 0–90 ms
 //! after start left 13 node folders and 2 service configs that no later cleanup removed
 //! (measured with the sweep disabled: make a run folder with `spawn-actors -n 1 --task
@@ -12,7 +12,7 @@
 //! details), plus static service configs that no node tags. (Upstream knows both: dead-node
 //! port tags, iceoryx2 #1967; orphaned service configs, #1584.) The sweep here removes those
 //! leftovers: a node folder is stale when iceoryx2 does not call its node alive and nothing
-//! in it changed for [`STALE_AFTER`] (creating a node takes milliseconds; a dead node's
+//! in it changed for `STALE_AFTER` (creating a node takes milliseconds; a dead node's
 //! cleanup by iceoryx2, which may be under way in another process, as long); a service's
 //! static config is stale when no remaining node holds a tag of it and it is as old.
 

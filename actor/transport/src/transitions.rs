@@ -1,4 +1,4 @@
-//! The transition stream: actors publish batches of [`Transition`] records written in place
+//! The transition stream: actors publish batches of [`proto::Transition`] records written in place
 //! into loaned shared memory; consumers receive them without a copy.
 //!
 //! Drop policy: safe overflow is off and the publisher discards a batch for a subscriber

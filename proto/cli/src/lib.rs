@@ -44,7 +44,7 @@ pub const BAD_INPUT: u8 = 2;
 /// Exit status of a run interrupted by Ctrl-C (128 + SIGINT, as a shell reports it).
 pub const INTERRUPTED: u8 = 130;
 
-/// An error caused by the caller's input; [`main`] exits with [`BAD_INPUT`] for it.
+/// An error caused by the caller's input; `main` exits with [`BAD_INPUT`] for it.
 #[derive(Debug)]
 pub struct BadInput(Box<dyn Error + Send + Sync + 'static>);
 

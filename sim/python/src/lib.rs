@@ -1,7 +1,7 @@
 //! Python bindings of the `sim` crate, the native half of the `avsim` Python package
 //! (`avsim._avsim`). The Gymnasium classes live in Python (`python/avsim/`); this crate gives
-//! them a single environment ([`single::Sim`]), a batch of environments stepped without the
-//! GIL into caller arrays ([`vector::VecSim`]), and a few functions. Rust errors arrive as
+//! them a single environment (`single::Sim`), a batch of environments stepped without the
+//! GIL into caller arrays (`vector::VecSim`), and a few functions. Rust errors arrive as
 //! Python exceptions carrying the Rust message.
 
 /// Converting Rust errors into Python exceptions.

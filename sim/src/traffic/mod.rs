@@ -2,7 +2,7 @@
 //! right of way among themselves but keep a junction's box clear, and do not expect the ego:
 //! they see it with a reaction time, yield to it only when they could still stop comfortably,
 //! and otherwise brake hard only when a collision is otherwise certain. The rules are in
-//! [`rules`]; this module applies them each step and spawns the scenario's vehicles.
+//! `rules`; this module applies them each step and spawns the scenario's vehicles.
 
 pub mod idm;
 pub mod npc;
