@@ -104,17 +104,11 @@ fn a_closed_stdout_ends_the_run_without_a_panic() {
     assert!(!err.contains("panicked"), "{err}");
     assert_eq!(
         out.status.signal(),
-        Some(libc_sigpipe()),
+        Some(libc::SIGPIPE),
         "{:?} {err}",
         out.status
     );
     assert!(dir.join("summary.json").exists());
     let _ = std::fs::remove_dir_all(&dir);
     let _ = std::fs::remove_file(&cfg);
-}
-
-/// SIGPIPE's number on the platforms this workspace builds for.
-#[cfg(unix)]
-fn libc_sigpipe() -> i32 {
-    13
 }

@@ -88,9 +88,7 @@ impl Trainer {
             .into());
         }
         self.replay.insert(t)?;
-        if self.predictor.is_some() {
-            self.show_predictor(t.bev)?;
-        }
+        self.show_predictor(t.bev)?;
         if self.ready() {
             self.credit += self.cfg.updates_per_insert;
         }

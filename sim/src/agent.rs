@@ -160,10 +160,10 @@ pub(crate) fn time_to_cover(d: Real, v: Real, a: Real, vmax: Real) -> Real {
 }
 
 impl Env {
-    /// The rule-based agent's action under tuning `p` when it has committed up to arc
-    /// length `commit`, and the arc length up to which it is then committed (it has entered
-    /// a conflict cluster it found clear).
-    /// `clusters` are the agent's clusters of the ego's current route.
+    /// The rule-based agent's action under tuning `p`, with `clusters` the agent's clusters
+    /// of the ego's current route and `commit` the arc length it has committed up to; and
+    /// the arc length up to which it is then committed (it has entered a cluster it found
+    /// clear).
     fn rule_based_decision(
         &self,
         p: &AgentParams,
