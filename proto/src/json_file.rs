@@ -92,6 +92,21 @@ pub fn line<T: Serialize + ?Sized>(path: &Path, value: &T) -> Result<String, Fil
     })
 }
 
+/// `value` as compact JSON text: a run file carried inside a message, `what` naming it in
+/// the error.
+pub fn to_text<T: Serialize + ?Sized>(what: &str, value: &T) -> Result<String, FileError> {
+    line(Path::new(what), value)
+}
+
+/// The record in JSON `text` (a run file carried inside a message), `what` naming it in the
+/// error.
+pub fn from_text<T: DeserializeOwned>(what: &str, text: &str) -> Result<T, FileError> {
+    serde_json::from_str(text).map_err(|source| FileError::Json {
+        path: PathBuf::from(what),
+        source,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

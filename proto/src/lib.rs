@@ -48,6 +48,8 @@ pub mod layout_hash;
 pub mod learner_status;
 /// Weight blob header (learner → actors).
 pub mod learner_to_actor;
+/// Messages between hosts: the join, batches, latest values, an actor host's books.
+pub mod remote;
 /// What each process leaves when it ends (actor, learner, curriculum reports).
 pub mod reports;
 /// Run configuration and manifest (serde).
@@ -87,7 +89,7 @@ pub use run_config::{
 };
 pub use run_logs::{ChildPid, CurriculumLine, LearnerMetricsLine, LocalEpisodeLine, ProgressLine};
 pub use run_record::{LntStats, LocalSummary, RunCounters, RunRecord};
-pub use run_summary::{Accounting, IngestResult, Segment, SpawnSummary};
+pub use run_summary::{Accounting, HostBooks, IngestResult, Segment, SpawnSummary};
 pub use service_names::{MAX_RUN_ID_LEN, RunId, ServiceNames};
 pub use transition::{Phase, Transition, TransitionFlags};
 pub use weight_blob::{BlobHeaderError, PolicyBlobHeader, RndBlobHeader};

@@ -124,6 +124,9 @@ pub struct RunConfig {
     pub method: Option<Method>,
     /// Number of actor processes.
     pub actors: u16,
+    /// Of those, the last `remote_actors` ids are slots for actor hosts that join over the
+    /// network (0: every actor runs on this host).
+    pub remote_actors: u16,
     /// Base seed; actor `i` uses a seed derived from it.
     pub seed: u64,
     /// Episodes over all actors before the run stops (training; 0 = no episode budget).
@@ -157,6 +160,7 @@ impl Default for RunConfig {
             task: Task::FourWay,
             method: Some(Method::Ours),
             actors: 4,
+            remote_actors: 0,
             seed: 0,
             episodes: 600,
             total_steps: 0,

@@ -71,6 +71,8 @@ pub struct SpawnSummary {
     pub failed: Option<String>,
     /// Per actor process: published = received + dropped?
     pub accounting: Vec<Accounting>,
+    /// Per actor host that joined over the network, its books (empty for a one-host run).
+    pub hosts: Vec<HostBooks>,
     /// The run's segments (a first start and each `--resume`), oldest first: the totals
     /// above cover all of them; each entry is what that segment alone did.
     pub segments: Vec<Segment>,
@@ -175,6 +177,35 @@ pub struct Accounting {
     /// `published == received + received_earlier + lost + dropped` (`None` where the
     /// process was killed before it reported).
     pub balanced: Option<bool>,
+    /// The actor host it ran on (`None`: the learner host).
+    pub host: Option<String>,
+}
+
+/// One actor host's books in the learner host's `summary.json`.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct HostBooks {
+    /// The host's name.
+    pub host: String,
+    /// The actor slots it ran.
+    pub actors: Vec<u16>,
+    /// Whether it disappeared at least once before it finished (killed, unplugged).
+    pub lost: bool,
+    /// Whether it finished and filed its reports.
+    pub finished: bool,
+    /// Forward transitions its actor processes sent (from their reports; for a lost host,
+    /// what its bridge had forwarded by its last books message, or what arrived if more).
+    pub published: u64,
+    /// Received by the learner from its processes.
+    pub received: u64,
+    /// Dropped on the way and counted: by its transport, or by the learner host's relay.
+    pub dropped: u64,
+    /// Lost with a replaced learner (counted by its actors), or in flight when the host
+    /// was lost (`published - received` of a lost host's unreported processes).
+    pub lost_transitions: u64,
+    /// `published == received + dropped + lost_transitions` (a finished host's books are
+    /// exact; a lost host's `published` is as of its last books message).
+    pub balanced: bool,
 }
 
 /// `spawn-actors --ingest-only --json` output.
@@ -215,6 +246,7 @@ mod tests {
             lost: Some(lost),
             dropped: Some(dropped),
             balanced: Some(published == received + earlier + lost + dropped),
+            host: None,
         };
         SpawnSummary {
             transitions_published: published,

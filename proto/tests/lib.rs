@@ -34,7 +34,8 @@ prop_compose! {
         training in "[ -~]{0,40}",
     ) -> RunConfig {
         let mode = if ingest { LearnerMode::IngestOnly } else { LearnerMode::Train };
-        RunConfig { run_id, task, method, actors, seed, episodes, total_steps, mode,
+        RunConfig { run_id, task, method, actors, remote_actors: actors / 2, seed, episodes,
+                    total_steps, mode,
                     ingest_inference, lossless,
                     batch_records, window_batches, max_weight_bytes,
                     out_dir: "/tmp/x".into(), training }

@@ -21,7 +21,7 @@ struct Cli {
     #[arg(short = 'n', long = "actors")]
     n: Option<u16>,
     /// Task (detour, three-way, four-way, five-way, roundabout).
-    #[arg(long, required_unless_present = "resume")]
+    #[arg(long, required_unless_present_any = ["resume", "connect"])]
     task: Option<sim::Task>,
     /// Method (random, oracle, ours-wo-curr, ours, ours-uniform; lnt runs only in
     /// `actor local` and `reproduce`).
@@ -61,6 +61,24 @@ struct Cli {
     /// Print the result as one JSON object (no terminal progress).
     #[arg(long)]
     json: bool,
+    /// Learner host: listen for actor hosts on this endpoint (`tcp/ADDRESS:PORT`; overrides
+    /// the remote config's `listen`).
+    #[arg(long, value_name = "ENDPOINT", conflicts_with = "connect")]
+    listen: Option<String>,
+    /// Learner host: actor slots for hosts that join (after the `-n` actors of this host).
+    #[arg(long, value_name = "M", requires = "listen")]
+    remote_actors: Option<u16>,
+    /// Actor host: join the run of the learner host at this endpoint (`tcp/HOST:PORT`) and
+    /// run `-n` of its actor slots here.
+    #[arg(long, value_name = "ENDPOINT", conflicts_with_all = ["task", "method", "episodes", "seed", "config", "resume", "ingest_only"])]
+    connect: Option<String>,
+    /// The network settings of this host (credentials, lease, grace; see deploy/remote/).
+    #[arg(long, value_name = "FILE")]
+    remote_config: Option<PathBuf>,
+    /// Actor host: its name in the run (default: the remote config's `host`, else the
+    /// system host name).
+    #[arg(long, requires = "connect")]
+    host: Option<String>,
 }
 
 #[derive(Subcommand, Debug)]
@@ -117,6 +135,10 @@ fn run(cli: Cli) -> Result<ExitCode> {
             }
         }
         return Ok(ExitCode::SUCCESS);
+    }
+    let remote = remote_config(&cli)?;
+    if let Some(endpoint) = &cli.connect {
+        return join(&cli, endpoint, remote.unwrap_or_default());
     }
     let resumed = match (&cli.out, cli.resume) {
         (Some(out), true) => {
@@ -191,7 +213,20 @@ fn run(cli: Cli) -> Result<ExitCode> {
         resume: cli.resume,
         quiet: cli.json,
         exe: std::env::current_exe()?,
+        remote_actors: cli.remote_actors.unwrap_or(0),
+        remote: match (remote, &cli.listen) {
+            (r, Some(l)) => Some(net::RemoteConfig {
+                listen: vec![l.clone()],
+                ..r.unwrap_or_default()
+            }),
+            (r, None) => r,
+        },
     };
+    if cli.listen.is_some() && opts.remote_actors == 0 {
+        return Err(bad_input(
+            "--listen needs --remote-actors M (the actor slots hosts may join)",
+        ));
+    }
     let (spec, _lock) = crate::prepare(&opts).map_err(bad_input)?;
     let summary = crate::spawn_actors(&opts, &spec)
         .with_context(|| format!("run folder {}", out.display()))?;
@@ -239,6 +274,51 @@ fn run(cli: Cli) -> Result<ExitCode> {
     } else {
         ExitCode::SUCCESS
     })
+}
+
+/// The network settings named by `--remote-config`, if any (bad input when unreadable).
+fn remote_config(cli: &Cli) -> Result<Option<net::RemoteConfig>> {
+    cli.remote_config
+        .as_ref()
+        .map(|p| net::RemoteConfig::from_file(p).map_err(bad_input))
+        .transpose()
+}
+
+/// `spawn-actors --connect`: this host joins a learner host's run with `-n` actors.
+fn join(cli: &Cli, endpoint: &str, mut remote: net::RemoteConfig) -> Result<ExitCode> {
+    remote.connect = vec![endpoint.to_owned()];
+    if let Some(h) = &cli.host {
+        remote.host = Some(h.clone());
+    }
+    remote.check(net::Side::Actors).map_err(bad_input)?;
+    let Some(out) = cli.out.clone() else {
+        return Err(bad_input("--connect needs --out (this host's run folder)"));
+    };
+    let opts = crate::bridge::actor_host::JoinOptions {
+        actors: cli.n.unwrap_or(8),
+        out,
+        remote,
+        quiet: cli.json,
+        exe: std::env::current_exe()?,
+    };
+    let s = crate::bridge::actor_host::join_run(&opts)?;
+    if cli.json {
+        println!("{}", serde_json::to_string(&s)?);
+    } else {
+        println!(
+            "{} in run {}: actor slots {:?}, {} episodes, {} transitions forwarded, {:.0} s",
+            s.host, s.run_id, s.actors, s.episodes, s.forwarded, s.wall_s
+        );
+    }
+    Ok(if signals_stopped() {
+        ExitCode::from(av_cli::INTERRUPTED)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+fn signals_stopped() -> bool {
+    crate::signals::stop_requested()
 }
 
 /// A resumed run is the run its manifest describes: a flag that would change it is refused

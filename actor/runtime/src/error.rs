@@ -149,6 +149,32 @@ pub enum RuntimeError {
         /// What the books account for.
         accounted: u64,
     },
+    /// Something this runtime does not do (yet), said as such.
+    #[error("not supported: {0}")]
+    NotSupported(&'static str),
+    /// The network between hosts failed (the session, a message).
+    #[error("network")]
+    Net(#[from] net::NetError),
+    /// The learner host would not have this actor host.
+    #[error("the learner host refused host {host:?}: {reason}")]
+    JoinRefused {
+        /// This host's name.
+        host: String,
+        /// The learner host's reason.
+        reason: String,
+    },
+    /// The learner host disappeared while this actor host ran its slots.
+    #[error("the learner host is gone (its liveliness token went); the actors were stopped")]
+    LearnerHostLost,
+    /// The actor host cannot be named in the run.
+    #[error("{0}")]
+    HostName(String),
+    /// The learner host's bridge thread ended before the run did.
+    #[error("the bridge to the actor hosts stopped (see logs/bridge.log)")]
+    BridgeStopped,
+    /// The learner host never took this host's final message.
+    #[error("the learner host did not file this host's final books")]
+    NotFiled,
     /// A state the code rules out (a bug).
     #[error("internal: {0}")]
     Invariant(&'static str),

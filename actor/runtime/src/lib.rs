@@ -16,6 +16,8 @@
 pub mod actor_proc;
 /// An actor process's books of its forward records across learner restarts.
 mod books;
+/// Actor hosts joined over the network (both sides of the bridge).
+pub mod bridge;
 /// The `spawn-actors` command line.
 pub mod cli;
 /// The curriculum daemon.

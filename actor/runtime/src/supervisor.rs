@@ -27,13 +27,14 @@ use actor::{Evaluation, Scenarios};
 use proto::{ChildPid, ProgressLine, RunKind, SpawnSummary};
 use transport::{LearnerStatusSubscriber, remove_dead_nodes};
 
+use crate::bridge::learner_host::{HostEvent, LearnerBridge};
 use crate::episode_log::{EpisodeLog, EpisodeRecord, log_path, open_append, repair_and_read};
 use crate::error::RuntimeError;
 use crate::reserve::SpaceReserve;
 use crate::run_lock::RunLock;
 use crate::signals;
 use crate::spec::{MANIFEST, RunSpec, check_in_process_only, strategies_of};
-use crate::summary::{Accounting, actor_report, learner_report, read_all_logs};
+use crate::summary::{account, read_all_logs};
 
 /// Restarts allowed per process before the run is given up.
 pub const MAX_RESTARTS: u32 = 10;
@@ -63,17 +64,22 @@ pub struct SpawnOptions {
     pub quiet: bool,
     /// The executable whose hidden subcommands run the child processes.
     pub exe: PathBuf,
+    /// Actor slots (after the `actors` of this host) for actor hosts that join over the
+    /// network.
+    pub remote_actors: u16,
+    /// The network settings (needed when `remote_actors > 0`).
+    pub remote: Option<net::RemoteConfig>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Role {
+pub(crate) enum Role {
     Learner,
     Curriculum,
     Actor(u16),
 }
 
 impl Role {
-    fn name(self) -> String {
+    pub(crate) fn name(self) -> String {
         match self {
             Role::Learner => "learner".into(),
             Role::Curriculum => "curriculum".into(),
@@ -83,17 +89,17 @@ impl Role {
 }
 
 #[derive(Debug)]
-struct Proc {
-    role: Role,
-    child: Option<Child>,
-    incarnation: u16,
-    restarts: u32,
-    finished: bool,
+pub(crate) struct Proc {
+    pub(crate) role: Role,
+    pub(crate) child: Option<Child>,
+    pub(crate) incarnation: u16,
+    pub(crate) restarts: u32,
+    pub(crate) finished: bool,
 }
 
 /// Spawns a child of `exe` in its own process group (Ctrl-C reaches only the supervisor,
 /// which then stops the children in order); it gets SIGTERM if the supervisor dies.
-fn spawn(
+pub(crate) fn spawn(
     exe: &Path,
     dir: &Path,
     role: Role,
@@ -161,7 +167,7 @@ fn signal(child: &Child, sig: libc::c_int) {
 
 /// Sends SIGTERM, waits up to `grace`, then SIGKILL. Returns whether it exited by itself
 /// with success.
-fn stop(p: &mut Proc, grace: Duration) -> bool {
+pub(crate) fn stop(p: &mut Proc, grace: Duration) -> bool {
     let Some(child) = p.child.as_mut() else {
         return true;
     };
@@ -184,6 +190,21 @@ fn stop(p: &mut Proc, grace: Duration) -> bool {
     }
 }
 
+/// The exit status of `p`'s child if it has ended (the child is then forgotten).
+pub(crate) fn reap(p: &mut Proc) -> Result<Option<std::process::ExitStatus>, RuntimeError> {
+    let Some(child) = p.child.as_mut() else {
+        return Ok(None);
+    };
+    let exit = child.try_wait().map_err(|source| RuntimeError::Wait {
+        role: p.role.name(),
+        source,
+    })?;
+    if exit.is_some() {
+        p.child = None;
+    }
+    Ok(exit)
+}
+
 /// `DIR/pids.json`: the live children (role, process id, incarnation), rewritten on every
 /// start and restart, and emptied when the run ends.
 fn write_pids(dir: &Path, procs: &[Proc]) -> Result<(), RuntimeError> {
@@ -204,12 +225,26 @@ fn write_pids(dir: &Path, procs: &[Proc]) -> Result<(), RuntimeError> {
 /// run) and prepares the folder; nothing is started and nothing already there is touched
 /// when this fails.
 pub fn prepare(opts: &SpawnOptions) -> Result<(RunSpec, RunLock), RuntimeError> {
-    if opts.actors == 0 || usize::from(opts.actors) > proto::MAX_ACTORS {
+    let total = opts.actors.saturating_add(opts.remote_actors);
+    if total == 0 || usize::from(total) > proto::MAX_ACTORS {
         return Err(RuntimeError::ActorCount {
-            what: "-n",
-            got: opts.actors,
+            what: "-n plus --remote-actors",
+            got: total,
             max: proto::MAX_ACTORS,
         });
+    }
+    if opts.remote_actors > 0 {
+        let Some(r) = &opts.remote else {
+            return Err(RuntimeError::NotSupported(
+                "remote actor slots without a network configuration (--listen)",
+            ));
+        };
+        r.check(net::Side::Learner)?;
+        if opts.resume {
+            return Err(RuntimeError::NotSupported(
+                "resuming a run with remote actor slots",
+            ));
+        }
     }
     let ingest_only = opts.kind.is_ingest();
     if ingest_only && opts.steps == 0 {
@@ -252,7 +287,8 @@ pub fn prepare(opts: &SpawnOptions) -> Result<(RunSpec, RunLock), RuntimeError> 
             RunKind::Train(m) => Some(m),
             RunKind::IngestOnly | RunKind::IngestInference => None,
         },
-        actors: opts.actors,
+        actors: total,
+        remote_actors: opts.remote_actors,
         seed: opts.seed,
         episodes: if ingest_only { 0 } else { opts.episodes },
         total_steps: if ingest_only { opts.steps } else { 0 },
@@ -271,7 +307,7 @@ pub fn prepare(opts: &SpawnOptions) -> Result<(RunSpec, RunLock), RuntimeError> 
     };
     let manifest = RunManifest {
         config,
-        actors: (0..opts.actors)
+        actors: (0..total)
             .map(|id| proto::ActorEntry {
                 id,
                 seed: mix_seed(&[opts.seed, 0xac7, u64::from(id)]),
@@ -287,11 +323,11 @@ pub fn prepare(opts: &SpawnOptions) -> Result<(RunSpec, RunLock), RuntimeError> 
     Ok((spec, lock))
 }
 
-fn absolute(p: &Path) -> Result<PathBuf, RuntimeError> {
+pub(crate) fn absolute(p: &Path) -> Result<PathBuf, RuntimeError> {
     std::path::absolute(p).map_err(RuntimeError::io("resolve", p))
 }
 
-fn fresh_run_id() -> String {
+pub(crate) fn fresh_run_id() -> String {
     let t = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_nanos());
@@ -328,6 +364,22 @@ pub fn spawn_actors(opts: &SpawnOptions, spec: &RunSpec) -> Result<SpawnSummary,
             first_inc[usize::from(id)] = m.saturating_add(1);
         }
     }
+    let remote = spec.manifest.config.remote_actors;
+    let local_actors = n - remote;
+    // The bridge for actor hosts: listening before any child starts, so that a port in use
+    // or a bad credentials file fails the run here.
+    let bridge = match (&opts.remote, remote > 0) {
+        (Some(cfg), true) => {
+            crate::bridge::log_zenoh(&dir)?;
+            Some(LearnerBridge::start(spec, cfg)?)
+        }
+        (None, true) => {
+            return Err(RuntimeError::NotSupported(
+                "remote actor slots without a network configuration (--listen)",
+            ));
+        }
+        _ => None,
+    };
     let mut procs: Vec<Proc> = Vec::new();
     procs.push(Proc {
         role: Role::Learner,
@@ -347,16 +399,20 @@ pub fn spawn_actors(opts: &SpawnOptions, spec: &RunSpec) -> Result<SpawnSummary,
     }
     for id in 0..n {
         let inc = first_inc[usize::from(id)];
+        // A remote slot waits for an actor host (or, after the grace period, for this one).
+        let child = (id < local_actors)
+            .then(|| spawn(&opts.exe, &dir, Role::Actor(id), inc, false))
+            .transpose()?;
         procs.push(Proc {
             role: Role::Actor(id),
-            child: Some(spawn(&opts.exe, &dir, Role::Actor(id), inc, false)?),
-            incarnation: inc,
+            incarnation: if child.is_some() { inc } else { 0 },
+            child,
             restarts: 0,
             finished: false,
         });
     }
     write_pids(&dir, &procs)?;
-    let result = supervise(opts, spec, &mut procs, &status, t0);
+    let result = supervise(opts, spec, &mut procs, &status, bridge.as_ref(), t0);
     // Whatever happened: actors first, then the daemon and the learner (final checkpoint).
     for p in procs
         .iter_mut()
@@ -374,6 +430,9 @@ pub fn spawn_actors(opts: &SpawnOptions, spec: &RunSpec) -> Result<SpawnSummary,
             learner_clean = clean;
         }
     }
+    // The hosts' books are complete once every child is stopped; then the session closes.
+    let host_books = bridge.as_ref().map(LearnerBridge::books);
+    let bridge_result = bridge.map_or(Ok(()), LearnerBridge::stop);
     remove_dead_nodes::<ipc::Service>();
     // The last writes get the room the reserve kept (the run may have filled its disk).
     reserve.release();
@@ -397,7 +456,7 @@ pub fn spawn_actors(opts: &SpawnOptions, spec: &RunSpec) -> Result<SpawnSummary,
             log,
         }
     });
-    let cause = broke.or(unclean);
+    let cause = broke.or(unclean).or(bridge_result.err());
     let tally = read_all_logs(&dir, n, spec.initial_states, true)?;
     let mut s = SpawnSummary {
         task: Some(spec.manifest.config.task),
@@ -418,7 +477,7 @@ pub fn spawn_actors(opts: &SpawnOptions, spec: &RunSpec) -> Result<SpawnSummary,
             Role::Curriculum => s.curriculum_restarts = p.restarts,
         }
     }
-    account(&dir, &procs, &mut s, learner_clean)?;
+    account(&dir, &procs, &mut s, learner_clean, host_books.as_ref())?;
     if !interrupted && !spec.ingest_only() && cause.is_none() {
         let e = final_evaluation(spec)?;
         s.success_rate = Some(e.success_rate());
@@ -482,60 +541,6 @@ fn read_earlier_summary(path: &Path) -> Result<Option<SpawnSummary>, RuntimeErro
     }
 }
 
-/// The books: the learner's report against every actor process's (both read typed; a
-/// process killed before writing its report has none).
-/// `learner_known`: the last learner stopped cleanly and reported; when it did not, what it
-/// received is unknown and no process's balance can be checked (`balanced: None`).
-fn account(
-    dir: &Path,
-    procs: &[Proc],
-    s: &mut SpawnSummary,
-    learner_known: bool,
-) -> Result<(), RuntimeError> {
-    let learner = learner_report(dir)?;
-    s.updates = learner.updates;
-    s.predictor_updates = learner.predictor_updates;
-    s.transitions_received = learner.received;
-    for p in procs {
-        let Role::Actor(id) = p.role else { continue };
-        let first = p.incarnation.saturating_sub(p.restarts as u16);
-        for inc in first..=p.incarnation {
-            let rep = actor_report(dir, id, inc)?;
-            let published = rep.as_ref().map(|r| r.published);
-            let dropped = rep.as_ref().map(|r| r.dropped);
-            s.unacked_at_learner_restart +=
-                rep.as_ref().map_or(0, |r| r.unacked_at_learner_restart);
-            s.transitions_published += published.unwrap_or(0);
-            s.dropped_samples += dropped.unwrap_or(0);
-            let recv = learner.received_from(id, inc);
-            let earlier = rep.as_ref().map(|r| r.received_by_earlier_learners);
-            let lost = rep.as_ref().map(|r| r.lost);
-            s.transitions_received_by_earlier_learners += earlier.unwrap_or(0);
-            s.transitions_lost += lost.unwrap_or(0);
-            let balanced = rep
-                .as_ref()
-                .filter(|_| learner_known)
-                .map(|r| r.published == recv + r.received_by_earlier_learners + r.lost + r.dropped);
-            s.accounting.push(Accounting {
-                actor: id,
-                incarnation: inc,
-                published,
-                received: recv,
-                received_earlier: earlier,
-                lost,
-                dropped,
-                balanced,
-            });
-        }
-    }
-    s.balanced = s
-        .accounting
-        .iter()
-        .filter_map(|a| a.balanced)
-        .reduce(|a, b| a && b);
-    Ok(())
-}
-
 fn final_evaluation(spec: &RunSpec) -> Result<Evaluation, RuntimeError> {
     let cfg = &spec.training;
     if spec.strategies.driver == Driver::Random {
@@ -561,12 +566,66 @@ fn final_evaluation(spec: &RunSpec) -> Result<Evaluation, RuntimeError> {
     )?)
 }
 
+/// Acts on what the bridge saw: a lost host's episodes in flight are recorded as lost (a
+/// person must put those cars back); a slot no host took within the grace period, or one
+/// its host left unfinished, runs here; a slot whose host finished is done. Returns whether
+/// a process was started.
+fn follow_hosts(
+    opts: &SpawnOptions,
+    spec: &RunSpec,
+    procs: &mut [Proc],
+    b: &LearnerBridge,
+) -> Result<bool, RuntimeError> {
+    if !b.alive() {
+        return Err(RuntimeError::BridgeStopped);
+    }
+    let dir = &spec.dir;
+    for HostEvent::Lost(_, slots) in b.take_events() {
+        for (id, inc) in slots.into_iter().filter(|&(_, inc)| inc > 0) {
+            let path = log_path(dir, id);
+            let done = repair_and_read(&path)?.len() as u64;
+            if spec.episode_quota(id).is_some_and(|q| done < q) {
+                EpisodeLog::open(&path)?.append(&EpisodeRecord::lost(id, inc, done))?;
+            }
+        }
+    }
+    // Slots no host took in time fall to this host (`is_remote` is false for them now).
+    b.take_expired();
+    let mut started = false;
+    for p in procs.iter_mut() {
+        let Role::Actor(id) = p.role else { continue };
+        let local = id < spec.actors() - spec.manifest.config.remote_actors;
+        if local || p.child.is_some() || p.finished || b.is_remote(id) {
+            continue;
+        }
+        let records = repair_and_read(&log_path(dir, id))?;
+        if spec
+            .episode_quota(id)
+            .is_some_and(|q| records.len() as u64 >= q)
+        {
+            p.finished = true;
+            continue;
+        }
+        let newest = records.iter().map(|r| r.incarnation).max().unwrap_or(0);
+        let inc = newest.max(b.incarnation(id)).max(p.incarnation) + 1;
+        b.started_locally(id, inc);
+        p.incarnation = inc;
+        p.child = Some(spawn(&opts.exe, dir, p.role, inc, true)?);
+        started = true;
+        if !opts.quiet {
+            eprintln!("\nactor slot {id}: no actor host runs it; running it here (process {inc})");
+        }
+    }
+    Ok(started)
+}
+
 /// The supervision loop; returns whether it was interrupted and the metrics file.
 fn supervise(
     opts: &SpawnOptions,
     spec: &RunSpec,
     procs: &mut [Proc],
     status: &LearnerStatusSubscriber<ipc::Service>,
+    bridge: Option<&LearnerBridge>,
     t0: Instant,
 ) -> Result<(bool, std::io::BufWriter<std::fs::File>), RuntimeError> {
     let dir = &spec.dir;
@@ -588,17 +647,9 @@ fn supervise(
         }
         let mut restarted = false;
         for p in procs.iter_mut() {
-            let Some(child) = p.child.as_mut() else {
+            let Some(exit) = reap(p)? else {
                 continue;
             };
-            let Some(exit) = child.try_wait().map_err(|source| RuntimeError::Wait {
-                role: p.role.name(),
-                source,
-            })?
-            else {
-                continue;
-            };
-            p.child = None;
             if let Role::Actor(_) = p.role
                 && exit.success()
             {
@@ -633,6 +684,9 @@ fn supervise(
             if !opts.quiet {
                 eprintln!("\n{} exited ({exit}); restarted", p.role.name());
             }
+        }
+        if let Some(b) = bridge {
+            restarted |= follow_hosts(opts, spec, procs, b)?;
         }
         if restarted {
             write_pids(dir, procs)?;

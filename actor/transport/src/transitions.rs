@@ -231,6 +231,40 @@ impl<S: iceoryx2::service::Service> TransitionPublisher<S> {
     /// Sends the filled records of `batch` (the header's `count`; unfilled records stay
     /// zero and are ignored by subscribers). An empty batch is released unsent.
     pub fn send(&mut self, batch: OpenBatch<S>) -> Result<Delivery, TransportError> {
+        if batch.filled == 0 {
+            return Ok(Delivery::default());
+        }
+        let (seq, actor_id, incarnation) = (self.seq, self.actor_id, self.incarnation);
+        let d = self.send_as(batch, seq, actor_id, incarnation)?;
+        self.seq += 1;
+        Ok(d)
+    }
+
+    /// Sends `records` of another host's actor process under that process's own header
+    /// (`seq`, `actor_id`, `incarnation`), stamped with this host's clock: a bridge passing
+    /// a remote actor's batch on, so the consumer's per-process books and credit work as
+    /// for a local actor. This publisher's own sequence does not move.
+    pub fn relay(
+        &mut self,
+        seq: u64,
+        actor_id: u16,
+        incarnation: u16,
+        records: &[Transition],
+    ) -> Result<Delivery, TransportError> {
+        let mut batch = self.loan(records.len())?;
+        for r in records {
+            batch.next_record().clone_from(r);
+        }
+        self.send_as(batch, seq, actor_id, incarnation)
+    }
+
+    fn send_as(
+        &mut self,
+        batch: OpenBatch<S>,
+        seq: u64,
+        actor_id: u16,
+        incarnation: u16,
+    ) -> Result<Delivery, TransportError> {
         let OpenBatch {
             mut sample,
             filled: len,
@@ -240,15 +274,14 @@ impl<S: iceoryx2::service::Service> TransitionPublisher<S> {
         }
         *sample.user_header_mut() = BatchHeader {
             handshake: Handshake::CURRENT,
-            seq: self.seq,
+            seq,
             stamp_ns: monotonic_ns(),
             count: len as u32,
-            actor_id: self.actor_id,
-            incarnation: self.incarnation,
+            actor_id,
+            incarnation,
         };
         let subscribers = self.factory.dynamic_config().number_of_subscribers();
         let delivered_to = sample.send().map_err(|e| self.send_err("send", e))?;
-        self.seq += 1;
         let missed = subscribers.saturating_sub(delivered_to) as u64;
         self.stats.batches += 1;
         self.stats.records += len as u64;

@@ -95,22 +95,14 @@ impl Run {
 
     /// Waits for the run to end (at most `limit`), returning its status.
     pub(crate) fn wait(&mut self, limit: Duration) -> ExitStatus {
-        let t0 = Instant::now();
-        let child = self.child.as_mut().unwrap();
-        loop {
-            if let Some(s) = child.try_wait().unwrap() {
-                self.child = None;
-                return s;
-            }
-            if t0.elapsed() > limit {
-                panic!(
-                    "spawn-actors did not finish within {limit:?}; logs in {}; stderr:\n{}",
-                    self.dir.display(),
-                    self.stderr()
-                );
-            }
-            std::thread::sleep(Duration::from_millis(50));
-        }
+        let mut child = self.child.take().unwrap();
+        wait_child(&mut child, limit, || {
+            format!(
+                "spawn-actors did not finish within {limit:?}; logs in {}; stderr:\n{}",
+                self.dir.display(),
+                self.stderr()
+            )
+        })
     }
 
     pub(crate) fn summary(&self) -> Value {
@@ -128,6 +120,27 @@ impl Drop for Run {
         if !std::thread::panicking() {
             let _ = std::fs::remove_dir_all(&self.root);
         }
+    }
+}
+
+/// Waits for `child` to end (at most `limit`; then panics with `why()`), returning its
+/// status. On a panic the caller's guard kills it.
+pub(crate) fn wait_child(
+    child: &mut Child,
+    limit: Duration,
+    why: impl FnOnce() -> String,
+) -> ExitStatus {
+    let t0 = Instant::now();
+    loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            return s;
+        }
+        if t0.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{}", why());
+        }
+        std::thread::sleep(Duration::from_millis(50));
     }
 }
 
