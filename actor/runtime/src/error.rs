@@ -114,7 +114,7 @@ pub enum RuntimeError {
         #[source]
         source: std::io::Error,
     },
-    /// A child died more often than [`crate::supervisor::MAX_RESTARTS`] allows.
+    /// A child died more often than [`crate::MAX_RESTARTS`] allows.
     #[error("{role} failed {times} times ({status}); see {}", .log.display())]
     GaveUp {
         /// The child's role.

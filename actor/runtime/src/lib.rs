@@ -18,6 +18,8 @@ pub mod actor_proc;
 mod books;
 /// Actor hosts joined over the network (both sides of the bridge).
 pub mod bridge;
+/// The supervisors' child processes: start, stop, reap.
+pub(crate) mod children;
 /// The `spawn-actors` command line.
 pub mod cli;
 /// The curriculum daemon.
@@ -42,6 +44,7 @@ pub mod summary;
 pub mod supervisor;
 
 pub use actor_proc::{ActorReport, RemoteBrain, run_actor};
+pub use children::MAX_RESTARTS;
 pub use curriculum_proc::{CurriculumReport, run_curriculum};
 pub use error::RuntimeError;
 pub use learner_proc::{LearnerReport, run_learner};

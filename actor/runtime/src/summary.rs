@@ -8,10 +8,10 @@ pub use proto::{Accounting, HostBooks, IngestResult, SpawnSummary};
 use proto::{ActorReport, LearnerReport, ManualReset, RunCounters, json_file};
 
 use crate::bridge::learner_host::{HostState, RemoteBooks};
+use crate::children::{Proc, Role};
 use crate::episode_log::{EpisodeRecord, log_path, read_records, repair_and_read};
 use crate::error::RuntimeError;
 use crate::spec::RunSpec;
-use crate::supervisor::{Proc, Role};
 
 /// Live counters from the episode logs.
 #[derive(Debug, Default)]

@@ -22,12 +22,12 @@ use transport::{
     WeightsPublisher, monotonic_ns, remove_dead_nodes,
 };
 
+use crate::children::{MAX_RESTARTS, Proc, Role, absolute, fresh_run_id, reap, spawn, stop};
 use crate::episode_log::{EpisodeLog, EpisodeRecord, log_path, read_records, repair_and_read};
 use crate::error::RuntimeError;
 use crate::run_lock::RunLock;
 use crate::signals;
 use crate::spec::{MANIFEST, RunSpec};
-use crate::supervisor::{MAX_RESTARTS, Proc, Role, absolute, fresh_run_id, reap, spawn, stop};
 
 type Ipc = ipc::Service;
 
