@@ -105,6 +105,33 @@ impl Hosts {
     }
 }
 
+impl Hosts {
+    /// Limits what the actor host sends to `mbit` Mbit/s (a token bucket on its end of the
+    /// veth pair): a slow link.
+    fn slow_actor_link(&self, mbit: u32) {
+        let dev = format!("avy{}{}", std::process::id() % 100_000, self.k);
+        ip(&[
+            "netns",
+            "exec",
+            &self.actor_ns,
+            "tc",
+            "qdisc",
+            "add",
+            "dev",
+            &dev,
+            "root",
+            "tbf",
+            "rate",
+            &format!("{mbit}mbit"),
+            "burst",
+            "64kbit",
+            "latency",
+            "500ms",
+        ])
+        .unwrap();
+    }
+}
+
 impl Drop for Hosts {
     fn drop(&mut self) {
         // Deleting a namespace removes its end of the veth pair, and with it the pair.
@@ -548,5 +575,138 @@ fn a_host_of_another_build_is_refused_at_the_handshake_with_the_reason_on_both_s
     );
     let s = read_json(&out.join("summary.json"));
     assert_eq!(s["episodes"], 8, "{s}");
+    let _ = std::fs::remove_dir_all(&root);
+}
+
+/// Peak resident memory of process `pid` so far, in MiB (`VmHWM`), if it is still there.
+fn peak_rss_mib(pid: u32) -> Option<u64> {
+    let text = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
+    let line = text.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib / 1024)
+}
+
+#[test]
+fn a_killed_actor_host_that_does_not_come_back_leaves_its_slots_to_the_learner_host() {
+    let h = Hosts::new(4);
+    let root = scratch("multi-host-takeover");
+    let r = remote_configs(&root, 2.0);
+    let mut learner = Proc::new(
+        h.learner(&learner_args(&h, &root, &r, 30), &root, "learner"),
+        &root,
+        "learner",
+    );
+    let mut actors = Proc::new(
+        h.actors(
+            &actor_args(&h, &root, &r.actors, "actor-run"),
+            &root,
+            "actors",
+        ),
+        &root,
+        "actors",
+    );
+    let log = root
+        .join("learner-run")
+        .join("episodes")
+        .join("actor-2.jsonl");
+    poll(
+        Duration::from_secs(120),
+        "the actor host's second episode",
+        || (lines(&log).len() >= 2).then_some(()),
+    );
+    kill9(actors.pid() as i32);
+    actors.wait(Duration::from_secs(10));
+    learner.wait_success(Duration::from_secs(300));
+    let s = read_json(&root.join("learner-run").join("summary.json"));
+    assert_eq!(s["episodes"], 30, "{s}");
+    assert!(s["mr_lost"].as_u64().unwrap() >= 1, "{s}");
+    let b = host(&s, "hostb");
+    assert_eq!(
+        (b["lost"].as_bool(), b["finished"].as_bool()),
+        (Some(true), Some(false)),
+        "{b}"
+    );
+    let acc = s["accounting"].as_array().unwrap();
+    // The slots' second processes ran here, after the grace period, and balance.
+    for id in [1, 2] {
+        let here: Vec<&Value> = acc
+            .iter()
+            .filter(|a| a["actor"] == id && a["incarnation"] == 2)
+            .collect();
+        assert_eq!(here.len(), 1, "{acc:?}");
+        assert!(here[0]["host"].is_null(), "{}", here[0]);
+        assert_eq!(here[0]["balanced"], true, "{}", here[0]);
+    }
+    let _ = std::fs::remove_dir_all(&root);
+}
+
+#[test]
+fn a_slow_link_backs_the_remote_actors_off_with_bounded_memory_and_exact_books() {
+    let h = Hosts::new(5);
+    h.slow_actor_link(20);
+    let root = scratch("multi-host-slow");
+    let r = remote_configs(&root, 60.0);
+    let mut learner = Proc::new(
+        h.learner(&learner_args(&h, &root, &r, 9), &root, "learner"),
+        &root,
+        "learner",
+    );
+    let mut actors = Proc::new(
+        h.actors(
+            &actor_args(&h, &root, &r.actors, "actor-run"),
+            &root,
+            "actors",
+        ),
+        &root,
+        "actors",
+    );
+    let (mut actor_peak, mut learner_peak) = (0, 0);
+    let t0 = Instant::now();
+    while actors.child.as_mut().unwrap().try_wait().unwrap().is_none() {
+        actor_peak = actor_peak.max(peak_rss_mib(actors.pid()).unwrap_or(0));
+        learner_peak = learner_peak.max(peak_rss_mib(learner.pid()).unwrap_or(0));
+        assert!(
+            t0.elapsed() < Duration::from_secs(300),
+            "{}",
+            actors.stderr()
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    actors.wait_success(Duration::from_secs(5));
+    learner.wait_success(Duration::from_secs(300));
+    let s = read_json(&root.join("learner-run").join("summary.json"));
+    assert_eq!(s["episodes"], 9, "{s}");
+    assert_eq!(s["balanced"], true, "{s}");
+    assert_eq!(host(&s, "hostb")["balanced"], true, "{s}");
+    // The remote actors waited for credit (the link, not a queue, set their pace).
+    for id in [1, 2] {
+        let rep = read_json(
+            &root
+                .join("learner-run")
+                .join("actors")
+                .join(format!("actor-{id}-1.json")),
+        );
+        eprintln!(
+            "slow link: actor {id} waited {:.1} s for credit, published {}",
+            rep["credit_wait_s"].as_f64().unwrap_or(0.0),
+            rep["published"]
+        );
+        assert!(rep["credit_wait_s"].as_f64().unwrap() > 0.5, "{rep}");
+        assert_eq!(rep["dropped"], 0, "{rep}");
+    }
+    eprintln!(
+        "slow link: supervisors' peak RSS {actor_peak} MiB (actor host), {learner_peak} MiB \
+         (learner host), {:.1} s",
+        t0.elapsed().as_secs_f64()
+    );
+    // Neither supervisor (each with its bridge) grew with what the link held back.
+    assert!(
+        actor_peak < 200,
+        "actor host supervisor peaked at {actor_peak} MiB"
+    );
+    assert!(
+        learner_peak < 400,
+        "learner host supervisor peaked at {learner_peak} MiB"
+    );
     let _ = std::fs::remove_dir_all(&root);
 }
