@@ -295,6 +295,25 @@ fn actor_args(h: &Hosts, root: &Path, config: &Path, out: &str) -> Vec<String> {
     ]
 }
 
+/// The learner host of a test, for an `episodes` budget.
+fn learner_proc(h: &Hosts, root: &Path, r: &Remote, episodes: u32) -> Proc {
+    Proc::new(
+        h.learner(&learner_args(h, root, r, episodes), root, "learner"),
+        root,
+        "learner",
+    )
+}
+
+/// An actor host of a test with network settings `config`, its run folder `out`, its
+/// output files named `name`.
+fn actor_proc(h: &Hosts, root: &Path, config: &Path, out: &str, name: &str) -> Proc {
+    Proc::new(
+        h.actors(&actor_args(h, root, config, out), root, name),
+        root,
+        name,
+    )
+}
+
 fn host<'a>(summary: &'a Value, name: &str) -> &'a Value {
     summary["hosts"]
         .as_array()
@@ -309,20 +328,8 @@ fn an_actor_host_joins_over_the_network_and_the_books_are_exact() {
     let h = Hosts::new(1);
     let root = scratch("multi-host-books");
     let r = remote_configs(&root, 60.0);
-    let mut learner = Proc::new(
-        h.learner(&learner_args(&h, &root, &r, 45), &root, "learner"),
-        &root,
-        "learner",
-    );
-    let mut actors = Proc::new(
-        h.actors(
-            &actor_args(&h, &root, &r.actors, "actor-run"),
-            &root,
-            "actors",
-        ),
-        &root,
-        "actors",
-    );
+    let mut learner = learner_proc(&h, &root, &r, 45);
+    let mut actors = actor_proc(&h, &root, &r.actors, "actor-run", "actors");
     actors.wait_success(Duration::from_secs(300));
     learner.wait_success(Duration::from_secs(300));
     let s = read_json(&root.join("learner-run").join("summary.json"));
@@ -367,20 +374,8 @@ fn a_killed_actor_host_is_detected_its_loss_counted_and_a_restarted_one_rejoins(
     let h = Hosts::new(2);
     let root = scratch("multi-host-kill");
     let r = remote_configs(&root, 60.0);
-    let mut learner = Proc::new(
-        h.learner(&learner_args(&h, &root, &r, 60), &root, "learner"),
-        &root,
-        "learner",
-    );
-    let mut first = Proc::new(
-        h.actors(
-            &actor_args(&h, &root, &r.actors, "actor-run-1"),
-            &root,
-            "actors-1",
-        ),
-        &root,
-        "actors-1",
-    );
+    let mut learner = learner_proc(&h, &root, &r, 60);
+    let mut first = actor_proc(&h, &root, &r.actors, "actor-run-1", "actors-1");
     let log = root
         .join("learner-run")
         .join("episodes")
@@ -407,15 +402,7 @@ fn a_killed_actor_host_is_detected_its_loss_counted_and_a_restarted_one_rejoins(
     let detected = t_kill.elapsed();
     assert!(detected < Duration::from_secs(5), "took {detected:?}");
     // The same host comes back (a fresh folder) and takes its slots again.
-    let mut second = Proc::new(
-        h.actors(
-            &actor_args(&h, &root, &r.actors, "actor-run-2"),
-            &root,
-            "actors-2",
-        ),
-        &root,
-        "actors-2",
-    );
+    let mut second = actor_proc(&h, &root, &r.actors, "actor-run-2", "actors-2");
     second.wait_success(Duration::from_secs(300));
     learner.wait_success(Duration::from_secs(300));
     let s = read_json(&root.join("learner-run").join("summary.json"));
@@ -459,20 +446,8 @@ fn wrong_credentials_are_refused_and_logged_and_the_run_goes_on_without_that_hos
     let root = scratch("multi-host-auth");
     // A short grace: the slots nobody may take fall to the learner host.
     let r = remote_configs(&root, 2.0);
-    let mut learner = Proc::new(
-        h.learner(&learner_args(&h, &root, &r, 24), &root, "learner"),
-        &root,
-        "learner",
-    );
-    let mut intruder = Proc::new(
-        h.actors(
-            &actor_args(&h, &root, &r.wrong, "intruder-run"),
-            &root,
-            "intruder",
-        ),
-        &root,
-        "intruder",
-    );
+    let mut learner = learner_proc(&h, &root, &r, 24);
+    let mut intruder = actor_proc(&h, &root, &r.wrong, "intruder-run", "intruder");
     let status = intruder.wait(Duration::from_secs(60));
     assert!(!status.success());
     let err = intruder.stderr();
@@ -591,20 +566,8 @@ fn a_killed_actor_host_that_does_not_come_back_leaves_its_slots_to_the_learner_h
     let h = Hosts::new(4);
     let root = scratch("multi-host-takeover");
     let r = remote_configs(&root, 2.0);
-    let mut learner = Proc::new(
-        h.learner(&learner_args(&h, &root, &r, 30), &root, "learner"),
-        &root,
-        "learner",
-    );
-    let mut actors = Proc::new(
-        h.actors(
-            &actor_args(&h, &root, &r.actors, "actor-run"),
-            &root,
-            "actors",
-        ),
-        &root,
-        "actors",
-    );
+    let mut learner = learner_proc(&h, &root, &r, 30);
+    let mut actors = actor_proc(&h, &root, &r.actors, "actor-run", "actors");
     let log = root
         .join("learner-run")
         .join("episodes")
@@ -646,20 +609,8 @@ fn a_slow_link_backs_the_remote_actors_off_with_bounded_memory_and_exact_books()
     h.slow_actor_link(20);
     let root = scratch("multi-host-slow");
     let r = remote_configs(&root, 60.0);
-    let mut learner = Proc::new(
-        h.learner(&learner_args(&h, &root, &r, 9), &root, "learner"),
-        &root,
-        "learner",
-    );
-    let mut actors = Proc::new(
-        h.actors(
-            &actor_args(&h, &root, &r.actors, "actor-run"),
-            &root,
-            "actors",
-        ),
-        &root,
-        "actors",
-    );
+    let mut learner = learner_proc(&h, &root, &r, 9);
+    let mut actors = actor_proc(&h, &root, &r.actors, "actor-run", "actors");
     let (mut actor_peak, mut learner_peak) = (0, 0);
     let t0 = Instant::now();
     while actors.child.as_mut().unwrap().try_wait().unwrap().is_none() {
