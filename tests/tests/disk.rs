@@ -76,7 +76,14 @@ fn a_full_disk_ends_the_run_loudly_and_resume_finishes_it() {
     let copy = root.join("run");
     std::fs::create_dir_all(&disk).unwrap();
     let cfg = root.join("config.toml");
-    std::fs::write(&cfg, CONFIG).unwrap();
+    // Periodic checkpoints every 0.2 s: on a fast machine the whole run takes ~2 s, and a
+    // periodic checkpoint must meet the full disk (and be retried) before the final one.
+    let config = CONFIG.replace("checkpoint-every-s = 1.0", "checkpoint-every-s = 0.2");
+    assert_ne!(
+        config, CONFIG,
+        "the test config sets checkpoint-every-s = 1.0"
+    );
+    std::fs::write(&cfg, config).unwrap();
     let episodes = 600;
     // The run on the small disk; what it left is copied out before the namespace (and its
     // tmpfs) goes away.
