@@ -95,7 +95,6 @@ impl NetSession {
         Ok(NetPublisher {
             publisher,
             key: key.to_owned(),
-            buf: Vec::new(),
             _t: PhantomData,
         })
     }
@@ -220,7 +219,6 @@ impl NetSession {
 pub struct NetPublisher<T> {
     publisher: zenoh::pubsub::Publisher<'static>,
     key: String,
-    buf: Vec<u8>,
     _t: PhantomData<fn(&T)>,
 }
 
@@ -229,14 +227,11 @@ debug_by_key!(NetPublisher<T>);
 impl<T: Serialize> NetPublisher<T> {
     /// Sends `value` (blocks while the link is congested). Returns the encoded size.
     pub fn put(&mut self, value: &T) -> Result<usize, NetError> {
-        self.buf.clear();
-        proto::codec::encode_into(value, &mut self.buf).map_err(|source| NetError::Codec {
-            key: self.key.clone(),
-            source,
-        })?;
-        let n = self.buf.len();
+        // Encoded into a fresh buffer that zenoh takes over: no second copy.
+        let bytes = encode(&self.key, value)?;
+        let n = bytes.len();
         self.publisher
-            .put(self.buf.clone())
+            .put(bytes)
             .wait()
             .map_err(zerr("put", &self.key))?;
         Ok(n)
@@ -362,6 +357,15 @@ pub enum Seen {
     Gone(String),
 }
 
+/// What a liveliness sample says.
+fn seen(s: &Sample) -> Seen {
+    let key = s.key_expr().as_str().to_owned();
+    match s.kind() {
+        SampleKind::Put => Seen::Alive(key),
+        SampleKind::Delete => Seen::Gone(key),
+    }
+}
+
 /// A liveliness watch.
 pub struct Watch {
     subscriber: zenoh::pubsub::Subscriber<FifoChannelHandler<Sample>>,
@@ -380,13 +384,7 @@ impl Watch {
             .subscriber
             .try_recv()
             .map_err(zerr("watch", "liveliness"))?;
-        Ok(s.map(|s| {
-            let key = s.key_expr().as_str().to_owned();
-            match s.kind() {
-                SampleKind::Put => Seen::Alive(key),
-                SampleKind::Delete => Seen::Gone(key),
-            }
-        }))
+        Ok(s.as_ref().map(seen))
     }
 
     /// The next change, waiting up to `timeout`.
@@ -395,12 +393,6 @@ impl Watch {
             .subscriber
             .recv_timeout(timeout)
             .map_err(zerr("watch", "liveliness"))?;
-        Ok(s.map(|s| {
-            let key = s.key_expr().as_str().to_owned();
-            match s.kind() {
-                SampleKind::Put => Seen::Alive(key),
-                SampleKind::Delete => Seen::Gone(key),
-            }
-        }))
+        Ok(s.as_ref().map(seen))
     }
 }

@@ -310,15 +310,11 @@ fn join(cli: &Cli, endpoint: &str, mut remote: net::RemoteConfig) -> Result<Exit
             s.host, s.run_id, s.actors, s.episodes, s.forwarded, s.wall_s
         );
     }
-    Ok(if signals_stopped() {
+    Ok(if crate::signals::stop_requested() {
         ExitCode::from(av_cli::INTERRUPTED)
     } else {
         ExitCode::SUCCESS
     })
-}
-
-fn signals_stopped() -> bool {
-    crate::signals::stop_requested()
 }
 
 /// A resumed run is the run its manifest describes: a flag that would change it is refused

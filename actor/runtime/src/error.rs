@@ -166,6 +166,9 @@ pub enum RuntimeError {
     /// The learner host disappeared while this actor host ran its slots.
     #[error("the learner host is gone (its liveliness token went); the actors were stopped")]
     LearnerHostLost,
+    /// A message from the other host that this build cannot use.
+    #[error("a message from the other host: {0}")]
+    BadMessage(String),
     /// The actor host cannot be named in the run.
     #[error("{0}")]
     HostName(String),

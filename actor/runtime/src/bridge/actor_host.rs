@@ -182,7 +182,7 @@ impl Local {
             }
             WireLatest::Status { .. } => {
                 if let Some(st) = v.to_status(monotonic_ns()) {
-                    let st = st.map_err(RuntimeError::HostName)?;
+                    let st = st.map_err(RuntimeError::BadMessage)?;
                     self.status.publish(&st)?;
                 }
             }
@@ -339,13 +339,14 @@ pub fn join_run(opts: &JoinOptions) -> Result<ActorHostSummary, RuntimeError> {
     };
     let mut procs = Vec::new();
     for &id in &slots {
-        let inc = repair_and_read(&log_path(&spec.dir, id))?
+        let records = repair_and_read(&log_path(&spec.dir, id))?;
+        let inc = records
             .iter()
             .map(|r| r.incarnation)
             .max()
             .unwrap_or(0)
             .saturating_add(1);
-        let done = repair_and_read(&log_path(&spec.dir, id))?.len() as u64;
+        let done = records.len() as u64;
         let finished = spec.episode_quota(id).is_some_and(|q| done >= q);
         out.messages.put(&HostMessage::Started {
             actor: id,
