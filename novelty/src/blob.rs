@@ -97,6 +97,7 @@ impl Rnd {
         let mean: Vec<f32> = floats.by_ref().take(l).collect();
         let var: Vec<f32> = floats.by_ref().take(l).collect();
         self.normaliser = Normaliser::from_snapshot(count, &mean, &var);
+        self.weights_changed();
         let scale = floats.next().unwrap_or(0.0);
         if self.calibration.takes_imported(self.cfg.calibration_source) {
             let mut calibration = Calibration::new(self.cfg.calibration_rate);

@@ -117,6 +117,7 @@ impl Rnd {
         self.target = target;
         self.predictor = predictor;
         self.normaliser = Normaliser::from_stats64(count[0], &mean, &var);
+        self.weights_changed();
         let mut calibration = Calibration::new(self.cfg.calibration_rate);
         calibration.scale = scale[0];
         self.calibration = calibration;

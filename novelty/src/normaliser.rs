@@ -5,6 +5,12 @@
 //! Welford's update). What the networks see is derived from the `f32` snapshot of the
 //! statistics only, so a network rebuilt from an exported blob (which carries that `f32`
 //! snapshot) normalises bit for bit like the original.
+//!
+//! Derived with the normalisation: the *base image* — per pixel the more frequent of a mask's
+//! two values, 0 or 255 (by the mean) — and its normalised values. The networks' first layer
+//! only sees where a state differs from it (`rnd::sparse`); a generation number changes with
+//! every change of the derived values, so cached products of the base image know when they
+//! are stale.
 
 /// Clip range of the normalised input.
 pub(crate) const CLIP: f32 = 5.0;
@@ -20,6 +26,12 @@ pub(crate) struct Normaliser {
     mean32: Vec<f32>,
     var32: Vec<f32>,
     inv_std32: Vec<f32>,
+    /// per pixel 255 where the mean is at least 127.5, else 0
+    base: Vec<u8>,
+    /// the base image normalised
+    base_xn: Vec<f32>,
+    /// changes whenever the derived values do (a clone keeps it: same values)
+    generation: u64,
 }
 
 impl Normaliser {
@@ -33,8 +45,11 @@ impl Normaliser {
             mean32: vec![0.0; len],
             var32: vec![1.0; len],
             inv_std32: vec![0.0; len],
+            base: vec![0; len],
+            base_xn: vec![0.0; len],
+            generation: 0,
         };
-        n.derive_inv_std();
+        n.derive();
         n
     }
 
@@ -61,16 +76,38 @@ impl Normaliser {
             *m32 = *m as f32;
             *v32 = (*m2 * inv) as f32;
         }
-        self.derive_inv_std();
+        self.derive();
     }
 
-    /// Normalises one state into `out` (same length).
-    #[inline]
+    /// Normalises one state into `out` (same length): the dense input the sparse loading
+    /// stands for (tests compare against it).
+    #[cfg(test)]
     pub(crate) fn normalise(&self, x: &[u8], out: &mut [f32]) {
         debug_assert_eq!(x.len(), out.len());
         for (((o, &xi), &m), &s) in out.iter_mut().zip(x).zip(&self.mean32).zip(&self.inv_std32) {
-            *o = ((f32::from(xi) - m) * s).clamp(-CLIP, CLIP);
+            *o = value(xi, m, s);
         }
+    }
+
+    /// Normalised value of pixel `p` holding `x`.
+    #[inline]
+    pub(crate) fn normalise_at(&self, p: usize, x: u8) -> f32 {
+        value(x, self.mean32[p], self.inv_std32[p])
+    }
+
+    /// The base image (per pixel 0 or 255, whichever the mean is nearer).
+    pub(crate) fn base(&self) -> &[u8] {
+        &self.base
+    }
+
+    /// The base image normalised.
+    pub(crate) fn base_normalised(&self) -> &[f32] {
+        &self.base_xn
+    }
+
+    /// Changes whenever the normalisation does; equal generations normalise identically.
+    pub(crate) fn generation(&self) -> u64 {
+        self.generation
     }
 
     /// The `f32` snapshot `(mean, var)` that normalisation is derived from.
@@ -99,7 +136,7 @@ impl Normaliser {
             n.mean32[i] = mean[i] as f32;
             n.var32[i] = var[i] as f32;
         }
-        n.derive_inv_std();
+        n.derive();
         n
     }
 
@@ -114,15 +151,31 @@ impl Normaliser {
             *m = f64::from(m32);
             *m2 = f64::from(v32) * count;
         }
-        n.derive_inv_std();
+        n.derive();
         n
     }
 
-    fn derive_inv_std(&mut self) {
+    fn derive(&mut self) {
         for (s, v) in self.inv_std32.iter_mut().zip(&self.var32) {
             *s = 1.0 / (v + VAR_EPS).sqrt();
         }
+        for (((b, bx), &m), &s) in self
+            .base
+            .iter_mut()
+            .zip(self.base_xn.iter_mut())
+            .zip(&self.mean32)
+            .zip(&self.inv_std32)
+        {
+            *b = if m >= 127.5 { 255 } else { 0 };
+            *bx = value(*b, m, s);
+        }
+        self.generation = crate::rnd::sparse::next_generation();
     }
+}
+
+#[inline(always)]
+fn value(x: u8, mean: f32, inv_std: f32) -> f32 {
+    ((f32::from(x) - mean) * inv_std).clamp(-CLIP, CLIP)
 }
 
 #[cfg(test)]

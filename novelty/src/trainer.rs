@@ -13,7 +13,7 @@ use crate::error::{Error, Result};
 use crate::forward_buffer::ForwardBuffer;
 use crate::rnd::Rnd;
 use crate::rnd::backward::backward;
-use crate::rnd::forward::{Net, forward_from_patches, novelty, patches};
+use crate::rnd::forward::novelty;
 use crate::rnd::layout::FEATURES;
 use crate::rnd::workspace::Workspace;
 use kernels::adam::{Adam, MAX_SHARDS};
@@ -124,6 +124,7 @@ impl Trainer {
             }
         }
         self.adam.step(&mut rnd.predictor, &grads[..used]);
+        rnd.predictor_changed();
         let freeze = rnd.cfg.calibration_freeze_after;
         if rnd.calibration.follows_training(rnd.cfg.calibration_source)
             && (freeze == 0 || rnd.version < freeze)
@@ -173,13 +174,12 @@ impl Trainer {
         let job = |(s, ws): (usize, &mut Workspace)| -> (f64, f64) {
             let idx = &indices[s * per..((s + 1) * per).min(total)];
             let n = idx.len();
-            let len = rnd.bev_len();
             let epoch = rnd.normaliser_epoch();
             let mut stale = false;
+            ws.sparse.begin(&rnd.layout, &rnd.normaliser);
             for (k, &i) in idx.iter().enumerate() {
                 let (bev, target, at) = buf.entry(i);
-                rnd.normaliser
-                    .normalise(bev, &mut ws.xn[k * len..(k + 1) * len]);
+                ws.sparse.push(&rnd.normaliser, bev);
                 if at == epoch {
                     ws.yt[k * FEATURES..(k + 1) * FEATURES].copy_from_slice(target);
                 } else {
@@ -187,12 +187,11 @@ impl Trainer {
                 }
             }
             let layout = rnd.layout;
-            patches(&layout, ws, n);
             if stale {
                 // f(s) of the inputs as normalised now (the whole shard: one batched pass);
                 // a current cached target stays what it is (batched and single-state passes
                 // may differ in the last bit)
-                forward_from_patches(&layout, layout.split(&rnd.target), ws, n, Net::Target);
+                rnd.forward_target(ws, n);
                 for (k, &i) in idx.iter().enumerate() {
                     let (_, target, at) = buf.entry(i);
                     if at == epoch {
@@ -200,7 +199,7 @@ impl Trainer {
                     }
                 }
             }
-            forward_from_patches(&layout, layout.split(&rnd.predictor), ws, n, Net::Predictor);
+            rnd.forward_predictor(ws, n);
             novelty(ws, n);
             let err_sum: f64 = ws.err[..n].iter().map(|&e| f64::from(e)).sum();
             let sse = backward(&layout, layout.split(&rnd.predictor), ws, n, total);

@@ -1,11 +1,14 @@
 //! Backward pass of the predictor for the MSE loss `mean((ŷ − f)²)` over a shard of a batch,
 //! written by hand: every weight gradient and every input gradient a `gemm` call with the
-//! transposes as strides. conv1's input gradient is never formed (nothing needs it).
+//! transposes as strides, but conv1's weight gradient: the base image's product plus the
+//! differing values' ([`super::sparse`]). conv1's input gradient is never formed (nothing
+//! needs it).
 
 use super::im2col::conv3_patches_adjoint;
 use super::layout::{
     C1, C2, C3, FEATURES, FLAT, HIDDEN, Layout, P1, P2, P3, PATCH2, PATCH3, Params,
 };
+use super::sparse::conv1_weight_grad;
 use super::workspace::{Backward, Workspace};
 use kernels::linalg::{Mat, matmul_into};
 
@@ -23,7 +26,7 @@ pub(crate) fn backward(
     total: usize,
 ) -> f64 {
     let Workspace {
-        p1,
+        sparse,
         a1,
         a2,
         p3,
@@ -41,12 +44,12 @@ pub(crate) fn backward(
         gp3,
         ga2,
         ga1,
+        ga1_sum,
         grads,
     }) = back
     else {
         return 0.0;
     };
-    let patch1 = layout.patch1();
     let g = layout.split_mut(grads);
     let scale = 2.0 / (total * FEATURES) as f32;
 
@@ -125,15 +128,10 @@ pub(crate) fn backward(
     );
     relu_mask(&mut ga1[..n * P1 * C1], &a1[..n * P1 * C1]);
 
-    // conv1: a1 = relu(P1 · W1 + b1); only the weight gradient (k = n·400, the long thin one)
-    let rows1 = n * P1;
-    matmul_into(
-        g.w1,
-        Mat::rows(p1, rows1, patch1).t(),
-        Mat::rows(ga1, rows1, C1),
-        false,
-    );
-    col_sum(&ga1[..rows1 * C1], g.b1);
+    // conv1: a1 = relu(P1 · W1 + b1); only the weight gradient, over the values that differ
+    // from the base image
+    conv1_weight_grad(layout, sparse, n, ga1, ga1_sum, g.w1);
+    col_sum(&ga1[..n * P1 * C1], g.b1);
     sse
 }
 

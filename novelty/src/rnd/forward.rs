@@ -1,11 +1,13 @@
-//! Forward pass of one RND network (target or predictor) over a batch already normalised into
-//! a [`Workspace`]: conv1 → conv2 → conv3 → fc1 → fc2, every layer one `gemm` call plus a fused
-//! bias(+ReLU) pass.
+//! Forward pass of one RND network (target or predictor) over a batch loaded into a
+//! [`Workspace`]: conv1 (over the values that differ from the base image, [`super::sparse`])
+//! → conv2 → conv3 → fc1 → fc2, every later layer one `gemm` call plus a fused bias(+ReLU)
+//! pass.
 
-use super::im2col::{conv1_patches, conv3_patches};
+use super::im2col::conv3_patches;
 use super::layout::{
     C1, C2, C3, FEATURES, FLAT, HIDDEN, Layout, P1, P2, P3, PATCH2, PATCH3, Params,
 };
+use super::sparse::conv1_forward;
 use super::workspace::Workspace;
 use kernels::linalg::{Mat, matmul_into};
 
@@ -18,30 +20,19 @@ pub(crate) enum Net {
     Predictor,
 }
 
-/// Runs one network over the first `n` normalised states in `ws.xn`.
-pub(crate) fn forward(layout: &Layout, p: Params<'_>, ws: &mut Workspace, n: usize, net: Net) {
-    patches(layout, ws, n);
-    forward_from_patches(layout, p, ws, n, net);
-}
-
-/// conv1 patches of the first `n` normalised states (shared by target and predictor).
-pub(crate) fn patches(layout: &Layout, ws: &mut Workspace, n: usize) {
-    debug_assert!(n <= ws.cap);
-    conv1_patches(&ws.xn, layout.channels(), n, &mut ws.p1);
-}
-
-/// [`forward`] after [`patches`] already filled `ws.p1`.
-pub(crate) fn forward_from_patches(
+/// Runs one network (weights `p` of generation `weights_gen`) over the first `n` states
+/// loaded into `ws.sparse`.
+pub(crate) fn forward(
     layout: &Layout,
     p: Params<'_>,
+    weights_gen: u64,
     ws: &mut Workspace,
     n: usize,
     net: Net,
 ) {
     debug_assert!(n <= ws.cap);
-    let patch1 = layout.patch1();
     let Workspace {
-        p1,
+        sparse,
         a1,
         a2,
         p3,
@@ -51,14 +42,12 @@ pub(crate) fn forward_from_patches(
         yt,
         ..
     } = ws;
-    let rows1 = n * P1;
-    matmul_into(
-        a1,
-        Mat::rows(p1, rows1, patch1),
-        Mat::rows(p.w1, patch1, C1),
-        false,
-    );
-    bias_relu(&mut a1[..rows1 * C1], p.b1);
+    let which = match net {
+        Net::Target => 0,
+        Net::Predictor => 1,
+    };
+    conv1_forward(layout, sparse, which, p.w1, weights_gen, n, a1);
+    bias_relu(&mut a1[..n * P1 * C1], p.b1);
 
     let rows2 = n * P2;
     matmul_into(

@@ -7,7 +7,9 @@ use candle_core::{DType, Device, Tensor, Var};
 use super::backward::backward;
 use super::forward::{Net, forward};
 use super::layout::{C1, C2, C3, FEATURES, FLAT, K1, K2, K3, Layout, S1};
+use super::sparse::next_generation;
 use super::workspace::Workspace;
+use crate::normaliser::Normaliser;
 use kernels::rng::{Rng64, SplitMix64};
 
 fn rel_err(ours: &[f32], theirs: &[f32]) -> f64 {
@@ -20,20 +22,47 @@ fn rel_err(ours: &[f32], theirs: &[f32]) -> f64 {
     (num / den.max(1e-300)).sqrt()
 }
 
-fn check(channels: usize, n: usize, seed: u64) {
+/// `masks`: 0 / 255 values, 10 % set (the simulator's kind); otherwise any byte.
+fn check(channels: usize, n: usize, seed: u64, masks: bool) {
     let layout = Layout::new(channels).unwrap();
+    let len = layout.bev_len();
     let mut rng = SplitMix64::new(seed);
     let params = layout.init(&mut rng);
     let mut ws = Workspace::new(&layout, n, true);
-    let xn: Vec<f32> = (0..n * layout.bev_len())
-        .map(|_| rng.next_f32() * 4.0 - 2.0)
-        .collect();
+    let mut byte = || {
+        if masks {
+            if rng.next_f32() < 0.1 { 255 } else { 0 }
+        } else {
+            (rng.next_u64() % 256) as u8
+        }
+    };
+    let bevs: Vec<u8> = (0..(n + 4) * len).map(|_| byte()).collect();
+    let mut norm = Normaliser::new(len);
+    for s in bevs.chunks_exact(len) {
+        norm.update(s);
+    }
+    let bevs = &bevs[..n * len];
+    let mut xn = vec![0.0; n * len];
+    for (x, o) in bevs.chunks_exact(len).zip(xn.chunks_exact_mut(len)) {
+        norm.normalise(x, o);
+    }
     let yt: Vec<f32> = (0..n * FEATURES)
         .map(|_| rng.next_f32() * 0.2 - 0.1)
         .collect();
-    ws.xn.copy_from_slice(&xn);
+    ws.sparse.begin(&layout, &norm);
+    for s in bevs.chunks_exact(len) {
+        ws.sparse.push(&norm, s);
+    }
     ws.yt.copy_from_slice(&yt);
-    forward(&layout, layout.split(&params), &mut ws, n, Net::Predictor);
+    let params_gen = next_generation();
+    forward(
+        &layout,
+        layout.split(&params),
+        params_gen,
+        &mut ws,
+        n,
+        Net::Predictor,
+    );
     backward(&layout, layout.split(&params), &mut ws, n, n);
     let ours_y = ws.y[..n * FEATURES].to_vec();
     let ours_g = ws.back.as_ref().unwrap().grads.clone();
@@ -112,11 +141,11 @@ fn check(channels: usize, n: usize, seed: u64) {
 }
 
 #[test]
-fn gradients_match_candle_autograd_one_channel() {
-    check(1, 3, 11);
+fn gradients_match_candle_autograd_one_channel_any_bytes() {
+    check(1, 3, 11, false);
 }
 
 #[test]
-fn gradients_match_candle_autograd_four_channels() {
-    check(4, 2, 12);
+fn gradients_match_candle_autograd_four_channel_masks() {
+    check(4, 2, 12, true);
 }

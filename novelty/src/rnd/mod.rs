@@ -8,6 +8,7 @@ pub(crate) mod im2col;
 pub(crate) mod init;
 pub(crate) mod layout;
 mod priming;
+pub(crate) mod sparse;
 pub(crate) mod workspace;
 
 #[cfg(test)]
@@ -24,6 +25,7 @@ use crate::normaliser::Normaliser;
 use forward::{Net, forward};
 use kernels::rng::{Rng64, SplitMix64};
 use layout::{FEATURES, Layout};
+use sparse::next_generation;
 use workspace::Workspace;
 
 /// Random network distillation over BEV masks: target, predictor, input normaliser and
@@ -39,6 +41,10 @@ pub struct Rnd {
     pub(crate) layout: Layout,
     pub(crate) target: Vec<f32>,
     pub(crate) predictor: Vec<f32>,
+    /// generations of the target's and the predictor's weights (caches of products with them
+    /// are keyed by these): [`Rnd::weights_changed`] after every change
+    target_gen: u64,
+    predictor_gen: u64,
     pub(crate) normaliser: Normaliser,
     /// The normaliser was primed and is frozen.
     pub(crate) normaliser_primed: bool,
@@ -82,6 +88,8 @@ impl Rnd {
             layout,
             target,
             predictor,
+            target_gen: next_generation(),
+            predictor_gen: next_generation(),
             version: 0,
             shards,
             pool,
@@ -166,11 +174,22 @@ impl Rnd {
         self.calibration.novelty(raw)
     }
 
+    /// To be called after the predictor's weights changed (an update, an import).
+    pub(crate) fn predictor_changed(&mut self) {
+        self.predictor_gen = next_generation();
+    }
+
+    /// To be called after either network's weights changed (import, load).
+    pub(crate) fn weights_changed(&mut self) {
+        self.target_gen = next_generation();
+        self.predictor_gen = next_generation();
+    }
+
     /// Novelty of one state, computed on the calling thread (target and predictor).
     pub fn novelty(&self, bev: &[u8]) -> Result<Novelty> {
         self.check_bev(bev)?;
         let mut ws = lock(&self.single);
-        self.normaliser.normalise(bev, &mut ws.xn[..bev.len()]);
+        self.load_states(bev, &mut ws);
         self.both(&mut ws, 1);
         Ok(self.calibration.novelty(ws.err[0]))
     }
@@ -186,12 +205,7 @@ impl Rnd {
         let n = self.check_batch(bevs, out.len())?;
         let len = self.bev_len();
         self.run_sharded(n, out, 1, |ws, start, count, out| {
-            load(
-                &self.normaliser,
-                &bevs[start * len..(start + count) * len],
-                len,
-                ws,
-            );
+            self.load_states(&bevs[start * len..(start + count) * len], ws);
             self.both(ws, count);
             for (o, &e) in out.iter_mut().zip(&ws.err[..count]) {
                 *o = self.calibration.novelty(e);
@@ -200,24 +214,31 @@ impl Rnd {
         Ok(())
     }
 
-    /// Target and predictor over `n` loaded states sharing one patch matrix, then the error.
+    /// Target and predictor over `n` loaded states, then the error.
     fn both(&self, ws: &mut Workspace, n: usize) {
-        forward::patches(&self.layout, ws, n);
-        forward::forward_from_patches(
-            &self.layout,
-            self.layout.split(&self.target),
-            ws,
-            n,
-            Net::Target,
-        );
-        forward::forward_from_patches(
-            &self.layout,
-            self.layout.split(&self.predictor),
-            ws,
-            n,
-            Net::Predictor,
-        );
+        self.forward_target(ws, n);
+        self.forward_predictor(ws, n);
         forward::novelty(ws, n);
+    }
+
+    /// The target over the first `n` loaded states into `ws.yt`.
+    pub(crate) fn forward_target(&self, ws: &mut Workspace, n: usize) {
+        let p = self.layout.split(&self.target);
+        forward(&self.layout, p, self.target_gen, ws, n, Net::Target);
+    }
+
+    /// The predictor over the first `n` loaded states into `ws.y` (activations kept).
+    pub(crate) fn forward_predictor(&self, ws: &mut Workspace, n: usize) {
+        let p = self.layout.split(&self.predictor);
+        forward(&self.layout, p, self.predictor_gen, ws, n, Net::Predictor);
+    }
+
+    /// Loads the states stored back to back in `bevs` (at most the workspace's capacity).
+    pub(crate) fn load_states(&self, bevs: &[u8], ws: &mut Workspace) {
+        ws.sparse.begin(&self.layout, &self.normaliser);
+        for x in bevs.chunks_exact(self.bev_len()) {
+            ws.sparse.push(&self.normaliser, x);
+        }
     }
 
     /// Target features `f(s)` of one state into `out` (256 values), on the calling thread.
@@ -230,14 +251,8 @@ impl Rnd {
             });
         }
         let mut ws = lock(&self.single);
-        self.normaliser.normalise(bev, &mut ws.xn[..bev.len()]);
-        forward(
-            &self.layout,
-            self.layout.split(&self.target),
-            &mut ws,
-            1,
-            Net::Target,
-        );
+        self.load_states(bev, &mut ws);
+        self.forward_target(&mut ws, 1);
         out.copy_from_slice(&ws.yt[..FEATURES]);
         Ok(())
     }
@@ -254,19 +269,8 @@ impl Rnd {
         let n = self.check_batch(bevs, out.len() / FEATURES)?;
         let len = self.bev_len();
         self.run_sharded(n, out, FEATURES, |ws, start, count, out| {
-            load(
-                &self.normaliser,
-                &bevs[start * len..(start + count) * len],
-                len,
-                ws,
-            );
-            forward(
-                &self.layout,
-                self.layout.split(&self.target),
-                ws,
-                count,
-                Net::Target,
-            );
+            self.load_states(&bevs[start * len..(start + count) * len], ws);
+            self.forward_target(ws, count);
             out.copy_from_slice(&ws.yt[..count * FEATURES]);
         });
         Ok(())
@@ -281,22 +285,16 @@ impl Rnd {
         targets: &[f32],
         count: usize,
     ) {
-        load(&self.normaliser, bevs, self.bev_len(), ws);
+        self.load_states(bevs, ws);
         ws.yt[..count * FEATURES].copy_from_slice(&targets[..count * FEATURES]);
-        forward(
-            &self.layout,
-            self.layout.split(&self.predictor),
-            ws,
-            count,
-            Net::Predictor,
-        );
+        self.forward_predictor(ws, count);
         forward::novelty(ws, count);
     }
 
     /// Raw novelty of `count` states stored back to back in `bevs`, target included (for
     /// cached targets that are stale): into `ws.err`, with their targets left in `ws.yt`.
     pub(crate) fn fresh_errors(&self, ws: &mut Workspace, bevs: &[u8], count: usize) {
-        load(&self.normaliser, bevs, self.bev_len(), ws);
+        self.load_states(bevs, ws);
         self.both(ws, count);
     }
 
@@ -369,13 +367,6 @@ impl Rnd {
             }),
             _ => out.chunks_mut(per * per_state).enumerate().for_each(job),
         }
-    }
-}
-
-/// Normalises `bevs.len() / len` states into `ws.xn`.
-pub(crate) fn load(normaliser: &Normaliser, bevs: &[u8], len: usize, ws: &mut Workspace) {
-    for (x, o) in bevs.chunks_exact(len).zip(ws.xn.chunks_exact_mut(len)) {
-        normaliser.normalise(x, o);
     }
 }
 

@@ -72,6 +72,7 @@ impl Rnd {
         )?;
         copy.target.copy_from_slice(&self.target);
         copy.predictor.copy_from_slice(&self.predictor);
+        copy.weights_changed();
         copy.normaliser = self.normaliser.clone();
         copy.normaliser_primed = true;
         let taken = copy.train_on(&states[..half * len], train, seed, stop, |_, k| {

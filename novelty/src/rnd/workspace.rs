@@ -2,16 +2,17 @@
 //! forward and backward passes allocate nothing per call.
 
 use super::layout::{C1, C2, FEATURES, FLAT, HIDDEN, Layout, P1, P2, P3, PATCH3};
+use super::sparse::SparseInput;
 
 /// Forward activations (and, for training, backward buffers) of one shard of a batch.
 #[derive(Debug)]
 pub(crate) struct Workspace {
     pub(crate) cap: usize,
-    /// normalised input, NHWC, `cap × 84 × 84 × C`
-    pub(crate) xn: Vec<f32>,
-    /// conv1 patches, rows ordered so conv1's output is conv2's patch matrix, `cap·400 × 64C`
-    pub(crate) p1: Vec<f32>,
-    /// conv1 output after ReLU, `cap·400 × 32` = `cap·25 × 512`
+    /// the loaded states (where they differ from the base image) and conv1's cached base
+    /// products
+    pub(crate) sparse: SparseInput,
+    /// conv1 output after ReLU, rows ordered so it is conv2's patch matrix,
+    /// `cap·400 × 32` = `cap·25 × 512`
     pub(crate) a1: Vec<f32>,
     /// conv2 output after ReLU, NHWC `cap × 5 × 5 × 64`
     pub(crate) a2: Vec<f32>,
@@ -39,6 +40,8 @@ pub(crate) struct Backward {
     pub(crate) gp3: Vec<f32>,
     pub(crate) ga2: Vec<f32>,
     pub(crate) ga1: Vec<f32>,
+    /// `Σ_states ga1`, `400 × 32`
+    pub(crate) ga1_sum: Vec<f32>,
     /// parameter gradient of this shard, laid out like the parameter vector
     pub(crate) grads: Vec<f32>,
 }
@@ -53,12 +56,12 @@ impl Workspace {
             gp3: vec![0.0; cap * P3 * PATCH3],
             ga2: vec![0.0; cap * P2 * C2],
             ga1: vec![0.0; cap * P1 * C1],
+            ga1_sum: vec![0.0; P1 * C1],
             grads: vec![0.0; layout.param_count()],
         });
         Self {
             cap,
-            xn: vec![0.0; cap * layout.bev_len()],
-            p1: vec![0.0; cap * P1 * layout.patch1()],
+            sparse: SparseInput::new(layout, cap),
             a1: vec![0.0; cap * P1 * C1],
             a2: vec![0.0; cap * P2 * C2],
             p3: vec![0.0; cap * P3 * PATCH3],
