@@ -92,6 +92,9 @@ pub struct BenchResult {
     pub allocs_per_update: Option<f64>,
     /// heap allocations per single-state inference
     pub allocs_per_infer_b1: Option<f64>,
+    /// share of the synthetic states' values that differ from the normaliser's base image —
+    /// what conv1's cost scales with (`rnd::sparse`; 0.015–0.053 on simulator drives)
+    pub differing_share: f64,
 }
 
 pub use kernels::CountingAlloc;
@@ -127,6 +130,13 @@ fn measure(opts: &BenchOptions, channels: usize) -> Result<BenchResult> {
     let mut rng = SplitMix64::new(7);
     let states = synthetic_states(rnd.bev_len(), channels, 1024, &mut rng);
     buf.push_batch(&mut rnd, &states)?;
+    let base = rnd.normaliser.base();
+    let differing = states
+        .chunks_exact(base.len())
+        .flat_map(|s| s.iter().zip(base))
+        .filter(|(x, b)| x != b)
+        .count();
+    let differing_share = differing as f64 / states.len() as f64;
 
     // warm-up, then timed updates
     for _ in 0..2 {
@@ -184,6 +194,7 @@ fn measure(opts: &BenchOptions, channels: usize) -> Result<BenchResult> {
         infer_us_per_state_b256,
         allocs_per_update,
         allocs_per_infer_b1,
+        differing_share,
     })
 }
 
@@ -245,6 +256,10 @@ pub fn to_json(shapes: &RndShapes, results: &[BenchResult]) -> serde_json::Value
             put("allocs_per_update", u);
             put("allocs_per_infer_b1", b);
         }
+        m.insert(
+            "differing_share".into(),
+            ((r.differing_share * 1e4).round() / 1e4).into(),
+        );
         map.insert(format!("c{}", r.channels), m.into());
     }
     map.into()
@@ -253,20 +268,21 @@ pub fn to_json(shapes: &RndShapes, results: &[BenchResult]) -> serde_json::Value
 /// One profile's results as table rows under a heading naming its shapes.
 pub fn to_table(shapes: &RndShapes, results: &[BenchResult]) -> String {
     let mut s = format!(
-        "profile {} (batch {}, {} thread(s)); medians\nchannels  updates/s  (moving normaliser)  infer b1 (us)  infer/state b256 (us)  allocs/update  allocs/infer\n",
+        "profile {} (batch {}, {} thread(s)); medians\nchannels  updates/s  (moving normaliser)  infer b1 (us)  infer/state b256 (us)  allocs/update  allocs/infer  differing\n",
         shapes.profile, shapes.batch, shapes.threads
     );
     let a = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.1}"));
     for r in results {
         s.push_str(&format!(
-            "{:>8}  {:>9.2}  {:>19.2}  {:>13.1}  {:>21.1}  {:>13}  {:>12}\n",
+            "{:>8}  {:>9.2}  {:>19.2}  {:>13.1}  {:>21.1}  {:>13}  {:>12}  {:>9.3}\n",
             r.channels,
             r.predictor_updates_per_s,
             r.predictor_updates_per_s_moving_normaliser,
             r.infer_us_b1,
             r.infer_us_per_state_b256,
             a(r.allocs_per_update),
-            a(r.allocs_per_infer_b1)
+            a(r.allocs_per_infer_b1),
+            r.differing_share
         ));
     }
     s
