@@ -41,13 +41,16 @@ const CELLS: usize = BEV_SIZE * BLOCKS + 1;
 /// The differing values of up to `cap` loaded states, and the cached base products.
 #[derive(Debug)]
 pub(crate) struct SparseInput {
-    /// `(column << 8) | channel` of every differing value, state after state, in pixel order
+    /// offset within its BEV row (`column · C + channel`) of every differing value, state
+    /// after state, in pixel order
     pos: Vec<u32>,
     /// `n(x) − n(b)` there
     val: Vec<f32>,
     /// per state, `CELLS` offsets into `pos`: where the values of BEV row `r`, column block
     /// `k` begin (`r · BLOCKS + k`), then the state's end
     cells: Vec<u32>,
+    /// column block of every offset within a BEV row (`offset / (S1 · C)`)
+    block_of: Vec<u32>,
     /// states loaded
     loaded: usize,
     /// generation of the normalisation the states and `pbase` were loaded under (0: none)
@@ -67,6 +70,9 @@ impl SparseInput {
             pos: vec![0; cap * len],
             val: vec![0.0; cap * len],
             cells: vec![0; cap * CELLS],
+            block_of: (0..BEV_SIZE * layout.channels())
+                .map(|q| (q / (S1 * layout.channels())) as u32)
+                .collect(),
             loaded: 0,
             norm_gen: 0,
             pbase: vec![0.0; P1 * layout.patch1()],
@@ -104,25 +110,33 @@ impl SparseInput {
             },
             cell: 0,
             cells: s * CELLS,
-            channels,
         };
-        // Eight bytes at a time: nearly every word equals the base's.
-        let words = bev.len() / 8;
-        for w in 0..words {
-            let at = w * 8;
-            let (x, b) = (&bev[at..at + 8], &base[at..at + 8]);
-            if x == b {
-                continue;
-            }
-            for (off, (&xi, &bi)) in x.iter().zip(b).enumerate() {
-                if xi != bi {
-                    self.record(norm, at + off, xi, &mut cur);
+        let row_len = BEV_SIZE * channels;
+        for (r, (x, b)) in bev
+            .chunks_exact(row_len)
+            .zip(base.chunks_exact(row_len))
+            .enumerate()
+        {
+            let (row_start, row_cell) = (r * row_len, r * BLOCKS);
+            // Eight bytes at a time: nearly every word equals the base's.
+            let words = row_len / 8;
+            for w in 0..words {
+                let at = w * 8;
+                if x[at..at + 8] == b[at..at + 8] {
+                    continue;
+                }
+                for q in at..at + 8 {
+                    if x[q] != b[q] {
+                        let cell = row_cell + self.block_of[q] as usize;
+                        self.record(norm, row_start, q, cell, x[q], &mut cur);
+                    }
                 }
             }
-        }
-        for p in words * 8..bev.len() {
-            if bev[p] != base[p] {
-                self.record(norm, p, bev[p], &mut cur);
+            for q in words * 8..row_len {
+                if x[q] != b[q] {
+                    let cell = row_cell + self.block_of[q] as usize;
+                    self.record(norm, row_start, q, cell, x[q], &mut cur);
+                }
             }
         }
         let end = cur.k as u32;
@@ -130,19 +144,26 @@ impl SparseInput {
         self.loaded += 1;
     }
 
+    /// Value `x` at offset `q` of the BEV row starting at `row_start`, in column block `cell`.
     #[inline]
-    fn record(&mut self, norm: &Normaliser, p: usize, x: u8, cur: &mut Cursor) {
+    fn record(
+        &mut self,
+        norm: &Normaliser,
+        row_start: usize,
+        q: usize,
+        cell: usize,
+        x: u8,
+        cur: &mut Cursor,
+    ) {
+        let p = row_start + q;
         let d = norm.normalise_at(p, x) - norm.base_normalised()[p];
         if d == 0.0 {
             return; // both ends of the clip
         }
-        let (pix, ch) = (p / cur.channels, p % cur.channels);
-        let (r, c) = (pix / BEV_SIZE, pix % BEV_SIZE);
-        let cell = r * BLOCKS + c / S1;
         // the values arrive in pixel order, so cells only move forwards
         self.cells[cur.cells + cur.cell..cur.cells + cell + 1].fill(cur.k as u32);
         cur.cell = cell + 1;
-        self.pos[cur.k] = ((c as u32) << 8) | ch as u32;
+        self.pos[cur.k] = q as u32;
         self.val[cur.k] = d;
         cur.k += 1;
     }
@@ -179,7 +200,6 @@ struct Cursor {
     cell: usize,
     /// this state's first cell
     cells: usize,
-    channels: usize,
 }
 
 #[derive(Clone, Copy)]
@@ -255,16 +275,26 @@ pub(crate) fn conv1_weight_grad(
     }
 }
 
-/// [`forward_body`] compiled for AVX2 where the CPU has it (the same additions in the same
-/// order either way — no fused multiply-add — so the same result).
+/// [`forward_body`] compiled for AVX-512 or AVX2 where the CPU has it (the same additions in
+/// the same order either way — no fused multiply-add — so the same result).
 fn forward_rows(st: State<'_>, channels: usize, c0: &[f32], w1: &[f32], out: &mut [f32]) {
     #[cfg(target_arch = "x86_64")]
     {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports the feature this function was compiled for.
+            return unsafe { forward_avx512(st, channels, c0, w1, out) };
+        }
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports the feature this function was compiled for.
             return unsafe { forward_avx2(st, channels, c0, w1, out) };
         }
     }
+    forward_body(st, channels, c0, w1, out);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn forward_avx512(st: State<'_>, channels: usize, c0: &[f32], w1: &[f32], out: &mut [f32]) {
     forward_body(st, channels, c0, w1, out);
 }
 
@@ -278,11 +308,21 @@ fn forward_avx2(st: State<'_>, channels: usize, c0: &[f32], w1: &[f32], out: &mu
 fn backward_rows(st: State<'_>, channels: usize, ga1: &[f32], gw1: &mut [f32]) {
     #[cfg(target_arch = "x86_64")]
     {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: as above.
+            return unsafe { backward_avx512(st, channels, ga1, gw1) };
+        }
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: as above.
             return unsafe { backward_avx2(st, channels, ga1, gw1) };
         }
     }
+    backward_body(st, channels, ga1, gw1);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn backward_avx512(st: State<'_>, channels: usize, ga1: &[f32], gw1: &mut [f32]) {
     backward_body(st, channels, ga1, gw1);
 }
 
@@ -314,12 +354,13 @@ fn forward_body(st: State<'_>, channels: usize, c0: &[f32], w1: &[f32], out: &mu
         for w in 0..H1 {
             let o = out_row(h, w);
             let mut acc = *row(c0, o);
+            // a value at row offset q meets kernel row kh·K1·C + q − S1·w·C
+            let left = S1 * w * channels;
             for kh in 0..K1 {
+                let top = kh * K1 * channels;
                 for e in st.window_row(S1 * h + kh, w) {
-                    let (pos, v) = (st.pos[e] as usize, st.val[e]);
-                    let kw = (pos >> 8) - S1 * w;
-                    let j = (kh * K1 + kw) * channels + (pos & 0xff);
-                    for (a, b) in acc.iter_mut().zip(row(w1, j)) {
+                    let (q, v) = (st.pos[e] as usize, st.val[e]);
+                    for (a, b) in acc.iter_mut().zip(row(w1, top + q - left)) {
                         *a += v * b;
                     }
                 }
@@ -339,12 +380,12 @@ fn backward_body(st: State<'_>, channels: usize, ga1: &[f32], gw1: &mut [f32]) {
             if g.iter().all(|&x| x == 0.0) {
                 continue; // a dead ReLU
             }
+            let left = S1 * w * channels;
             for kh in 0..K1 {
+                let top = kh * K1 * channels;
                 for e in st.window_row(S1 * h + kh, w) {
-                    let (pos, v) = (st.pos[e] as usize, st.val[e]);
-                    let kw = (pos >> 8) - S1 * w;
-                    let j = (kh * K1 + kw) * channels + (pos & 0xff);
-                    for (a, b) in row_mut(gw1, j).iter_mut().zip(&g) {
+                    let (q, v) = (st.pos[e] as usize, st.val[e]);
+                    for (a, b) in row_mut(gw1, top + q - left).iter_mut().zip(&g) {
                         *a += v * b;
                     }
                 }
@@ -519,7 +560,7 @@ mod tests {
                 let inside: Vec<usize> = st.window_row(r, w).collect();
                 let expect: Vec<usize> = (0..total)
                     .filter(|&e| {
-                        let c = (st.pos[e] >> 8) as usize;
+                        let c = st.pos[e] as usize / 3; // 3 channels
                         row_of[e] == r && c >= S1 * w && c < S1 * w + K1
                     })
                     .collect();
