@@ -146,6 +146,7 @@ pub struct EpisodeRunner {
     current: usize,
     counters: RunCounters,
     check_handovers: bool,
+    spare_goal_m: f32,
 }
 
 impl EpisodeRunner {
@@ -174,6 +175,7 @@ impl EpisodeRunner {
             current: 0,
             counters: RunCounters::new(n),
             check_handovers: false,
+            spare_goal_m: 0.0,
         };
         r.current = brain.next_initial_state(n)?;
         r.env.reset(r.current, r.episode_seed())?;
@@ -189,6 +191,12 @@ impl EpisodeRunner {
     /// clones of the simulator, so the episode itself is unchanged.
     pub fn check_handovers(&mut self, on: bool) {
         self.check_handovers = on;
+    }
+
+    /// No novelty abort check while the car is within `m` metres of the goal on its route
+    /// (`rnd.abort-spare-goal-m`; 0, the default, checks every forward state).
+    pub fn spare_goal(&mut self, m: f32) {
+        self.spare_goal_m = m;
     }
 
     /// Counters so far.
@@ -237,7 +245,9 @@ impl EpisodeRunner {
         loop {
             if needs_bev {
                 self.env.write_bev(brain.forward_bev()?)?;
-                if novelty && brain.should_abort()? {
+                let spared =
+                    self.spare_goal_m > 0.0 && self.env.distance_to_target() <= self.spare_goal_m;
+                if novelty && !spared && brain.should_abort()? {
                     out.aborted = true;
                     brain.aborted_state(&AbortedState {
                         obs: &self.obs,

@@ -560,6 +560,7 @@ pub fn train_local(
     let mut brain = LocalBrain::new(task, s, cfg, seed)?;
     let mut runner = EpisodeRunner::new(task, cfg.env.clone(), s, seed, &mut brain)?;
     runner.check_handovers(cfg.curves.check_handovers);
+    runner.spare_goal(cfg.rnd.abort_spare_goal_m);
     let mut curves = Curves::default();
     let cc = &cfg.curves;
     for _ in 0..episodes {

@@ -660,3 +660,43 @@ fn held_back_states_are_learned_after_a_safe_drive_and_dropped_before_a_crash() 
     }
     assert!(safe > 0 && crashed > 0, "safe {safe}, crashed {crashed}");
 }
+
+/// `rnd.abort-spare-goal-m`: no abort check within that arc length of the goal. With λ₀ = 0
+/// every checked state aborts, so the first episode aborts at its first state when the car
+/// starts farther from the goal than the spared stretch, and is never checked (nor aborted)
+/// when it starts inside it.
+#[test]
+fn no_abort_check_within_the_spared_stretch_before_the_goal() {
+    let mut cfg = small();
+    cfg.rnd.lambda0 = 0.0;
+    let start = {
+        let inner = LocalBrain::new(Task::ThreeWay, Method::Ours.strategies(), &cfg, 5).unwrap();
+        let mut brain = Counting::new(inner, Some((cfg.rnd.units, 0.0)));
+        three_way_runner(&cfg, Method::Ours, 5, &mut brain)
+            .env()
+            .distance_to_target()
+    };
+    assert!(start > 2.0, "the car starts {start} m from the goal");
+    for (spare, aborts) in [(0.0, true), (start - 1.0, true), (start + 1.0, false)] {
+        let inner = LocalBrain::new(Task::ThreeWay, Method::Ours.strategies(), &cfg, 5).unwrap();
+        let mut brain = Counting::new(inner, Some((cfg.rnd.units, 0.0)));
+        let mut runner = three_way_runner(&cfg, Method::Ours, 5, &mut brain);
+        runner.spare_goal(spare);
+        let o = runner.run_episode(&mut brain).unwrap();
+        assert_eq!(o.aborted, aborts, "spare {spare} m of {start}: {o:?}");
+        if aborts {
+            assert_eq!(o.forward_steps, 0, "the first state aborts");
+            assert_eq!(brain.aborted.len(), 1);
+        } else {
+            assert!(
+                brain.aborted.is_empty() && brain.kept.is_empty(),
+                "never checked"
+            );
+        }
+    }
+    cfg.rnd.abort_spare_goal_m = -1.0;
+    assert!(
+        cfg.rnd.validate().is_err(),
+        "a negative distance is refused"
+    );
+}

@@ -86,6 +86,11 @@ pub struct RndConfig {
     pub lambda0: f32,
     /// Units `lambda0` is compared in.
     pub units: Units,
+    /// No abort check while the car is within this arc length (m) of the goal on its route;
+    /// 0 (the default) checks every forward state, as the paper does. A documented deviation
+    /// for probes: the states just before the goal are the last the predictor learns, so
+    /// under the paper's rule the forward policy may never be shown the goal.
+    pub abort_spare_goal_m: f32,
 }
 
 impl Default for RndConfig {
@@ -105,6 +110,7 @@ impl Default for RndConfig {
             calibration_quantile: 0.9,
             calibration_freeze_after: 0,
             lambda0: 1.4,
+            abort_spare_goal_m: 0.0,
             units: Units::Calibrated,
         }
     }
@@ -144,6 +150,12 @@ impl RndConfig {
         }
         if !self.lambda0.is_finite() {
             return Err(Error::Config("lambda0 must be finite".into()));
+        }
+        if !(self.abort_spare_goal_m.is_finite() && self.abort_spare_goal_m >= 0.0) {
+            return Err(Error::Config(format!(
+                "abort-spare-goal-m must be a distance >= 0, got {}",
+                self.abort_spare_goal_m
+            )));
         }
         Ok(())
     }

@@ -41,6 +41,14 @@ pub fn profile_digest(cfg: &LocalConfig, method: Method) -> String {
     if let Some(c) = v.get_mut("curves").and_then(|c| c.as_object_mut()) {
         c.remove("check-handovers");
     }
+    // A probe option at its off value: the runs trained before it existed stay valid.
+    if let Some(r) = v.get_mut("rnd").and_then(|r| r.as_object_mut())
+        && r.get("abort-spare-goal-m")
+            .and_then(serde_json::Value::as_f64)
+            == Some(0.0)
+    {
+        r.remove("abort-spare-goal-m");
+    }
     if s.abort != AbortRule::Novelty {
         unused.extend(["rnd", "rnd-train"]);
         if let Some(l) = v.get_mut("learner").and_then(|l| l.as_object_mut()) {

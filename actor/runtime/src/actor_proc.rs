@@ -568,6 +568,7 @@ fn run_episodes(
         Err(ActorError::Stopped) => return Ok(report),
         Err(e) => return Err(e.into()),
     };
+    runner.spare_goal(spec.training.rnd.abort_spare_goal_m);
     while quota.is_none_or(|q| *done < q) {
         match runner.run_episode(brain) {
             Ok(o) => {
