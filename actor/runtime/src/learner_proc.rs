@@ -108,7 +108,11 @@ pub fn run_learner(spec: &RunSpec, resume: bool) -> Result<LearnerReport, Runtim
     status.stamp_ns = monotonic_ns();
     status_pub.publish(&status)?;
     let sync_every = spec.training.sync_every.max(1);
-    let ckpt_every = Duration::from_secs_f64(spec.training.runtime.checkpoint_every_s.max(1.0));
+    // As configured (validated finite and positive), checked after every drain pass (at
+    // least once per tick). (A silent floor of 1 s here once made the disk test's
+    // 0.2 s interval a 1 s one, and a run shorter than that met the full disk only at its
+    // final checkpoint.)
+    let ckpt_every = Duration::from_secs_f64(spec.training.runtime.checkpoint_every_s);
     let tick = Duration::from_millis(100);
     let (mut last_ckpt, mut last_tick) = (Instant::now(), Instant::now());
     let metrics_every = Duration::from_secs_f64(spec.training.runtime.progress_every_s.max(0.1));
