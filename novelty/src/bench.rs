@@ -93,7 +93,7 @@ pub struct BenchResult {
     /// heap allocations per single-state inference
     pub allocs_per_infer_b1: Option<f64>,
     /// share of the synthetic states' values that differ from the normaliser's base image —
-    /// what conv1's cost scales with (`rnd::sparse`; 0.015–0.053 on simulator drives)
+    /// what conv1's cost scales with (`rnd::sparse`; simulator drives: `--example differing`)
     pub differing_share: f64,
 }
 

@@ -174,7 +174,7 @@ impl Rnd {
         self.calibration.novelty(raw)
     }
 
-    /// To be called after the predictor's weights changed (an update, an import).
+    /// To be called after a predictor update (imports and loads call [`Rnd::weights_changed`]).
     pub(crate) fn predictor_changed(&mut self) {
         self.predictor_gen = next_generation();
     }

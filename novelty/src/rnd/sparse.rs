@@ -1,8 +1,8 @@
 //! conv1 over the few pixels where a state differs from the normaliser's base image.
 //!
 //! A BEV is a mask of 0 / 255 values, and per pixel one of the two is far more frequent
-//! (measured on rule-based drives through the five tasks: 1.5–5 % of a state's values differ
-//! from the per-pixel majority, against 5–11 % non-zero). With `b` the base image
+//! (on rule-based drives 1.6–5.3 % of a state's values differ from the per-pixel majority,
+//! mean per task: `cargo run --release -p novelty --example differing`). With `b` the base image
 //! ([`Normaliser::base`]) and `n(·)` the per-pixel normalisation, the normalised input is
 //! `n(b) + d` with `d = n(x) − n(b)` zero wherever `x = b`, and since conv1 is linear
 //!
@@ -119,23 +119,16 @@ impl SparseInput {
         {
             let (row_start, row_cell) = (r * row_len, r * BLOCKS);
             // Eight bytes at a time: nearly every word equals the base's.
-            let words = row_len / 8;
-            for w in 0..words {
-                let at = w * 8;
-                if x[at..at + 8] == b[at..at + 8] {
+            for (w, (xw, bw)) in x.chunks(8).zip(b.chunks(8)).enumerate() {
+                if xw == bw {
                     continue;
                 }
-                for q in at..at + 8 {
-                    if x[q] != b[q] {
+                for (o, (&xi, &bi)) in xw.iter().zip(bw).enumerate() {
+                    if xi != bi {
+                        let q = w * 8 + o;
                         let cell = row_cell + self.block_of[q] as usize;
-                        self.record(norm, row_start, q, cell, x[q], &mut cur);
+                        self.record(norm, row_start, q, cell, xi, &mut cur);
                     }
-                }
-            }
-            for q in words * 8..row_len {
-                if x[q] != b[q] {
-                    let cell = row_cell + self.block_of[q] as usize;
-                    self.record(norm, row_start, q, cell, x[q], &mut cur);
                 }
             }
         }
