@@ -111,6 +111,19 @@ pub trait Brain {
     fn reset_drive_transition(&mut self, _t: &Step<'_>) -> Result<(), ActorError> {
         Ok(())
     }
+    /// `Some(gamma)` where SAC learns the hand-over of a novelty abort as one terminal
+    /// transition ([`Self::aborted_return`]) whose reward is the rule-based drive's return
+    /// discounted by `gamma`; `None` (the paper's Algorithm 1) by default.
+    fn abort_bootstrap(&self) -> Option<f32> {
+        None
+    }
+    /// The aborted state's transition under [`Self::abort_bootstrap`]: `obs` is the state
+    /// the abort fired at, `action` the rule-based agent's first action there, `reward` the
+    /// discounted return of its drive to the goal (to the collision or the time-out where it
+    /// failed), `done` true (`bev_rendered` false: the predictor has already learnt it).
+    fn aborted_return(&mut self, _t: &Step<'_>) -> Result<(), ActorError> {
+        Ok(())
+    }
     /// Where the runner renders the BEV of a state the rule-based agent passes after an abort.
     fn reset_bev(&mut self) -> Result<&mut [u8], ActorError>;
     /// The state in [`Self::reset_bev`] is one for the reset buffer of `initial_state`.
@@ -140,6 +153,8 @@ pub struct EpisodeRunner {
     strategies: Strategies,
     obs: Vec<f32>,
     next_obs: Vec<f32>,
+    /// The policy vector of the state an abort fired at (for [`Brain::aborted_return`]).
+    abort_obs: Vec<f32>,
     rng: Rng,
     seed: u64,
     episode: u64,
@@ -169,6 +184,7 @@ impl EpisodeRunner {
             strategies,
             obs: vec![0.0; POLICY_OBS_LEN],
             next_obs: vec![0.0; POLICY_OBS_LEN],
+            abort_obs: vec![0.0; POLICY_OBS_LEN],
             rng: Rng::new(mix_seed(&[seed, 0xac70])),
             seed,
             episode: 0,
@@ -249,6 +265,7 @@ impl EpisodeRunner {
                     self.spare_goal_m > 0.0 && self.env.distance_to_target() <= self.spare_goal_m;
                 if novelty && !spared && brain.should_abort()? {
                     out.aborted = true;
+                    self.abort_obs.copy_from_slice(&self.obs);
                     brain.aborted_state(&AbortedState {
                         obs: &self.obs,
                         episode: self.episode,
@@ -323,6 +340,9 @@ impl EpisodeRunner {
             if learn {
                 self.env.write_policy_obs(&mut self.obs)?;
             }
+            // The hand-over's return, discounted from the aborted state on.
+            let bootstrap = brain.abort_bootstrap().filter(|_| out.aborted);
+            let (mut ret, mut disc, mut first) = (0.0f32, 1.0f32, None);
             loop {
                 if collect {
                     self.env.write_bev(brain.reset_bev()?)?;
@@ -330,6 +350,11 @@ impl EpisodeRunner {
                 }
                 let a = self.rule_based.act(&self.env);
                 let r = self.env.step(a);
+                if let Some(gamma) = bootstrap {
+                    first.get_or_insert(a);
+                    ret += disc * r.reward;
+                    disc *= gamma;
+                }
                 if learn {
                     self.env.write_policy_obs(&mut self.next_obs)?;
                     brain.reset_drive_transition(&Step {
@@ -346,6 +371,24 @@ impl EpisodeRunner {
                         initial_state: i,
                     })?;
                     std::mem::swap(&mut self.obs, &mut self.next_obs);
+                }
+                let ended = r.events.contains(Events::COLLISION)
+                    || r.truncated
+                    || r.events.contains(Events::GOAL);
+                if let (Some(a0), true) = (first, ended) {
+                    brain.aborted_return(&Step {
+                        obs: &self.abort_obs,
+                        action: a0,
+                        reward: ret,
+                        next_obs: &self.abort_obs,
+                        done: true,
+                        truncated: false,
+                        collision: r.events.contains(Events::COLLISION),
+                        bev_rendered: false,
+                        episode: self.episode,
+                        step: out.forward_steps,
+                        initial_state: i,
+                    })?;
                 }
                 out.reset_steps += 1;
                 if r.events.contains(Events::COLLISION) || r.truncated {

@@ -60,6 +60,14 @@ pub struct LocalConfig {
     /// digest).
     #[serde(skip_serializing_if = "ResetDriveLearning::is_off")]
     pub learn_from_reset_drive: ResetDriveLearning,
+    /// Whether SAC learns each novelty abort's hand-over as one terminal transition: the
+    /// aborted state, the rule-based agent's first action there, and the discounted return
+    /// of its drive on to the goal (or to the crash or time-out that ends it) as the reward,
+    /// so that driving into the frontier is worth what the hand-over then earns. A
+    /// deviation from Algorithm 1 (the novelty issue's "learn from the aborted step"); off
+    /// by default and then left out of the settings digest.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub bootstrap_aborts: bool,
 }
 
 /// Settings of the distributed runtime.
@@ -168,6 +176,7 @@ impl Default for LocalConfig {
             curves: CurveConfig::default(),
             lnt: LntConfig::default(),
             learn_from_reset_drive: ResetDriveLearning::Off,
+            bootstrap_aborts: false,
         }
     }
 }
@@ -269,6 +278,8 @@ pub struct LocalBrain {
     learns: bool,
     /// [`LocalConfig::learn_from_reset_drive`].
     reset_drive: ResetDriveLearning,
+    /// [`LocalConfig::bootstrap_aborts`]: SAC's discount when on.
+    abort_bootstrap: Option<f32>,
 }
 
 impl LocalBrain {
@@ -345,6 +356,8 @@ impl LocalBrain {
             lnt,
             learns: s.trains_policy(),
             reset_drive: cfg.learn_from_reset_drive,
+            abort_bootstrap: (cfg.bootstrap_aborts && s.trains_policy())
+                .then_some(cfg.learner.sac.gamma),
         })
     }
 
@@ -486,6 +499,19 @@ impl Brain for LocalBrain {
     fn reset_drive_transition(&mut self, t: &Step<'_>) -> Result<(), ActorError> {
         // The runner asks `learns_from_reset_drive` per drive; this guards other callers.
         if !self.learns || self.reset_drive.is_off() {
+            return Ok(());
+        }
+        self.trainer.insert_replay_only(&transition(t, &[]))?;
+        self.trainer.train_pending()?;
+        self.sync()
+    }
+
+    fn abort_bootstrap(&self) -> Option<f32> {
+        self.abort_bootstrap
+    }
+
+    fn aborted_return(&mut self, t: &Step<'_>) -> Result<(), ActorError> {
+        if self.abort_bootstrap.is_none() {
             return Ok(());
         }
         self.trainer.insert_replay_only(&transition(t, &[]))?;

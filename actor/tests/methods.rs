@@ -700,3 +700,113 @@ fn no_abort_check_within_the_spared_stretch_before_the_goal() {
         "a negative distance is refused"
     );
 }
+
+/// Forwards everything to the in-process brain and records what the runner hands SAC after
+/// an abort: the rule-based drive's steps and the bootstrapped hand-over transition.
+struct Recorder<'a> {
+    inner: &'a mut LocalBrain,
+    /// The discounted return of the drive since the last abort, from the drive's steps.
+    drive_return: f32,
+    discount: f32,
+    /// (reward, done, drive return recomputed here) of each `aborted_return`.
+    returns: Vec<(f32, bool, f32)>,
+}
+
+impl Brain for Recorder<'_> {
+    fn act(&mut self, obs: &[f32]) -> Result<Action, ActorError> {
+        self.inner.act(obs)
+    }
+    fn forward_bev(&mut self) -> Result<&mut [u8], ActorError> {
+        self.inner.forward_bev()
+    }
+    fn should_abort(&mut self) -> Result<bool, ActorError> {
+        self.inner.should_abort()
+    }
+    fn forward_drive_ended(&mut self, manual_reset: bool) -> Result<(), ActorError> {
+        self.inner.forward_drive_ended(manual_reset)
+    }
+    fn aborted_state(&mut self, s: &actor::AbortedState<'_>) -> Result<(), ActorError> {
+        (self.drive_return, self.discount) = (0.0, 1.0);
+        self.inner.aborted_state(s)
+    }
+    fn forward_transition(&mut self, t: &Step<'_>) -> Result<(), ActorError> {
+        self.inner.forward_transition(t)
+    }
+    fn learns_from_reset_drive(&self, after_abort: bool) -> bool {
+        self.inner.learns_from_reset_drive(after_abort)
+    }
+    fn reset_drive_transition(&mut self, t: &Step<'_>) -> Result<(), ActorError> {
+        let gamma = self.inner.abort_bootstrap().unwrap_or(1.0);
+        self.drive_return += self.discount * t.reward;
+        self.discount *= gamma;
+        self.inner.reset_drive_transition(t)
+    }
+    fn abort_bootstrap(&self) -> Option<f32> {
+        self.inner.abort_bootstrap()
+    }
+    fn aborted_return(&mut self, t: &Step<'_>) -> Result<(), ActorError> {
+        self.returns.push((t.reward, t.done, self.drive_return));
+        self.inner.aborted_return(t)
+    }
+    fn reset_bev(&mut self) -> Result<&mut [u8], ActorError> {
+        self.inner.reset_bev()
+    }
+    fn reset_state(&mut self, initial_state: usize) -> Result<(), ActorError> {
+        self.inner.reset_state(initial_state)
+    }
+    fn next_initial_state(&mut self, n: usize) -> Result<usize, ActorError> {
+        self.inner.next_initial_state(n)
+    }
+}
+
+/// `bootstrap-aborts`: every novelty abort adds exactly one terminal transition to SAC's
+/// replay, whose reward is the discounted return of the rule-based drive that follows
+/// (recomputed here from that drive's own steps); off, aborts add nothing.
+#[test]
+fn an_abort_is_bootstrapped_from_the_hand_overs_return_only_when_asked() {
+    for on in [false, true] {
+        let mut cfg = small();
+        cfg.learner.replay.capacity = 50_000;
+        cfg.learner.predictor.updates_per_insert = 1.0;
+        cfg.bootstrap_aborts = on;
+        // The drive's steps reach the recorder (and the replay) after aborts only.
+        cfg.learn_from_reset_drive = ResetDriveLearning::AfterAbortsAndTimeOuts;
+        let (mut brain, mut runner) = ours_on_three_way(&cfg, 2);
+        let mut rec = Recorder {
+            inner: &mut brain,
+            drive_return: 0.0,
+            discount: 1.0,
+            returns: Vec::new(),
+        };
+        let mut aborts = 0;
+        for _ in 0..30 {
+            let before = rec.inner.trainer().replay().len();
+            let n = rec.returns.len();
+            let o = runner.run_episode(&mut rec).unwrap();
+            let added = rec.inner.trainer().replay().len() - before;
+            let extra = rec.returns.len() - n;
+            aborts += u32::from(o.aborted);
+            assert_eq!(extra, usize::from(on && o.aborted), "{o:?}");
+            if o.aborted {
+                // Forward steps, the drive's steps (those before a return failure), and
+                // the bootstrapped hand-over.
+                assert!(added > o.forward_steps as usize + extra, "{added} {o:?}");
+            }
+        }
+        assert!(aborts > 0, "no abort in 30 episodes");
+        if on {
+            assert_eq!(rec.returns.len(), aborts as usize);
+            for &(reward, done, recomputed) in &rec.returns {
+                assert!(done);
+                assert!(
+                    (reward - recomputed).abs() <= 1e-4 * recomputed.abs().max(1.0),
+                    "{reward} vs {recomputed}"
+                );
+            }
+            // The drive sometimes earns the goal, sometimes a crash: the returns differ.
+            assert!(rec.returns.iter().any(|r| r.0 != rec.returns[0].0));
+        } else {
+            assert!(rec.returns.is_empty());
+        }
+    }
+}
