@@ -118,17 +118,25 @@ impl SparseInput {
             .enumerate()
         {
             let (row_start, row_cell) = (r * row_len, r * BLOCKS);
-            // Eight bytes at a time: nearly every word equals the base's.
-            for (w, (xw, bw)) in x.chunks(8).zip(b.chunks(8)).enumerate() {
-                if xw == bw {
-                    continue;
+            // Eight bytes at a time as one word: nearly every word equals the base's, and
+            // the set bytes of `x ^ b` are the differing values, lowest address first.
+            let words = x.chunks_exact(8).zip(b.chunks_exact(8));
+            for (w, (xw, bw)) in words.enumerate() {
+                let xv = u64::from_le_bytes(word(xw));
+                let mut diff = xv ^ u64::from_le_bytes(word(bw));
+                while diff != 0 {
+                    let o = (diff.trailing_zeros() / 8) as usize;
+                    diff &= !(0xff << (o * 8));
+                    let q = w * 8 + o;
+                    let cell = row_cell + self.block_of[q] as usize;
+                    self.record(norm, row_start, q, cell, (xv >> (o * 8)) as u8, &mut cur);
                 }
-                for (o, (&xi, &bi)) in xw.iter().zip(bw).enumerate() {
-                    if xi != bi {
-                        let q = w * 8 + o;
-                        let cell = row_cell + self.block_of[q] as usize;
-                        self.record(norm, row_start, q, cell, xi, &mut cur);
-                    }
+            }
+            let tail = row_len - row_len % 8;
+            for (q, (&xi, &bi)) in x.iter().zip(b).enumerate().skip(tail) {
+                if xi != bi {
+                    let cell = row_cell + self.block_of[q] as usize;
+                    self.record(norm, row_start, q, cell, xi, &mut cur);
                 }
             }
         }
@@ -183,6 +191,14 @@ impl SparseInput {
             cells: &self.cells[s * CELLS..(s + 1) * CELLS],
         }
     }
+}
+
+/// Eight bytes of a `chunks_exact(8)` chunk as an array.
+#[inline]
+fn word(c: &[u8]) -> [u8; 8] {
+    let mut w = [0; 8];
+    w.copy_from_slice(c);
+    w
 }
 
 /// Where [`SparseInput::push`] is.
