@@ -124,6 +124,18 @@ pub trait Brain {
     fn aborted_return(&mut self, _t: &Step<'_>) -> Result<(), ActorError> {
         Ok(())
     }
+    /// `Some(reward)` where SAC learns that a novelty abort whose hand-over ended in a
+    /// manual reset stopped at a state worth `reward` whatever the forward policy does there
+    /// ([`Self::failed_hand_over`]); `None` (the paper's Algorithm 1) by default.
+    fn hand_over_failure_reward(&self) -> Option<f32> {
+        None
+    }
+    /// One terminal transition per action under [`Self::hand_over_failure_reward`]: `obs`
+    /// and `next_obs` the state the abort fired at, `reward` that reward, `done` true
+    /// (`bev_rendered` false: the predictor has already learnt the state).
+    fn failed_hand_over(&mut self, _t: &Step<'_>) -> Result<(), ActorError> {
+        Ok(())
+    }
     /// Where the runner renders the BEV of a state the rule-based agent passes after an abort.
     fn reset_bev(&mut self) -> Result<&mut [u8], ActorError>;
     /// The state in [`Self::reset_bev`] is one for the reset buffer of `initial_state`.
@@ -372,10 +384,10 @@ impl EpisodeRunner {
                     })?;
                     std::mem::swap(&mut self.obs, &mut self.next_obs);
                 }
-                let ended = r.events.contains(Events::COLLISION)
-                    || r.truncated
-                    || r.events.contains(Events::GOAL);
-                if let (Some(a0), true) = (first, ended) {
+                // A manual reset (a crash, or the step budget spent) or the goal.
+                let failed = r.events.contains(Events::COLLISION) || r.truncated;
+                let arrived = r.events.contains(Events::GOAL);
+                if let (Some(a0), true) = (first, failed || arrived) {
                     brain.aborted_return(&Step {
                         obs: &self.abort_obs,
                         action: a0,
@@ -391,7 +403,24 @@ impl EpisodeRunner {
                     })?;
                 }
                 out.reset_steps += 1;
-                if r.events.contains(Events::COLLISION) || r.truncated {
+                if failed {
+                    if let (Some(reward), true) = (brain.hand_over_failure_reward(), out.aborted) {
+                        for action in Action::ALL {
+                            brain.failed_hand_over(&Step {
+                                obs: &self.abort_obs,
+                                action,
+                                reward,
+                                next_obs: &self.abort_obs,
+                                done: true,
+                                truncated: false,
+                                collision: false,
+                                bev_rendered: false,
+                                episode: self.episode,
+                                step: out.forward_steps,
+                                initial_state: i,
+                            })?;
+                        }
+                    }
                     brain.forward_drive_ended(true)?;
                     out.manual_reset = Some(if r.truncated {
                         ManualReset::GoalFailure
@@ -401,7 +430,7 @@ impl EpisodeRunner {
                     out.next_initial_state = self.teleport(brain)?;
                     return Ok(self.finish(out));
                 }
-                if r.events.contains(Events::GOAL) {
+                if arrived {
                     break;
                 }
             }

@@ -68,6 +68,18 @@ pub struct LocalConfig {
     /// by default and then left out of the settings digest.
     #[serde(skip_serializing_if = "std::ops::Not::not")]
     pub bootstrap_aborts: bool,
+    /// When a novelty abort's hand-over ends in a manual reset (the rule-based agent
+    /// crashed or ran out of steps on its way to the goal), SAC learns the aborted state as
+    /// terminal with this reward, one transition per action: the forward policy learns to
+    /// keep out of the states the rule-based agent cannot save the car from. A deviation
+    /// from Algorithm 1 (the novelty issue's "learn from the aborted step"); 0 (off) by
+    /// default and then left out of the settings digest.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub hand_over_failure_reward: f32,
+}
+
+fn is_zero(x: &f32) -> bool {
+    *x == 0.0
 }
 
 /// Settings of the distributed runtime.
@@ -177,6 +189,7 @@ impl Default for LocalConfig {
             lnt: LntConfig::default(),
             learn_from_reset_drive: ResetDriveLearning::Off,
             bootstrap_aborts: false,
+            hand_over_failure_reward: 0.0,
         }
     }
 }
@@ -280,6 +293,8 @@ pub struct LocalBrain {
     reset_drive: ResetDriveLearning,
     /// [`LocalConfig::bootstrap_aborts`]: SAC's discount when on.
     abort_bootstrap: Option<f32>,
+    /// [`LocalConfig::hand_over_failure_reward`] when on.
+    failure_reward: Option<f32>,
 }
 
 impl LocalBrain {
@@ -358,6 +373,8 @@ impl LocalBrain {
             reset_drive: cfg.learn_from_reset_drive,
             abort_bootstrap: (cfg.bootstrap_aborts && s.trains_policy())
                 .then_some(cfg.learner.sac.gamma),
+            failure_reward: (cfg.hand_over_failure_reward != 0.0 && s.trains_policy())
+                .then_some(cfg.hand_over_failure_reward),
         })
     }
 
@@ -512,6 +529,19 @@ impl Brain for LocalBrain {
 
     fn aborted_return(&mut self, t: &Step<'_>) -> Result<(), ActorError> {
         if self.abort_bootstrap.is_none() {
+            return Ok(());
+        }
+        self.trainer.insert_replay_only(&transition(t, &[]))?;
+        self.trainer.train_pending()?;
+        self.sync()
+    }
+
+    fn hand_over_failure_reward(&self) -> Option<f32> {
+        self.failure_reward
+    }
+
+    fn failed_hand_over(&mut self, t: &Step<'_>) -> Result<(), ActorError> {
+        if self.failure_reward.is_none() {
             return Ok(());
         }
         self.trainer.insert_replay_only(&transition(t, &[]))?;

@@ -42,6 +42,13 @@ impl LocalConfig {
         if self.eval_episodes == 0 {
             return Err(invalid("eval-episodes", "at least 1", self.eval_episodes));
         }
+        if !self.hand_over_failure_reward.is_finite() {
+            return Err(invalid(
+                "hand-over-failure-reward",
+                "finite",
+                self.hand_over_failure_reward,
+            ));
+        }
         if self.env.max_steps == Some(0) {
             return Err(invalid("env.max-steps", "at least 1", 0));
         }
@@ -142,7 +149,7 @@ mod tests {
     #[test]
     fn a_bad_value_is_named_by_its_key() {
         type Break = fn(&mut LocalConfig);
-        let cases: [(&str, Break); 8] = [
+        let cases: [(&str, Break); 9] = [
             ("learner.sac.net.hidden", |c| c.learner.sac.net.hidden = 0),
             ("learner.sac.lr", |c| c.learner.sac.lr = f32::NAN),
             ("lnt.reset.sac.batch-size", |c| {
@@ -153,6 +160,9 @@ mod tests {
             }),
             ("[rnd-train]", |c| c.rnd_train.batch_size = 0),
             ("sync-every", |c| c.sync_every = 0),
+            ("hand-over-failure-reward", |c| {
+                c.hand_over_failure_reward = f32::INFINITY
+            }),
             ("runtime.batch-records", |c| c.runtime.batch_records = 0),
             ("runtime.checkpoint-every-s", |c| {
                 c.runtime.checkpoint_every_s = f64::NAN

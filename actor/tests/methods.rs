@@ -710,6 +710,10 @@ struct Recorder<'a> {
     discount: f32,
     /// (reward, done, drive return recomputed here) of each `aborted_return`.
     returns: Vec<(f32, bool, f32)>,
+    /// The observation of the last aborted state.
+    abort_obs: Vec<f32>,
+    /// (action, reward, done, state is the aborted one) of each `failed_hand_over`.
+    failures: Vec<(Action, f32, bool, bool)>,
 }
 
 impl Brain for Recorder<'_> {
@@ -727,6 +731,7 @@ impl Brain for Recorder<'_> {
     }
     fn aborted_state(&mut self, s: &actor::AbortedState<'_>) -> Result<(), ActorError> {
         (self.drive_return, self.discount) = (0.0, 1.0);
+        self.abort_obs = s.obs.to_vec();
         self.inner.aborted_state(s)
     }
     fn forward_transition(&mut self, t: &Step<'_>) -> Result<(), ActorError> {
@@ -748,6 +753,14 @@ impl Brain for Recorder<'_> {
         self.returns.push((t.reward, t.done, self.drive_return));
         self.inner.aborted_return(t)
     }
+    fn hand_over_failure_reward(&self) -> Option<f32> {
+        self.inner.hand_over_failure_reward()
+    }
+    fn failed_hand_over(&mut self, t: &Step<'_>) -> Result<(), ActorError> {
+        let same = t.obs == self.abort_obs.as_slice() && t.next_obs == t.obs;
+        self.failures.push((t.action, t.reward, t.done, same));
+        self.inner.failed_hand_over(t)
+    }
     fn reset_bev(&mut self) -> Result<&mut [u8], ActorError> {
         self.inner.reset_bev()
     }
@@ -756,6 +769,19 @@ impl Brain for Recorder<'_> {
     }
     fn next_initial_state(&mut self, n: usize) -> Result<usize, ActorError> {
         self.inner.next_initial_state(n)
+    }
+}
+
+impl<'a> Recorder<'a> {
+    fn new(inner: &'a mut LocalBrain) -> Self {
+        Recorder {
+            inner,
+            drive_return: 0.0,
+            discount: 1.0,
+            returns: Vec::new(),
+            abort_obs: Vec::new(),
+            failures: Vec::new(),
+        }
     }
 }
 
@@ -772,12 +798,7 @@ fn an_abort_is_bootstrapped_from_the_hand_overs_return_only_when_asked() {
         // The drive's steps reach the recorder (and the replay) after aborts only.
         cfg.learn_from_reset_drive = ResetDriveLearning::AfterAbortsAndTimeOuts;
         let (mut brain, mut runner) = ours_on_three_way(&cfg, 2);
-        let mut rec = Recorder {
-            inner: &mut brain,
-            drive_return: 0.0,
-            discount: 1.0,
-            returns: Vec::new(),
-        };
+        let mut rec = Recorder::new(&mut brain);
         let mut aborts = 0;
         for _ in 0..30 {
             let before = rec.inner.trainer().replay().len();
@@ -807,6 +828,56 @@ fn an_abort_is_bootstrapped_from_the_hand_overs_return_only_when_asked() {
             assert!(rec.returns.iter().any(|r| r.0 != rec.returns[0].0));
         } else {
             assert!(rec.returns.is_empty());
+        }
+    }
+}
+
+/// `hand-over-failure-reward`: an abort whose hand-over ends in a manual reset on the way to
+/// the goal (a crash, or the drive's step budget spent) adds one terminal transition per
+/// action at the aborted state, with the configured reward, to SAC's replay; a hand-over
+/// that reaches the goal, a failure on the way back, or the setting off add none.
+#[test]
+fn a_failed_hand_over_makes_the_aborted_state_terminal_only_when_asked() {
+    for reward in [0.0, -50.0] {
+        let mut cfg = small();
+        cfg.learner.replay.capacity = 50_000;
+        cfg.learner.predictor.updates_per_insert = 1.0;
+        cfg.hand_over_failure_reward = reward;
+        // A short budget for the rule-based drives, so that some hand-overs fail.
+        cfg.env.reset_max_steps = 60;
+        let (mut brain, mut runner) = ours_on_three_way(&cfg, 3);
+        let mut rec = Recorder::new(&mut brain);
+        let (mut failed, mut arrived) = (0, 0);
+        for _ in 0..30 {
+            let before = rec.inner.trainer().replay().len();
+            let n = rec.failures.len();
+            let o = runner.run_episode(&mut rec).unwrap();
+            let added = rec.inner.trainer().replay().len() - before;
+            let extra = rec.failures.len() - n;
+            let fail = o.aborted
+                && matches!(
+                    o.manual_reset,
+                    Some(ManualReset::Collision | ManualReset::GoalFailure)
+                );
+            failed += u32::from(fail);
+            arrived += u32::from(o.aborted && !fail);
+            let want = if fail && reward != 0.0 { 3 } else { 0 };
+            assert_eq!(extra, want, "{o:?}");
+            // The forward steps (the paper's setting) and the failure's transitions.
+            assert_eq!(added, o.forward_steps as usize + want, "{o:?}");
+        }
+        assert!(
+            failed > 0 && arrived > 0,
+            "{failed} failed, {arrived} arrived"
+        );
+        let mut actions: Vec<_> = rec.failures.iter().map(|f| f.0).collect();
+        actions.dedup();
+        for &(_, r, done, same) in &rec.failures {
+            assert!(r == reward && done && same, "{r} {done} {same}");
+        }
+        if reward != 0.0 {
+            assert_eq!(rec.failures.len(), 3 * failed as usize);
+            assert_eq!(&actions[..3], &Action::ALL[..]);
         }
     }
 }

@@ -342,11 +342,6 @@ fn bad_input_is_one_line_and_exit_2_with_nothing_started() {
             "[learner.replay]\ncapacity = 1000000000000\n",
             "learner.replay.capacity",
         ),
-        (
-            "reset-drive.toml",
-            "learn-from-reset-drive = true\n",
-            "learn-from-reset-drive",
-        ),
     ] {
         let f = root.join(name);
         std::fs::write(&f, text).unwrap();
@@ -535,6 +530,92 @@ fn more_actors_than_episodes_run_exactly_the_budget() {
     let s = run.summary();
     assert_eq!(s["episodes"], 2, "{s}");
     assert!(lines(&run.dir.join("episodes").join("actor-2.jsonl")).is_empty());
+}
+
+/// The rule-based drive's transitions SAC learns from under the probe settings travel to the
+/// learner on the forward stream as reset-to-goal records. `learn-from-reset-drive`: the
+/// learner receives every forward transition plus at least one and at most `reset_steps`
+/// more per timed-out episode — and no more than the forward transitions under the paper's
+/// setting. `bootstrap-aborts` and `hand-over-failure-reward` on `ours`: besides each
+/// aborted state, exactly one hand-over transition per abort, and three (one per action)
+/// per abort whose hand-over ended in a manual reset.
+#[test]
+fn the_rule_based_drives_sac_learns_from_reach_the_learner() {
+    let args = |method: &'static str| {
+        [
+            "-n",
+            "2",
+            "--task",
+            "four-way",
+            "--method",
+            method,
+            "--episodes",
+            "8",
+            "--seed",
+            "4",
+        ]
+    };
+    let max_steps = 300; // CONFIG's step limit
+    let received_beyond_forward = |config: &str, name: &str, method: &'static str| {
+        let mut run = Run::start_with(name, &args(method), config);
+        run.wait_success(Duration::from_secs(300));
+        let s = run.summary();
+        assert_eq!(s["episodes"], 8, "{s}");
+        for a in s["accounting"].as_array().unwrap() {
+            assert_eq!(a["balanced"], true, "{a}");
+        }
+        let episodes: Vec<Value> = (0..2)
+            .flat_map(|k| lines(&run.dir.join("episodes").join(format!("actor-{k}.jsonl"))))
+            .collect();
+        assert_eq!(episodes.len(), 8);
+        let forward: u64 = episodes
+            .iter()
+            .map(|e| e["forward_steps"].as_u64().unwrap())
+            .sum();
+        let timed_out: Vec<u64> = episodes
+            .iter()
+            .filter(|e| e["reached_goal"] == false && e["forward_steps"] == max_steps)
+            .map(|e| e["reset_steps"].as_u64().unwrap())
+            .collect();
+        let aborted = |failed: bool| {
+            episodes
+                .iter()
+                .filter(|e| e["aborted"] == true && (!failed || !e["manual_reset"].is_null()))
+                .count() as u64
+        };
+        let received = s["transitions_received"].as_u64().unwrap();
+        assert!(received >= forward, "{received} < {forward}");
+        (received - forward, timed_out, aborted(false), aborted(true))
+    };
+    let (beyond, timed_out, ..) = received_beyond_forward(
+        &format!("learn-from-reset-drive = \"time-outs\"\n{CONFIG}"),
+        "reset-drive",
+        "ours-wo-curr",
+    );
+    assert!(!timed_out.is_empty(), "no forward time-out: nothing tested");
+    let most: u64 = timed_out.iter().sum();
+    assert!(
+        beyond >= timed_out.len() as u64 && beyond <= most,
+        "{beyond} reset-drive transitions for {} time-outs of {most} reset steps",
+        timed_out.len()
+    );
+    let (beyond, ..) = received_beyond_forward(CONFIG, "reset-drive-off", "ours-wo-curr");
+    assert_eq!(
+        beyond, 0,
+        "the paper's setting sends forward transitions only"
+    );
+    // The aborted state itself is one record per abort under every setting.
+    let (beyond, _, aborts, failed) = received_beyond_forward(
+        &format!("bootstrap-aborts = true\nhand-over-failure-reward = -50.0\n{CONFIG}"),
+        "hand-overs",
+        "ours",
+    );
+    assert!(aborts > 0, "no abort: nothing tested");
+    assert_eq!(
+        beyond,
+        2 * aborts + 3 * failed,
+        "{aborts} aborts, {failed} failed"
+    );
 }
 
 /// The chaos test: one `ours` run (learner, curriculum daemon and three actors) while actors

@@ -31,7 +31,7 @@ pub fn run_path(out: &Path, task: Task, method: Method, seed: u64) -> PathBuf {
 /// same name — and retuning, say, the RND does not throw away the baselines, which never
 /// read it.
 pub fn profile_digest(cfg: &LocalConfig, method: Method) -> String {
-    use actor::method::{AbortRule, NextInitialState};
+    use actor::method::{AbortRule, NextInitialState, WayBack};
     let s = method.strategies();
     let mut v = serde_json::to_value(cfg).unwrap_or_default();
     // Sections the method never reads are left out of the hash altogether (not set to their
@@ -68,6 +68,17 @@ pub fn profile_digest(cfg: &LocalConfig, method: Method) -> String {
     // A random driver trains nothing: the learner's settings cannot change its runs.
     if !s.trains_policy() {
         unused.push("learner");
+    }
+    // Which rule-based drives SAC learns from only acts where a learning policy hands over
+    // to the rule-based agent, and what SAC learns from a hand-over only where a novelty
+    // abort hands over: oracle, lnt and random runs (and ours-wo-curr for the second) keep
+    // their digests whatever the profile says.
+    let hands_over = s.trains_policy() && s.way_back == WayBack::RuleBased;
+    if !hands_over {
+        unused.push("learn-from-reset-drive");
+    }
+    if !hands_over || s.abort != AbortRule::Novelty {
+        unused.extend(["bootstrap-aborts", "hand-over-failure-reward"]);
     }
     if let Some(o) = v.as_object_mut() {
         for k in unused {
@@ -349,6 +360,40 @@ mod tests {
             profile_digest(cfg, Method::Oracle),
             profile_digest(&unused, Method::Oracle)
         );
+        // The reset drive's learning is no part of a run that never hands over to the
+        // rule-based agent, and part of one that does.
+        let mut drive = cfg.clone();
+        drive.learn_from_reset_drive = actor::ResetDriveLearning::AfterTimeOuts;
+        for m in [Method::Random, Method::Oracle, Method::Lnt] {
+            assert_eq!(profile_digest(cfg, m), profile_digest(&drive, m), "{m:?}");
+        }
+        for m in [Method::OursWoCurr, Method::Ours, Method::OursUniform] {
+            assert_ne!(profile_digest(cfg, m), profile_digest(&drive, m), "{m:?}");
+        }
+        // What SAC learns from a novelty abort's hand-over is part of the aborting methods'
+        // runs only.
+        let mut hand_over = cfg.clone();
+        hand_over.hand_over_failure_reward = -50.0;
+        hand_over.bootstrap_aborts = true;
+        for m in [
+            Method::Random,
+            Method::Oracle,
+            Method::Lnt,
+            Method::OursWoCurr,
+        ] {
+            assert_eq!(
+                profile_digest(cfg, m),
+                profile_digest(&hand_over, m),
+                "{m:?}"
+            );
+        }
+        for m in [Method::Ours, Method::OursUniform] {
+            assert_ne!(
+                profile_digest(cfg, m),
+                profile_digest(&hand_over, m),
+                "{m:?}"
+            );
+        }
         let mut changed = cfg.clone();
         changed.eval_episodes = 3;
         heard.lock().unwrap().clear();

@@ -20,7 +20,7 @@ use sim::{Action, POLICY_OBS_LEN};
 
 use actor::local::build_rnd;
 use actor::method::{Driver, NextInitialState, Strategies};
-use actor::{AbortedState, ActorError, Brain, EpisodeRunner, Step};
+use actor::{AbortedState, ActorError, Brain, EpisodeRunner, ResetDriveLearning, Step};
 use transport::{
     InitialStatesSubscriber, LearnerStatusSubscriber, OpenBatch, PublishStats, Stream,
     TransitionPublisher, Weights, WeightsSubscriber, monotonic_ns,
@@ -39,6 +39,16 @@ pub struct RemoteBrain {
     id: u16,
     incarnation: u16,
     strategies: Strategies,
+    /// The run trains its forward policy (not an ingest benchmark, not random driving).
+    learns: bool,
+    /// `learn-from-reset-drive`: which rule-based drives on to the goal go to the learner
+    /// (on the forward stream, as [`Phase::ResetToGoal`] records: SAC's replay only).
+    reset_drive: ResetDriveLearning,
+    /// `bootstrap-aborts`: SAC's discount when on (the hand-over's transition goes out as a
+    /// reset-to-goal record too).
+    abort_bootstrap: Option<f32>,
+    /// `hand-over-failure-reward` when on (likewise).
+    failure_reward: Option<f32>,
     forward: TransitionPublisher<Ipc>,
     forward_batch: Option<OpenBatch<Ipc>>,
     resets: Option<TransitionPublisher<Ipc>>,
@@ -93,6 +103,8 @@ impl RemoteBrain {
         // of its own (untrained: the ingest learner publishes no weights).
         let ingest_novelty = spec.kind == RunKind::IngestInference;
         let informative = strategies.next == NextInitialState::Informative;
+        let learns = matches!(spec.kind, RunKind::Train(_)) && strategies.trains_policy();
+        let cfg = &spec.training;
         // Reset states go to the curriculum daemon for e_i and, for every method that aborts
         // on novelty, for the calibration scale it sends back with each set.
         let daemon = strategies.uses_reset_buffers();
@@ -132,6 +144,11 @@ impl RemoteBrain {
             id,
             incarnation,
             strategies,
+            learns,
+            reset_drive: cfg.learn_from_reset_drive,
+            abort_bootstrap: (learns && cfg.bootstrap_aborts).then_some(cfg.learner.sac.gamma),
+            failure_reward: (learns && cfg.hand_over_failure_reward != 0.0)
+                .then_some(cfg.hand_over_failure_reward),
             forward,
             forward_batch: None,
             resets,
@@ -333,6 +350,34 @@ impl RemoteBrain {
             .ok_or_else(|| invariant("no reset batch"))
     }
 
+    /// Writes step `t` of `phase` into the next record of the forward stream and commits it.
+    fn publish_step(&mut self, t: &Step<'_>, phase: Phase) -> Result<(), ActorError> {
+        let (id, version, episode) = (self.id, self.policy_version, self.episode_base + t.episode);
+        let rec = self.forward_record()?;
+        rec.obs.copy_from_slice(t.obs);
+        rec.next_obs.copy_from_slice(t.next_obs);
+        rec.reward = t.reward;
+        rec.step = t.step;
+        rec.episode_id = episode;
+        rec.policy_version = version;
+        rec.stamp_ns = monotonic_ns();
+        rec.actor_id = id;
+        rec.initial_state = t.initial_state as u16;
+        rec.action = t.action.index() as u8;
+        let mut bits = 0;
+        if t.done {
+            bits |= TransitionFlags::DONE;
+        }
+        if t.truncated {
+            bits |= TransitionFlags::TRUNCATED;
+        }
+        if t.collision {
+            bits |= TransitionFlags::COLLISION;
+        }
+        rec.flags = TransitionFlags::new(phase, bits);
+        self.commit_forward()
+    }
+
     /// Sends the partly filled batches (at the end of the process).
     pub fn flush(&mut self) -> Result<(), RuntimeError> {
         if let Some(b) = self.forward_batch.take() {
@@ -409,31 +454,47 @@ impl Brain for RemoteBrain {
             let n = self.should_abort()?;
             std::hint::black_box(n);
         }
-        let (id, version, episode) = (self.id, self.policy_version, self.episode_base + t.episode);
-        let rec = self.forward_record()?;
-        rec.obs.copy_from_slice(t.obs);
-        rec.next_obs.copy_from_slice(t.next_obs);
-        rec.reward = t.reward;
-        rec.step = t.step;
-        rec.episode_id = episode;
-        rec.policy_version = version;
-        rec.stamp_ns = monotonic_ns();
-        rec.actor_id = id;
-        rec.initial_state = t.initial_state as u16;
-        rec.action = t.action.index() as u8;
-        let mut bits = 0;
-        if t.done {
-            bits |= TransitionFlags::DONE;
-        }
-        if t.truncated {
-            bits |= TransitionFlags::TRUNCATED;
-        }
-        if t.collision {
-            bits |= TransitionFlags::COLLISION;
-        }
-        rec.flags = TransitionFlags::new(Phase::Forward, bits);
         self.forward_steps += 1;
-        self.commit_forward()
+        self.publish_step(t, Phase::Forward)
+    }
+
+    fn learns_from_reset_drive(&self, after_abort: bool) -> bool {
+        self.learns && self.reset_drive.learns(after_abort)
+    }
+
+    fn reset_drive_transition(&mut self, t: &Step<'_>) -> Result<(), ActorError> {
+        if signals::stop_requested() {
+            return Err(ActorError::Stopped);
+        }
+        // The runner asks `learns_from_reset_drive` per drive; this guards other callers.
+        if !self.learns || self.reset_drive.is_off() {
+            return Ok(());
+        }
+        // Not a forward step: no part of the step quota, and its BEV bytes are not written
+        // (the learner reads none of a reset-drive record's mask).
+        self.publish_step(t, Phase::ResetToGoal)
+    }
+
+    fn abort_bootstrap(&self) -> Option<f32> {
+        self.abort_bootstrap
+    }
+
+    fn aborted_return(&mut self, t: &Step<'_>) -> Result<(), ActorError> {
+        if self.abort_bootstrap.is_none() {
+            return Ok(());
+        }
+        self.publish_step(t, Phase::ResetToGoal)
+    }
+
+    fn hand_over_failure_reward(&self) -> Option<f32> {
+        self.failure_reward
+    }
+
+    fn failed_hand_over(&mut self, t: &Step<'_>) -> Result<(), ActorError> {
+        if self.failure_reward.is_none() {
+            return Ok(());
+        }
+        self.publish_step(t, Phase::ResetToGoal)
     }
 
     fn aborted_state(&mut self, s: &AbortedState<'_>) -> Result<(), ActorError> {

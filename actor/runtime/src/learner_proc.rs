@@ -16,7 +16,7 @@ use iceoryx2::prelude::*;
 use learner::{Trainer, Transition as LearnerTransition, WeightsMark, latest_checkpoint};
 use proto::LearnerMetricsLine;
 pub use proto::LearnerReport;
-use proto::{LearnerStatus, MAX_ACTORS};
+use proto::{LearnerStatus, MAX_ACTORS, Phase};
 
 use actor::local::{build_predictor, build_trainer, trainer_config};
 use actor::priming::Unit;
@@ -147,17 +147,23 @@ pub fn run_learner(spec: &RunSpec, resume: bool) -> Result<LearnerReport, Runtim
                             }
                             continue;
                         }
-                        let res = t
-                            .insert(&LearnerTransition {
-                                obs: &r.obs,
-                                bev: if with_bev { &r.bev } else { &[] },
-                                action: usize::from(r.action),
-                                reward: r.reward,
-                                next_obs: &r.next_obs,
-                                done: r.flags.done(),
-                                truncated: r.flags.truncated(),
-                            })
-                            .and_then(|()| t.train_pending().map(|_| ()));
+                        let step = LearnerTransition {
+                            obs: &r.obs,
+                            bev: if with_bev { &r.bev } else { &[] },
+                            action: usize::from(r.action),
+                            reward: r.reward,
+                            next_obs: &r.next_obs,
+                            done: r.flags.done(),
+                            truncated: r.flags.truncated(),
+                        };
+                        // The rule-based drive on to the goal (`learn-from-reset-drive`):
+                        // SAC's replay only, never a state for the RND predictor.
+                        let res = if r.flags.phase() == Some(Phase::ResetToGoal) {
+                            t.insert_replay_only(&LearnerTransition { bev: &[], ..step })
+                        } else {
+                            t.insert(&step)
+                        }
+                        .and_then(|()| t.train_pending().map(|_| ()));
                         if let Err(e) = res {
                             failure = Some(e);
                             return;

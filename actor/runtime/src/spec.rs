@@ -16,9 +16,6 @@ use crate::error::RuntimeError;
 /// Why `lnt` runs in one process only.
 pub const LNT_IN_PROCESS: &str = "its reset agent learns from every reset-phase step and judges every forward action, and the runtime has no stream of reset-phase transitions to a learner nor of reset-agent weights to actors; use `actor local` or `reproduce`";
 
-/// Why `learn-from-reset-drive` runs in one process only.
-pub const RESET_DRIVE_IN_PROCESS: &str = "with learn-from-reset-drive or bootstrap-aborts: the rule-based drive's transitions reach SAC only in the in-process brain (the runtime has no stream of them to the learner); use `actor local` or `reproduce`";
-
 /// Why `learner.predictor.hold-back` runs in one process only.
 pub const HOLD_BACK_IN_PROCESS: &str = "with learner.predictor.hold-back: the learner holds forward states back until their drive proves safe, and the runtime sends it no word of how an actor's drive to the goal ended; use `actor local` or `reproduce`";
 
@@ -39,19 +36,18 @@ pub fn strategies_of(kind: RunKind) -> Result<Strategies, RuntimeError> {
 }
 
 /// Refuses training settings only the in-process brain implements (see
-/// [`RESET_DRIVE_IN_PROCESS`], [`HOLD_BACK_IN_PROCESS`]).
+/// [`HOLD_BACK_IN_PROCESS`]).
 pub fn check_in_process_only(kind: RunKind, cfg: &LocalConfig) -> Result<(), RuntimeError> {
     let RunKind::Train(method) = kind else {
         return Ok(());
     };
-    let why = if !cfg.learn_from_reset_drive.is_off() || cfg.bootstrap_aborts {
-        RESET_DRIVE_IN_PROCESS
-    } else if cfg.learner.predictor.hold_back > 0 && method.strategies().trains_predictor() {
-        HOLD_BACK_IN_PROCESS
-    } else {
-        return Ok(());
-    };
-    Err(RuntimeError::Unsupported { method, why })
+    if cfg.learner.predictor.hold_back > 0 && method.strategies().trains_predictor() {
+        return Err(RuntimeError::Unsupported {
+            method,
+            why: HOLD_BACK_IN_PROCESS,
+        });
+    }
+    Ok(())
 }
 
 /// File name of the manifest inside the run folder.
