@@ -378,6 +378,14 @@ impl LocalBrain {
         })
     }
 
+    /// A rule-based transition for SAC's replay only (never the predictor), then the
+    /// updates it is owed.
+    fn learn_replay_only(&mut self, t: &Step<'_>) -> Result<(), ActorError> {
+        self.trainer.insert_replay_only(&transition(t, &[]))?;
+        self.trainer.train_pending()?;
+        self.sync()
+    }
+
     fn sync(&mut self) -> Result<(), ActorError> {
         if !self.trainer.weights_due(&self.synced_at, self.sync_every) {
             return Ok(());
@@ -518,9 +526,7 @@ impl Brain for LocalBrain {
         if !self.learns || self.reset_drive.is_off() {
             return Ok(());
         }
-        self.trainer.insert_replay_only(&transition(t, &[]))?;
-        self.trainer.train_pending()?;
-        self.sync()
+        self.learn_replay_only(t)
     }
 
     fn abort_bootstrap(&self) -> Option<f32> {
@@ -531,9 +537,7 @@ impl Brain for LocalBrain {
         if self.abort_bootstrap.is_none() {
             return Ok(());
         }
-        self.trainer.insert_replay_only(&transition(t, &[]))?;
-        self.trainer.train_pending()?;
-        self.sync()
+        self.learn_replay_only(t)
     }
 
     fn hand_over_failure_reward(&self) -> Option<f32> {
@@ -544,9 +548,7 @@ impl Brain for LocalBrain {
         if self.failure_reward.is_none() {
             return Ok(());
         }
-        self.trainer.insert_replay_only(&transition(t, &[]))?;
-        self.trainer.train_pending()?;
-        self.sync()
+        self.learn_replay_only(t)
     }
 
     fn reset_bev(&mut self) -> Result<&mut [u8], ActorError> {
