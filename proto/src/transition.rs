@@ -12,7 +12,10 @@ use crate::layout::{BEV_LEN, POLICY_OBS_LEN};
 pub enum Phase {
     /// The learning policy drives toward the goal.
     Forward = 0,
-    /// After an abort, the rule-based agent drives on to the goal.
+    /// The rule-based agent drives on to the goal after an abort or a forward time-out: on
+    /// the reset-state stream a state for the curriculum's reset buffers; on the forward
+    /// stream a transition for SAC's replay only, never for the RND predictor (the
+    /// `learn-from-reset-drive`, `hand-over-failure-reward` and `bootstrap-aborts` settings).
     ResetToGoal = 1,
     /// The rule-based agent drives back to the next initial state.
     Return = 2,
