@@ -241,16 +241,26 @@ impl<S: iceoryx2::service::Service> WeightsSubscriber<S> {
     where
         F: FnOnce(&WeightBlobHeader, &[u8]),
     {
-        let mut newest = None;
-        while let Some(s) = self
-            .subscriber
-            .receive()
-            .map_err(|e| recv_err("receive", &self.service, e))?
-        {
-            newest = Some(s);
-        }
-        let Some(sample) = newest else {
-            return Ok(None);
+        // Hold at most one borrowed blob: the service lends one sample per subscriber, and
+        // receiving while holding one fails with `ExceedsMaxBorrows` whenever a second is
+        // queued (seen once in the runtime's restart test: a restarted actor found the
+        // history value and a fresh one queued at once). A blob with a newer one behind it
+        // is released unread.
+        let sample = loop {
+            let Some(s) = self
+                .subscriber
+                .receive()
+                .map_err(|e| recv_err("receive", &self.service, e))?
+            else {
+                return Ok(None);
+            };
+            let more = self
+                .subscriber
+                .has_samples()
+                .map_err(|e| recv_err("has_samples", &self.service, e))?;
+            if !more {
+                break s;
+            }
         };
         let header = *sample.user_header();
         check_sample(&header.handshake, &self.service)?;

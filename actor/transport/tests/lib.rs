@@ -210,6 +210,31 @@ fn latest_value_reaches_late_joiners() {
     );
 }
 
+/// Guards the newest-only read of a late joiner that missed several publishes and
+/// refreshes (the reader releases each blob that has a newer one behind it before taking
+/// the next).
+#[test]
+fn a_late_joiner_with_several_queued_blobs_reads_the_newest() {
+    let node = node();
+    let names = names("queued");
+    let sizing = TransportSizing {
+        max_weight_bytes: 64,
+        ..TransportSizing::for_actors(2)
+    };
+    let w = WeightsPublisher::open(&node, &names, &sizing, Weights::Policy).unwrap();
+    w.publish(1, 0xabc, &[1; 8]).unwrap();
+    let wsub = WeightsSubscriber::open(&node, &names, &sizing, Weights::Policy).unwrap();
+    for v in 2..6u8 {
+        w.refresh().unwrap();
+        w.publish(u64::from(v), 0xabc, &[v; 8]).unwrap();
+    }
+    w.refresh().unwrap();
+    assert_eq!(
+        wsub.take_latest(|_, b| assert_eq!(b, [5; 8])).unwrap(),
+        Some(5)
+    );
+}
+
 /// Guards against a consumer that sleeps through a notification (or must poll).
 #[test]
 fn event_loop_wakes_on_publish_and_ticks_otherwise() {
