@@ -10,6 +10,7 @@
 
 use crate::error::ActorError;
 use crate::method::{AbortRule, Driver, Strategies, WayBack};
+use crate::reset_drive::HandOverLearning;
 pub use proto::{EpisodeOutcome, Evaluation, LATE_ABORT_STEPS, ManualReset, RunCounters};
 use sim::math::{Rng, mix_seed};
 use sim::{Action, Env, EnvConfig, Events, POLICY_OBS_LEN, RuleBasedAgent, Task};
@@ -100,37 +101,29 @@ pub trait Brain {
     fn aborted_state(&mut self, s: &AbortedState<'_>) -> Result<(), ActorError>;
     /// A forward-phase transition (SAC, and RND on the rendered BEV).
     fn forward_transition(&mut self, t: &Step<'_>) -> Result<(), ActorError>;
-    /// Whether SAC learns from the rule-based drive on to the goal that follows an abort
-    /// (`after_abort`) or a forward time-out ([`Self::reset_drive_transition`]); the runner
-    /// only writes its observations then.
-    fn learns_from_reset_drive(&self, _after_abort: bool) -> bool {
-        false
+    /// What SAC learns from the rule-based agent's drives: the rule-based drive on to the
+    /// goal after an abort or a forward time-out ([`Self::reset_drive_transition`]; the
+    /// runner only writes its observations then), an abort's hand-over as one discounted
+    /// return ([`Self::aborted_return`]), a failed hand-over's aborted state as terminal
+    /// ([`Self::failed_hand_over`]). Nothing (the paper's Algorithm 1) by default.
+    fn hand_over_learning(&self) -> HandOverLearning {
+        HandOverLearning::default()
     }
     /// A transition of the rule-based drive on to the goal after an abort or a time-out
     /// (`bev_rendered` false: its state is no forward state for the RND predictor).
     fn reset_drive_transition(&mut self, _t: &Step<'_>) -> Result<(), ActorError> {
         Ok(())
     }
-    /// `Some(gamma)` where SAC learns the hand-over of a novelty abort as one terminal
-    /// transition ([`Self::aborted_return`]) whose reward is the rule-based drive's return
-    /// discounted by `gamma`; `None` (the paper's Algorithm 1) by default.
-    fn abort_bootstrap(&self) -> Option<f32> {
-        None
-    }
-    /// The aborted state's transition under [`Self::abort_bootstrap`]: `obs` is the state
+    /// The aborted state's transition under [`HandOverLearning::abort_bootstrap`]: `obs` is the state
     /// the abort fired at, `action` the rule-based agent's first action there, `reward` the
     /// discounted return of its drive to the goal (to the collision or the time-out where it
     /// failed), `done` true (`bev_rendered` false: the predictor has already learnt it).
     fn aborted_return(&mut self, _t: &Step<'_>) -> Result<(), ActorError> {
         Ok(())
     }
-    /// `Some(reward)` where SAC learns that a novelty abort whose hand-over ended in a
-    /// manual reset stopped at a state worth `reward` whatever the forward policy does there
-    /// ([`Self::failed_hand_over`]); `None` (the paper's Algorithm 1) by default.
-    fn hand_over_failure_reward(&self) -> Option<f32> {
-        None
-    }
-    /// One terminal transition per action under [`Self::hand_over_failure_reward`]: `obs`
+    /// One terminal transition per action under [`HandOverLearning::failure_reward`]
+    /// (a novelty abort whose hand-over ended in a manual reset stopped at a state worth
+    /// that reward whatever the forward policy does there): `obs`
     /// and `next_obs` the state the abort fired at, `reward` that reward, `done` true
     /// (`bev_rendered` false: the predictor has already learnt the state).
     fn failed_hand_over(&mut self, _t: &Step<'_>) -> Result<(), ActorError> {
@@ -348,12 +341,13 @@ impl EpisodeRunner {
             // Reset states feed e_i and, for every method that aborts on novelty, the
             // calibration anchor (ours-uniform included).
             let collect = s.uses_reset_buffers();
-            let learn = brain.learns_from_reset_drive(out.aborted);
+            let hand_over = brain.hand_over_learning();
+            let learn = hand_over.learns_from_reset_drive(out.aborted);
             if learn {
                 self.env.write_policy_obs(&mut self.obs)?;
             }
             // The hand-over's return, discounted from the aborted state on.
-            let bootstrap = brain.abort_bootstrap().filter(|_| out.aborted);
+            let bootstrap = hand_over.abort_bootstrap().filter(|_| out.aborted);
             let (mut ret, mut disc, mut first) = (0.0f32, 1.0f32, None);
             loop {
                 if collect {
@@ -404,7 +398,7 @@ impl EpisodeRunner {
                 }
                 out.reset_steps += 1;
                 if failed {
-                    if let (Some(reward), true) = (brain.hand_over_failure_reward(), out.aborted) {
+                    if let (Some(reward), true) = (hand_over.failure_reward(), out.aborted) {
                         for action in Action::ALL {
                             brain.failed_hand_over(&Step {
                                 obs: &self.abort_obs,

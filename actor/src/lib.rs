@@ -27,7 +27,7 @@ pub mod method;
 pub mod policy;
 /// Rule-based drives that prime the RND normaliser and fix its novelty unit.
 pub mod priming;
-/// Which rule-based drives on to the goal SAC learns from (a probe setting).
+/// What SAC learns from the rule-based agent's drives (settings deviating from Algorithm 1).
 pub mod reset_drive;
 /// The whole configuration checked before a run starts (ranges, memory).
 pub mod validate;
@@ -47,4 +47,4 @@ pub use error::{ActorError, ConfigFileError};
 pub use lnt::{LntConfig, LntStats, ResetAgent, ResetRewardConfig};
 pub use local::{LocalBrain, LocalConfig, LocalSummary, RuntimeConfig, train_local};
 pub use method::{Method, MethodStrategies, Strategies};
-pub use reset_drive::ResetDriveLearning;
+pub use reset_drive::{HandOverLearning, ResetDriveLearning};

@@ -16,7 +16,7 @@ use crate::lnt::{LntConfig, ResetAgent};
 use crate::method::{AbortRule, Driver, Method, MethodStrategies, NextInitialState, Strategies};
 use crate::policy::{action_of, sample_action};
 use crate::priming::{Primed, Unit};
-use crate::reset_drive::ResetDriveLearning;
+use crate::reset_drive::{HandOverLearning, ResetDriveLearning};
 use learner::{InferencePolicy, RndPredictor, Trainer, TrainerConfig, Transition};
 use novelty::{
     CurriculumConfig, InitialStateSampler, InitialStateSet, ResetBuffers, Rnd, RndConfig, Rng64,
@@ -289,12 +289,8 @@ pub struct LocalBrain {
     lnt: Option<ResetAgent>,
     /// [`Strategies::trains_policy`]: forward transitions are trained on.
     learns: bool,
-    /// [`LocalConfig::learn_from_reset_drive`].
-    reset_drive: ResetDriveLearning,
-    /// [`LocalConfig::bootstrap_aborts`]: SAC's discount when on.
-    abort_bootstrap: Option<f32>,
-    /// [`LocalConfig::hand_over_failure_reward`] when on.
-    failure_reward: Option<f32>,
+    /// What SAC learns from the rule-based agent's drives.
+    hand_over: HandOverLearning,
 }
 
 impl LocalBrain {
@@ -370,11 +366,7 @@ impl LocalBrain {
             hidden,
             lnt,
             learns: s.trains_policy(),
-            reset_drive: cfg.learn_from_reset_drive,
-            abort_bootstrap: (cfg.bootstrap_aborts && s.trains_policy())
-                .then_some(cfg.learner.sac.gamma),
-            failure_reward: (cfg.hand_over_failure_reward != 0.0 && s.trains_policy())
-                .then_some(cfg.hand_over_failure_reward),
+            hand_over: HandOverLearning::new(cfg, s.trains_policy()),
         })
     }
 
@@ -517,35 +509,27 @@ impl Brain for LocalBrain {
         self.sync()
     }
 
-    fn learns_from_reset_drive(&self, after_abort: bool) -> bool {
-        self.learns && self.reset_drive.learns(after_abort)
+    fn hand_over_learning(&self) -> HandOverLearning {
+        self.hand_over
     }
 
     fn reset_drive_transition(&mut self, t: &Step<'_>) -> Result<(), ActorError> {
-        // The runner asks `learns_from_reset_drive` per drive; this guards other callers.
-        if !self.learns || self.reset_drive.is_off() {
+        // The runner asks `hand_over_learning` per drive; this guards other callers.
+        if !self.hand_over.learns_any_reset_drive() {
             return Ok(());
         }
         self.learn_replay_only(t)
-    }
-
-    fn abort_bootstrap(&self) -> Option<f32> {
-        self.abort_bootstrap
     }
 
     fn aborted_return(&mut self, t: &Step<'_>) -> Result<(), ActorError> {
-        if self.abort_bootstrap.is_none() {
+        if self.hand_over.abort_bootstrap().is_none() {
             return Ok(());
         }
         self.learn_replay_only(t)
     }
 
-    fn hand_over_failure_reward(&self) -> Option<f32> {
-        self.failure_reward
-    }
-
     fn failed_hand_over(&mut self, t: &Step<'_>) -> Result<(), ActorError> {
-        if self.failure_reward.is_none() {
+        if self.hand_over.failure_reward().is_none() {
             return Ok(());
         }
         self.learn_replay_only(t)

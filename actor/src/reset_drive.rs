@@ -1,4 +1,7 @@
-//! Which rule-based drives on to the goal SAC learns from (`learn-from-reset-drive`).
+//! What SAC learns from the rule-based agent's drives: which drives on to the goal
+//! (`learn-from-reset-drive`), and what a novelty abort's hand-over teaches
+//! (`bootstrap-aborts`, `hand-over-failure-reward`), resolved once per run as a
+//! [`HandOverLearning`] that the in-process and the distributed actor both hold.
 //!
 //! By the paper's Algorithm 1 the forward buffer holds forward-policy transitions only. The
 //! probes of docs/RESULTS.md ("Why `ours` falls into the stop trap") also give SAC the
@@ -7,6 +10,7 @@
 //! is `false` (the paper), `true` (after aborts and time-outs, the first probe's spelling) or
 //! `"time-outs"`; `"off"` and `"aborts-and-time-outs"` name the other two as well.
 
+use crate::local::LocalConfig;
 use serde::de::{self, Visitor};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::fmt;
@@ -39,6 +43,56 @@ impl ResetDriveLearning {
     /// not, so that runs of the paper's setting keep their digests).
     pub fn is_off(&self) -> bool {
         *self == Self::Off
+    }
+}
+
+/// The three hand-over settings of a run, resolved once from its [`LocalConfig`]: what SAC
+/// learns from the rule-based agent besides the forward transitions. All off for a run that
+/// trains no forward policy, so that both brains (in-process and distributed) decide alike
+/// by construction.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct HandOverLearning {
+    reset_drive: ResetDriveLearning,
+    abort_bootstrap: Option<f32>,
+    failure_reward: Option<f32>,
+}
+
+impl HandOverLearning {
+    /// The settings of `cfg` for a run whose forward policy is trained (`learns`), else
+    /// none.
+    pub fn new(cfg: &LocalConfig, learns: bool) -> Self {
+        if !learns {
+            return Self::default();
+        }
+        Self {
+            reset_drive: cfg.learn_from_reset_drive,
+            abort_bootstrap: cfg.bootstrap_aborts.then_some(cfg.learner.sac.gamma),
+            failure_reward: (cfg.hand_over_failure_reward != 0.0)
+                .then_some(cfg.hand_over_failure_reward),
+        }
+    }
+
+    /// Whether SAC learns the rule-based drive on to the goal that follows an abort
+    /// (`after_abort`) or a time-out (`!after_abort`).
+    pub fn learns_from_reset_drive(&self, after_abort: bool) -> bool {
+        self.reset_drive.learns(after_abort)
+    }
+
+    /// Whether SAC learns any rule-based drive on to the goal.
+    pub fn learns_any_reset_drive(&self) -> bool {
+        !self.reset_drive.is_off()
+    }
+
+    /// `Some(gamma)` (SAC's discount) where SAC learns each abort's hand-over as one
+    /// terminal transition rewarded with the drive's discounted return (`bootstrap-aborts`).
+    pub fn abort_bootstrap(&self) -> Option<f32> {
+        self.abort_bootstrap
+    }
+
+    /// `Some(reward)` where SAC learns the aborted state of a failed hand-over as terminal
+    /// with that reward, once per action (`hand-over-failure-reward`).
+    pub fn failure_reward(&self) -> Option<f32> {
+        self.failure_reward
     }
 }
 
@@ -129,6 +183,30 @@ mod tests {
         let e = parse("\"timeouts\"").unwrap_err().to_string();
         assert!(e.contains("time-outs") && e.contains("timeouts"), "{e}");
         assert!(parse("1").is_err());
+    }
+
+    #[test]
+    fn a_run_that_trains_no_policy_learns_no_hand_over() {
+        let cfg = LocalConfig {
+            learn_from_reset_drive: ResetDriveLearning::AfterTimeOuts,
+            bootstrap_aborts: true,
+            hand_over_failure_reward: -50.0,
+            ..LocalConfig::default()
+        };
+        let on = HandOverLearning::new(&cfg, true);
+        assert!(on.learns_from_reset_drive(false) && !on.learns_from_reset_drive(true));
+        assert!(on.learns_any_reset_drive());
+        assert_eq!(on.abort_bootstrap(), Some(cfg.learner.sac.gamma));
+        assert_eq!(on.failure_reward(), Some(-50.0));
+        let off = HandOverLearning::new(&cfg, false);
+        assert_eq!(off, HandOverLearning::default());
+        assert!(!off.learns_any_reset_drive() && !off.learns_from_reset_drive(false));
+        assert_eq!((off.abort_bootstrap(), off.failure_reward()), (None, None));
+        // The defaults are the paper's Algorithm 1: nothing but forward transitions.
+        assert_eq!(
+            HandOverLearning::new(&LocalConfig::default(), true),
+            HandOverLearning::default()
+        );
     }
 
     #[test]

@@ -737,24 +737,22 @@ impl Brain for Recorder<'_> {
     fn forward_transition(&mut self, t: &Step<'_>) -> Result<(), ActorError> {
         self.inner.forward_transition(t)
     }
-    fn learns_from_reset_drive(&self, after_abort: bool) -> bool {
-        self.inner.learns_from_reset_drive(after_abort)
+    fn hand_over_learning(&self) -> actor::HandOverLearning {
+        self.inner.hand_over_learning()
     }
     fn reset_drive_transition(&mut self, t: &Step<'_>) -> Result<(), ActorError> {
-        let gamma = self.inner.abort_bootstrap().unwrap_or(1.0);
+        let gamma = self
+            .inner
+            .hand_over_learning()
+            .abort_bootstrap()
+            .unwrap_or(1.0);
         self.drive_return += self.discount * t.reward;
         self.discount *= gamma;
         self.inner.reset_drive_transition(t)
     }
-    fn abort_bootstrap(&self) -> Option<f32> {
-        self.inner.abort_bootstrap()
-    }
     fn aborted_return(&mut self, t: &Step<'_>) -> Result<(), ActorError> {
         self.returns.push((t.reward, t.done, self.drive_return));
         self.inner.aborted_return(t)
-    }
-    fn hand_over_failure_reward(&self) -> Option<f32> {
-        self.inner.hand_over_failure_reward()
     }
     fn failed_hand_over(&mut self, t: &Step<'_>) -> Result<(), ActorError> {
         let same = t.obs == self.abort_obs.as_slice() && t.next_obs == t.obs;

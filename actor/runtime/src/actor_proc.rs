@@ -20,7 +20,7 @@ use sim::{Action, POLICY_OBS_LEN};
 
 use actor::local::build_rnd;
 use actor::method::{Driver, NextInitialState, Strategies};
-use actor::{AbortedState, ActorError, Brain, EpisodeRunner, ResetDriveLearning, Step};
+use actor::{AbortedState, ActorError, Brain, EpisodeRunner, HandOverLearning, Step};
 use transport::{
     InitialStatesSubscriber, LearnerStatusSubscriber, OpenBatch, PublishStats, Stream,
     TransitionPublisher, Weights, WeightsSubscriber, monotonic_ns,
@@ -39,16 +39,9 @@ pub struct RemoteBrain {
     id: u16,
     incarnation: u16,
     strategies: Strategies,
-    /// The run trains its forward policy (not an ingest benchmark, not random driving).
-    learns: bool,
-    /// `learn-from-reset-drive`: which rule-based drives on to the goal go to the learner
-    /// (on the forward stream, as [`Phase::ResetToGoal`] records: SAC's replay only).
-    reset_drive: ResetDriveLearning,
-    /// `bootstrap-aborts`: SAC's discount when on (the hand-over's transition goes out as a
-    /// reset-to-goal record too).
-    abort_bootstrap: Option<f32>,
-    /// `hand-over-failure-reward` when on (likewise).
-    failure_reward: Option<f32>,
+    /// What SAC learns from the rule-based agent's drives: those transitions go to the
+    /// learner on the forward stream, as [`Phase::ResetToGoal`] records (SAC's replay only).
+    hand_over: HandOverLearning,
     forward: TransitionPublisher<Ipc>,
     forward_batch: Option<OpenBatch<Ipc>>,
     resets: Option<TransitionPublisher<Ipc>>,
@@ -144,11 +137,7 @@ impl RemoteBrain {
             id,
             incarnation,
             strategies,
-            learns,
-            reset_drive: cfg.learn_from_reset_drive,
-            abort_bootstrap: (learns && cfg.bootstrap_aborts).then_some(cfg.learner.sac.gamma),
-            failure_reward: (learns && cfg.hand_over_failure_reward != 0.0)
-                .then_some(cfg.hand_over_failure_reward),
+            hand_over: HandOverLearning::new(cfg, learns),
             forward,
             forward_batch: None,
             resets,
@@ -458,16 +447,16 @@ impl Brain for RemoteBrain {
         self.publish_step(t, Phase::Forward)
     }
 
-    fn learns_from_reset_drive(&self, after_abort: bool) -> bool {
-        self.learns && self.reset_drive.learns(after_abort)
+    fn hand_over_learning(&self) -> HandOverLearning {
+        self.hand_over
     }
 
     fn reset_drive_transition(&mut self, t: &Step<'_>) -> Result<(), ActorError> {
         if signals::stop_requested() {
             return Err(ActorError::Stopped);
         }
-        // The runner asks `learns_from_reset_drive` per drive; this guards other callers.
-        if !self.learns || self.reset_drive.is_off() {
+        // The runner asks `hand_over_learning` per drive; this guards other callers.
+        if !self.hand_over.learns_any_reset_drive() {
             return Ok(());
         }
         // Not a forward step: no part of the step quota, and its BEV bytes are not written
@@ -475,23 +464,15 @@ impl Brain for RemoteBrain {
         self.publish_step(t, Phase::ResetToGoal)
     }
 
-    fn abort_bootstrap(&self) -> Option<f32> {
-        self.abort_bootstrap
-    }
-
     fn aborted_return(&mut self, t: &Step<'_>) -> Result<(), ActorError> {
-        if self.abort_bootstrap.is_none() {
+        if self.hand_over.abort_bootstrap().is_none() {
             return Ok(());
         }
         self.publish_step(t, Phase::ResetToGoal)
     }
 
-    fn hand_over_failure_reward(&self) -> Option<f32> {
-        self.failure_reward
-    }
-
     fn failed_hand_over(&mut self, t: &Step<'_>) -> Result<(), ActorError> {
-        if self.failure_reward.is_none() {
+        if self.hand_over.failure_reward().is_none() {
             return Ok(());
         }
         self.publish_step(t, Phase::ResetToGoal)
