@@ -76,6 +76,12 @@ pub fn profile_digest(cfg: &LocalConfig, method: Method) -> String {
     let hands_over = s.trains_policy() && s.way_back == WayBack::RuleBased;
     if !hands_over {
         unused.push("learn-from-reset-drive");
+    } else if s.abort == AbortRule::Never
+        && v.get("learn-from-reset-drive") == Some(&serde_json::Value::Bool(true))
+    {
+        // A method that never aborts hands over after time-outs only: "after aborts and
+        // time-outs" trains it exactly as "time-outs" does, and keeps that digest.
+        v["learn-from-reset-drive"] = "time-outs".into();
     }
     if !hands_over || s.abort != AbortRule::Novelty {
         unused.extend(["bootstrap-aborts", "hand-over-failure-reward"]);
@@ -369,6 +375,21 @@ mod tests {
         }
         for m in [Method::OursWoCurr, Method::Ours, Method::OursUniform] {
             assert_ne!(profile_digest(cfg, m), profile_digest(&drive, m), "{m:?}");
+        }
+        // After aborts as well is the same run for a method that never aborts, another for
+        // the methods that do.
+        let mut every = cfg.clone();
+        every.learn_from_reset_drive = actor::ResetDriveLearning::AfterAbortsAndTimeOuts;
+        assert_eq!(
+            profile_digest(&drive, Method::OursWoCurr),
+            profile_digest(&every, Method::OursWoCurr)
+        );
+        for m in [Method::Ours, Method::OursUniform] {
+            assert_ne!(
+                profile_digest(&drive, m),
+                profile_digest(&every, m),
+                "{m:?}"
+            );
         }
         // What SAC learns from a novelty abort's hand-over is part of the aborting methods'
         // runs only.
