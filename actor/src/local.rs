@@ -127,6 +127,19 @@ impl LocalConfig {
             source: Box::new(e),
         })
     }
+
+    /// What SAC learns from the rule-based agent's drives under these settings, for a run
+    /// whose forward policy is trained (`learns`; nothing otherwise). Both brains, the
+    /// in-process and the distributed actor's, hold this one value.
+    pub fn hand_over_learning(&self, learns: bool) -> HandOverLearning {
+        HandOverLearning::new(
+            learns,
+            self.learn_from_reset_drive,
+            self.bootstrap_aborts,
+            self.learner.sac.gamma,
+            self.hand_over_failure_reward,
+        )
+    }
 }
 
 /// Base profiles one file may stack (a chain longer than this is taken for a cycle).
@@ -366,7 +379,7 @@ impl LocalBrain {
             hidden,
             lnt,
             learns: s.trains_policy(),
-            hand_over: HandOverLearning::new(cfg, s.trains_policy()),
+            hand_over: cfg.hand_over_learning(s.trains_policy()),
         })
     }
 

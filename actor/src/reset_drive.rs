@@ -10,7 +10,6 @@
 //! is `false` (the paper), `true` (after aborts and time-outs, the first probe's spelling) or
 //! `"time-outs"`; `"off"` and `"aborts-and-time-outs"` name the other two as well.
 
-use crate::local::LocalConfig;
 use serde::de::{self, Visitor};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::fmt;
@@ -58,17 +57,24 @@ pub struct HandOverLearning {
 }
 
 impl HandOverLearning {
-    /// The settings of `cfg` for a run whose forward policy is trained (`learns`), else
-    /// none.
-    pub fn new(cfg: &LocalConfig, learns: bool) -> Self {
+    /// The settings of a run whose forward policy is trained (`learns`), else none:
+    /// `reset_drive` (`learn-from-reset-drive`), `abort_bootstrap` (`bootstrap-aborts`, with
+    /// SAC's discount `gamma`) and `failure_reward` (`hand-over-failure-reward`, 0 = off).
+    /// [`crate::LocalConfig::hand_over_learning`] reads them from a configuration.
+    pub fn new(
+        learns: bool,
+        reset_drive: ResetDriveLearning,
+        bootstrap_aborts: bool,
+        gamma: f32,
+        failure_reward: f32,
+    ) -> Self {
         if !learns {
             return Self::default();
         }
         Self {
-            reset_drive: cfg.learn_from_reset_drive,
-            abort_bootstrap: cfg.bootstrap_aborts.then_some(cfg.learner.sac.gamma),
-            failure_reward: (cfg.hand_over_failure_reward != 0.0)
-                .then_some(cfg.hand_over_failure_reward),
+            reset_drive,
+            abort_bootstrap: bootstrap_aborts.then_some(gamma),
+            failure_reward: (failure_reward != 0.0).then_some(failure_reward),
         }
     }
 
@@ -187,26 +193,19 @@ mod tests {
 
     #[test]
     fn a_run_that_trains_no_policy_learns_no_hand_over() {
-        let cfg = LocalConfig {
-            learn_from_reset_drive: ResetDriveLearning::AfterTimeOuts,
-            bootstrap_aborts: true,
-            hand_over_failure_reward: -50.0,
-            ..LocalConfig::default()
-        };
-        let on = HandOverLearning::new(&cfg, true);
+        let (drive, gamma) = (ResetDriveLearning::AfterTimeOuts, 0.99);
+        let on = HandOverLearning::new(true, drive, true, gamma, -50.0);
         assert!(on.learns_from_reset_drive(false) && !on.learns_from_reset_drive(true));
         assert!(on.learns_any_reset_drive());
-        assert_eq!(on.abort_bootstrap(), Some(cfg.learner.sac.gamma));
+        assert_eq!(on.abort_bootstrap(), Some(gamma));
         assert_eq!(on.failure_reward(), Some(-50.0));
-        let off = HandOverLearning::new(&cfg, false);
+        let off = HandOverLearning::new(false, drive, true, gamma, -50.0);
         assert_eq!(off, HandOverLearning::default());
         assert!(!off.learns_any_reset_drive() && !off.learns_from_reset_drive(false));
         assert_eq!((off.abort_bootstrap(), off.failure_reward()), (None, None));
-        // The defaults are the paper's Algorithm 1: nothing but forward transitions.
-        assert_eq!(
-            HandOverLearning::new(&LocalConfig::default(), true),
-            HandOverLearning::default()
-        );
+        // The off values are the paper's Algorithm 1: nothing but forward transitions.
+        let paper = HandOverLearning::new(true, ResetDriveLearning::Off, false, gamma, 0.0);
+        assert_eq!(paper, HandOverLearning::default());
     }
 
     #[test]

@@ -137,7 +137,7 @@ impl RemoteBrain {
             id,
             incarnation,
             strategies,
-            hand_over: HandOverLearning::new(cfg, learns),
+            hand_over: cfg.hand_over_learning(learns),
             forward,
             forward_batch: None,
             resets,
