@@ -90,3 +90,23 @@ fn benchmark_shapes_are_the_profiles_shapes() {
         novelty::bench::SHAPES
     );
 }
+
+#[test]
+fn the_cpu_profile_learns_every_hand_over_drive_and_prices_the_failed_ones() {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../deploy/profile-cpu.toml");
+    let cpu = LocalConfig::from_file(&path).unwrap();
+    let h = cpu.hand_over_learning(true);
+    assert!(h.learns_from_reset_drive(true) && h.learns_from_reset_drive(false));
+    assert_eq!(h.failure_reward(), Some(-50.0));
+    assert_eq!(h.abort_bootstrap(), None);
+    // A run that trains no forward policy (random driving, the ingest benchmarks) learns
+    // none of it, and the defaults are the paper's Algorithm 1.
+    assert_eq!(
+        cpu.hand_over_learning(false),
+        actor::HandOverLearning::default()
+    );
+    assert_eq!(
+        LocalConfig::default().hand_over_learning(true),
+        actor::HandOverLearning::default()
+    );
+}
