@@ -114,10 +114,11 @@ pub trait Brain {
     fn reset_drive_transition(&mut self, _t: &Step<'_>) -> Result<(), ActorError> {
         Ok(())
     }
-    /// The aborted state's transition under [`HandOverLearning::abort_bootstrap`]: `obs` is the state
-    /// the abort fired at, `action` the rule-based agent's first action there, `reward` the
-    /// discounted return of its drive to the goal (to the collision or the time-out where it
-    /// failed), `done` true (`bev_rendered` false: the predictor has already learnt it).
+    /// The aborted state's transition under [`HandOverLearning::abort_bootstrap`]: `obs` is
+    /// the state the abort fired at, `action` the rule-based agent's first action there,
+    /// `reward` the discounted return of its drive to the goal (to the collision or the
+    /// time-out where it failed), `done` true (`bev_rendered` false: the predictor has
+    /// already learnt it).
     fn aborted_return(&mut self, _t: &Step<'_>) -> Result<(), ActorError> {
         Ok(())
     }
