@@ -52,6 +52,14 @@ impl LocalConfig {
         if self.env.max_steps == Some(0) {
             return Err(invalid("env.max-steps", "at least 1", 0));
         }
+        let decel = self.env.bev_stopping_decel;
+        if !(decel.is_finite() && decel >= 0.0) {
+            return Err(invalid(
+                "env.bev-stopping-decel",
+                "finite and at least 0",
+                decel,
+            ));
+        }
         let rt = &self.runtime;
         if rt.batch_records == 0 || rt.batch_records as usize > proto::BATCH_K {
             return Err(invalid(
@@ -149,7 +157,7 @@ mod tests {
     #[test]
     fn a_bad_value_is_named_by_its_key() {
         type Break = fn(&mut LocalConfig);
-        let cases: [(&str, Break); 9] = [
+        let cases: [(&str, Break); 10] = [
             ("learner.sac.net.hidden", |c| c.learner.sac.net.hidden = 0),
             ("learner.sac.lr", |c| c.learner.sac.lr = f32::NAN),
             ("lnt.reset.sac.batch-size", |c| {
@@ -162,6 +170,9 @@ mod tests {
             ("sync-every", |c| c.sync_every = 0),
             ("hand-over-failure-reward", |c| {
                 c.hand_over_failure_reward = f32::INFINITY
+            }),
+            ("env.bev-stopping-decel", |c| {
+                c.env.bev_stopping_decel = -1.0
             }),
             ("runtime.batch-records", |c| c.runtime.batch_records = 0),
             ("runtime.checkpoint-every-s", |c| {

@@ -26,6 +26,11 @@ pub struct EnvConfig {
     pub safe_distance: Real,
     /// BEV resolution (metres per pixel).
     pub bev_resolution: Real,
+    /// Draws the ego's stopping distance at this deceleration (m/s²) along its route ahead
+    /// in the BEV's ego channel, so that the mask, and the novelty of it, tells a car that
+    /// can still stop short of a place from one that cannot. `0` (the default) draws the
+    /// car alone, as the paper's mask does.
+    pub bev_stopping_decel: Real,
     /// Reward weights.
     pub reward: RewardConfig,
     /// The ego car.
@@ -47,6 +52,7 @@ impl Default for EnvConfig {
             v_crawl: 2.5,
             safe_distance: 1.0,
             bev_resolution: 0.5,
+            bev_stopping_decel: 0.0,
             reward: RewardConfig::default(),
             car: CarParams::default(),
             traffic: TrafficConfig::default(),

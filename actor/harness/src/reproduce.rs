@@ -49,6 +49,16 @@ pub fn profile_digest(cfg: &LocalConfig, method: Method) -> String {
     {
         r.remove("abort-spare-goal-m");
     }
+    // The BEV only ever reaches the RND: its stopping-distance overlay, at its off value or
+    // for a method without novelty, leaves the runs trained before it existed valid.
+    if let Some(e) = v.get_mut("env").and_then(|e| e.as_object_mut())
+        && (s.abort != AbortRule::Novelty
+            || e.get("bev-stopping-decel")
+                .and_then(serde_json::Value::as_f64)
+                == Some(0.0))
+    {
+        e.remove("bev-stopping-decel");
+    }
     if s.abort != AbortRule::Novelty {
         unused.extend(["rnd", "rnd-train"]);
         if let Some(l) = v.get_mut("learner").and_then(|l| l.as_object_mut()) {
@@ -412,6 +422,29 @@ mod tests {
             assert_ne!(
                 profile_digest(cfg, m),
                 profile_digest(&hand_over, m),
+                "{m:?}"
+            );
+        }
+        // The BEV's stopping-distance overlay reaches the RND only: part of the aborting
+        // methods' runs where it is on, and of no run where it is off.
+        let mut stopping = cfg.clone();
+        stopping.env.bev_stopping_decel = 3.0;
+        for m in [
+            Method::Random,
+            Method::Oracle,
+            Method::Lnt,
+            Method::OursWoCurr,
+        ] {
+            assert_eq!(
+                profile_digest(cfg, m),
+                profile_digest(&stopping, m),
+                "{m:?}"
+            );
+        }
+        for m in [Method::Ours, Method::OursUniform] {
+            assert_ne!(
+                profile_digest(cfg, m),
+                profile_digest(&stopping, m),
                 "{m:?}"
             );
         }

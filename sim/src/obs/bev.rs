@@ -123,6 +123,25 @@ impl Env {
             self.cfg.car.half_extents(),
             CH_EGO,
         );
+        // Where the ego would come to a stop braking at `bev-stopping-decel`: its route from
+        // the car's front to the stopping point, 3 px wide, in the ego channel.
+        let decel = self.cfg.bev_stopping_decel;
+        if decel > 0.0 {
+            let v = self.ego.v.max(0.0);
+            let mut s = self.ego_s;
+            let end = (self.ego_s + self.cfg.car.half_extents().x + v * v / (2.0 * decel))
+                .min(path.length());
+            while s <= end {
+                let (pr, pc) = view.pixel(path.point_at(s));
+                let (pr, pc) = (pr.round() as isize, pc.round() as isize);
+                for dr in -1..=1 {
+                    for dc in -1..=1 {
+                        put(out, pr + dr, pc + dc, CH_EGO);
+                    }
+                }
+                s += 0.5;
+            }
+        }
         if !self.informative {
             shuffle_pixels(out, mix_seed(&[self.step_count, self.initial_state as u64]));
         }
@@ -239,6 +258,60 @@ mod tests {
             road > 500 && road < BEV_SIZE * BEV_SIZE - 500,
             "road {road}"
         );
+    }
+
+    /// The stopping-distance overlay: off, or at a standstill, the ego channel is the car
+    /// alone; moving, it reaches ahead of the car by the stopping distance at the set
+    /// deceleration, and the other channels are those of the plain mask.
+    #[test]
+    fn the_stopping_overlay_reaches_ahead_by_the_stopping_distance() {
+        let decel = 3.0;
+        let cfg = EnvConfig {
+            bev_stopping_decel: decel,
+            ..EnvConfig::default()
+        };
+        let mut plain = Env::new(Task::FourWay, EnvConfig::default());
+        let mut over = Env::new(Task::FourWay, cfg);
+        let mut a = vec![0u8; BEV_LEN];
+        let mut b = vec![0u8; BEV_LEN];
+        let top = |bev: &[u8]| {
+            (0..BEV_SIZE * BEV_SIZE)
+                .filter(|i| bev[i * BEV_CHANNELS + CH_EGO] == 255)
+                .map(|i| i / BEV_SIZE)
+                .min()
+                .unwrap_or(BEV_SIZE)
+        };
+        let mut moving = false;
+        for t in 0..40 {
+            plain.reset(3, 1).unwrap_or_default();
+            over.reset(3, 1).unwrap_or_default();
+            for _ in 0..t {
+                plain.step(crate::Action::Go);
+                over.step(crate::Action::Go);
+            }
+            plain.write_bev(&mut a).unwrap_or_default();
+            over.write_bev(&mut b).unwrap_or_default();
+            let v = over.ego_speed();
+            for (pa, pb) in a.chunks(BEV_CHANNELS).zip(b.chunks(BEV_CHANNELS)) {
+                assert_eq!(pa[..CH_EGO], pb[..CH_EGO], "only the ego channel changes");
+                assert!(pb[CH_EGO] >= pa[CH_EGO], "the car itself is kept");
+            }
+            let res = over.config().bev_resolution;
+            let ahead = (top(&a) as Real - top(&b) as Real) * res;
+            let expected = v * v / (2.0 * decel);
+            if v < 0.5 {
+                assert!(ahead <= 1.5, "standstill: {ahead} m ahead at {v} m/s");
+            } else {
+                moving = true;
+                // A straight approach: the overlay's tip lies the stopping distance ahead of
+                // the car's front, to a pixel and the route dots' 0.5 m spacing and width.
+                assert!(
+                    (ahead - expected).abs() <= 1.5,
+                    "{ahead} m ahead at {v} m/s, expected {expected}"
+                );
+            }
+        }
+        assert!(moving, "the car never moved");
     }
 
     /// The ablation's non-informative initial states: no traffic, and a BEV whose pixels are
