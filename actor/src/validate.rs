@@ -145,12 +145,24 @@ mod tests {
     fn defaults_and_profiles_pass() {
         assert!(LocalConfig::default().validate().is_ok());
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../deploy");
-        for f in std::fs::read_dir(dir).unwrap() {
+        let mut files = Vec::new();
+        for f in std::fs::read_dir(&dir).unwrap() {
             let p = f.unwrap().path();
             if p.extension().is_some_and(|e| e == "toml") {
-                let c = LocalConfig::from_file(&p).unwrap();
-                assert!(c.validate().is_ok(), "{}", p.display());
+                files.push(p);
+            } else if p.is_dir() && p.file_name().is_some_and(|n| n != "remote") {
+                // A `reproduce --config-dir` folder: its profiles are run configurations too.
+                for g in std::fs::read_dir(&p).unwrap() {
+                    let q = g.unwrap().path();
+                    if q.extension().is_some_and(|e| e == "toml") {
+                        files.push(q);
+                    }
+                }
             }
+        }
+        for p in files {
+            let c = LocalConfig::from_file(&p).unwrap();
+            assert!(c.validate().is_ok(), "{}", p.display());
         }
     }
 
