@@ -401,53 +401,31 @@ mod tests {
                 "{m:?}"
             );
         }
-        // What SAC learns from a novelty abort's hand-over is part of the aborting methods'
-        // runs only.
+        // A setting only the methods that abort on novelty read: part of their runs, and of
+        // no other method's.
+        let read_by_aborting_methods_only = |other: &LocalConfig| {
+            for m in [
+                Method::Random,
+                Method::Oracle,
+                Method::Lnt,
+                Method::OursWoCurr,
+            ] {
+                assert_eq!(profile_digest(cfg, m), profile_digest(other, m), "{m:?}");
+            }
+            for m in [Method::Ours, Method::OursUniform] {
+                assert_ne!(profile_digest(cfg, m), profile_digest(other, m), "{m:?}");
+            }
+        };
+        // What SAC learns from a novelty abort's hand-over.
         let mut hand_over = cfg.clone();
         hand_over.hand_over_failure_reward = -50.0;
         hand_over.bootstrap_aborts = true;
-        for m in [
-            Method::Random,
-            Method::Oracle,
-            Method::Lnt,
-            Method::OursWoCurr,
-        ] {
-            assert_eq!(
-                profile_digest(cfg, m),
-                profile_digest(&hand_over, m),
-                "{m:?}"
-            );
-        }
-        for m in [Method::Ours, Method::OursUniform] {
-            assert_ne!(
-                profile_digest(cfg, m),
-                profile_digest(&hand_over, m),
-                "{m:?}"
-            );
-        }
-        // The BEV's stopping-distance overlay reaches the RND only: part of the aborting
-        // methods' runs where it is on, and of no run where it is off.
+        read_by_aborting_methods_only(&hand_over);
+        // The BEV's stopping-distance overlay, which only the RND reads (at its off value it
+        // is no part of any run: the unchanged `cfg` has it off).
         let mut stopping = cfg.clone();
         stopping.env.bev_stopping_decel = 3.0;
-        for m in [
-            Method::Random,
-            Method::Oracle,
-            Method::Lnt,
-            Method::OursWoCurr,
-        ] {
-            assert_eq!(
-                profile_digest(cfg, m),
-                profile_digest(&stopping, m),
-                "{m:?}"
-            );
-        }
-        for m in [Method::Ours, Method::OursUniform] {
-            assert_ne!(
-                profile_digest(cfg, m),
-                profile_digest(&stopping, m),
-                "{m:?}"
-            );
-        }
+        read_by_aborting_methods_only(&stopping);
         let mut changed = cfg.clone();
         changed.eval_episodes = 3;
         heard.lock().unwrap().clear();

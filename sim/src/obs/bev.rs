@@ -5,6 +5,7 @@
 use crate::env::Env;
 use crate::error::SimError;
 use crate::math::{Point2, Real, Rng, Vec2, mix_seed, unit, vec2};
+use crate::road::Path;
 
 /// Pixels per side.
 pub const BEV_SIZE: usize = 84;
@@ -81,20 +82,17 @@ impl Env {
                 out[(r * BEV_SIZE + c) * BEV_CHANNELS + CH_ROAD] = 255;
             },
         );
-        // Route ahead: dots every 0.5 m, 3 px wide.
+        // Route ahead.
         let path = &self.paths[self.ego_path];
-        let end = (self.ego_s + 40.0).min(path.length());
-        let mut s = (self.ego_s - 5.0).max(0.0);
-        while s <= end {
-            let (pr, pc) = view.pixel(path.point_at(s));
-            let (pr, pc) = (pr.round() as isize, pc.round() as isize);
-            for dr in -1..=1 {
-                for dc in -1..=1 {
-                    put(out, pr + dr, pc + dc, CH_ROUTE);
-                }
-            }
-            s += 0.5;
-        }
+        let route_end = (self.ego_s + 40.0).min(path.length());
+        route_dots(
+            out,
+            &view,
+            path,
+            (self.ego_s - 5.0).max(0.0),
+            route_end,
+            CH_ROUTE,
+        );
         // Vehicles and obstacles, then the ego.
         let reach = BEV_SIZE as Real * view.res * 0.75 + 5.0;
         for n in self.traffic.npcs.iter().filter(|n| n.active) {
@@ -128,24 +126,29 @@ impl Env {
         let decel = self.cfg.bev_stopping_decel;
         if decel > 0.0 {
             let v = self.ego.v.max(0.0);
-            let mut s = self.ego_s;
             let end = (self.ego_s + self.cfg.car.half_extents().x + v * v / (2.0 * decel))
                 .min(path.length());
-            while s <= end {
-                let (pr, pc) = view.pixel(path.point_at(s));
-                let (pr, pc) = (pr.round() as isize, pc.round() as isize);
-                for dr in -1..=1 {
-                    for dc in -1..=1 {
-                        put(out, pr + dr, pc + dc, CH_EGO);
-                    }
-                }
-                s += 0.5;
-            }
+            route_dots(out, &view, path, self.ego_s, end, CH_EGO);
         }
         if !self.informative {
             shuffle_pixels(out, mix_seed(&[self.step_count, self.initial_state as u64]));
         }
         Ok(())
+    }
+}
+
+/// Dots every 0.5 m along `path` from arc length `from` to `to`, 3 px wide, in channel `ch`.
+fn route_dots(out: &mut [u8], view: &View, path: &Path, from: Real, to: Real, ch: usize) {
+    let mut s = from;
+    while s <= to {
+        let (pr, pc) = view.pixel(path.point_at(s));
+        let (pr, pc) = (pr.round() as isize, pc.round() as isize);
+        for dr in -1..=1 {
+            for dc in -1..=1 {
+                put(out, pr + dr, pc + dc, ch);
+            }
+        }
+        s += 0.5;
     }
 }
 
