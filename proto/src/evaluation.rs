@@ -21,6 +21,10 @@ pub struct Evaluation {
     /// apart from the rest; empty in run files written before it was recorded).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub by_initial_state: Vec<[u32; 2]>,
+    /// Per initial state: the steps of its episodes, summed (the AS of a set of starts;
+    /// empty in run files written before it was recorded).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub steps_by_initial_state: Vec<u64>,
 }
 
 impl Evaluation {
@@ -41,6 +45,25 @@ impl Evaluation {
         (n > 0).then(|| f64::from(ok) / f64::from(n))
     }
 
+    /// Average steps (the paper's AS, failures counted with their steps) over the episodes
+    /// that started from the initial states `keep` selects (`None` when none did, or for a
+    /// run file written before the per-start steps were recorded).
+    pub fn avg_steps_of(&self, keep: impl Fn(usize) -> bool) -> Option<f64> {
+        if self.steps_by_initial_state.len() != self.by_initial_state.len() {
+            return None;
+        }
+        let (n, steps) = self
+            .by_initial_state
+            .iter()
+            .zip(&self.steps_by_initial_state)
+            .enumerate()
+            .filter(|(i, _)| keep(*i))
+            .fold((0u64, 0u64), |(n, t), (_, (c, s))| {
+                (n + u64::from(c[0]), t + s)
+            });
+        (n > 0).then(|| steps as f64 / n as f64)
+    }
+
     /// Counts one episode from initial state `initial_state` of `steps` steps that ended in a
     /// success (the goal without a collision), or else possibly in a collision.
     pub fn record(&mut self, initial_state: usize, success: bool, collision: bool, steps: u32) {
@@ -50,6 +73,10 @@ impl Evaluation {
         let c = &mut self.by_initial_state[initial_state];
         c[0] += 1;
         c[1] += u32::from(success);
+        if self.steps_by_initial_state.len() <= initial_state {
+            self.steps_by_initial_state.resize(initial_state + 1, 0);
+        }
+        self.steps_by_initial_state[initial_state] += u64::from(steps);
         let n = f64::from(steps);
         self.episodes += 1;
         self.avg_steps += (n - self.avg_steps) / f64::from(self.episodes);
@@ -82,5 +109,15 @@ mod tests {
         assert_eq!(e.by_initial_state, [[2, 1], [2, 1]]);
         assert_eq!(e.success_rate_of(|i| i == 1), Some(0.5));
         assert_eq!(e.success_rate_of(|i| i > 1), None);
+        assert_eq!(e.steps_by_initial_state, [1100, 210]);
+        assert_eq!(e.avg_steps_of(|i| i == 1), Some(105.0));
+        assert_eq!(e.avg_steps_of(|_| true), Some(e.avg_steps));
+        assert_eq!(e.avg_steps_of(|i| i > 1), None);
+        // A run file from before the per-start steps: no AS of a set of starts.
+        let old = Evaluation {
+            steps_by_initial_state: Vec::new(),
+            ..e.clone()
+        };
+        assert_eq!(old.avg_steps_of(|i| i == 1), None);
     }
 }

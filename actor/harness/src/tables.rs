@@ -155,12 +155,12 @@ pub fn success_steps_table(records: &[RunRecord]) -> String {
 
 /// Markdown for an ablation whose initial states `non_informative` carry no information
 /// (Figures 6–7): per (task, method), the share of training episodes started from them and
-/// the final evaluation's SR on the informative starts alone (mean ± 95 % interval over the
-/// seeds; seeds) — the evaluation covers every start, and no method learns the ones it was
-/// not trained from, so the overall SR mixes that in.
+/// the final evaluation's SR and AS on the informative starts alone (mean ± 95 % interval
+/// over the seeds; seeds) — the evaluation covers every start, and no method learns the
+/// ones it was not trained from, so the overall SR and AS mix that in.
 pub fn informative_table(records: &[RunRecord], non_informative: &[usize]) -> String {
     let caption = format!(
-        "The ablation's initial states {non_informative:?} are non-informative: share of training episodes started from them · final evaluation SR on the other (informative) starts only (mean ± 95 % interval over seeds; seeds)."
+        "The ablation's initial states {non_informative:?} are non-informative: share of training episodes started from them · final evaluation SR · AS on the other (informative) starts only (mean ± 95 % interval over seeds; seeds)."
     );
     per_task_table(records, &caption, |rs| {
         let shares: Vec<f64> = rs
@@ -180,6 +180,14 @@ pub fn informative_table(records: &[RunRecord], non_informative: &[usize]) -> St
                     .success_rate_of(|i| !non_informative.contains(&i))
             })
             .collect();
+        let as_: Vec<f64> = rs
+            .iter()
+            .filter_map(|r| {
+                r.eval
+                    .as_ref()?
+                    .avg_steps_of(|i| !non_informative.contains(&i))
+            })
+            .collect();
         let share = if shares.is_empty() {
             "–".to_owned()
         } else {
@@ -195,7 +203,17 @@ pub fn informative_table(records: &[RunRecord], non_informative: &[usize]) -> St
                 srs.len()
             )
         };
-        format!("{share} · {sr}")
+        let avg = if as_.is_empty() {
+            "–".to_owned()
+        } else {
+            format!(
+                "{:.0} ± {:.0} ({})",
+                mean_std(&as_).0,
+                ci95(&as_),
+                as_.len()
+            )
+        };
+        format!("{share} · {sr} · {avg}")
     })
 }
 
@@ -593,12 +611,23 @@ mod tests {
             episodes: 4,
             successes: 2,
             by_initial_state: vec![[1, 0], [1, 1], [1, 0], [1, 1]],
+            steps_by_initial_state: vec![600, 100, 600, 300],
             ..Evaluation::default()
         });
-        let t = informative_table(&[a], &[0, 2]);
-        // 1 of 20 episodes from starts 0 and 2; both informative-start episodes succeeded.
+        let t = informative_table(std::slice::from_ref(&a), &[0, 2]);
+        // 1 of 20 episodes from starts 0 and 2; both informative-start episodes succeeded,
+        // in 100 and 300 steps.
         assert!(
-            t.contains("| ours | – | – | – | 5 % · 1.00 ± 0.00 (1) | – |"),
+            t.contains("| ours | – | – | – | 5 % · 1.00 ± 0.00 (1) · 200 ± 0 (1) | – |"),
+            "{t}"
+        );
+        // A run file from before the per-start steps has no AS of the informative starts.
+        if let Some(e) = a.eval.as_mut() {
+            e.steps_by_initial_state.clear();
+        }
+        let t = informative_table(&[a], &[0, 2]);
+        assert!(
+            t.contains("| ours | – | – | – | 5 % · 1.00 ± 0.00 (1) · – | – |"),
             "{t}"
         );
     }
