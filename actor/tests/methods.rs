@@ -406,12 +406,6 @@ fn deploy_profiles_configure_lnt() {
     ablation.rnd.unit_pooling = cpu.rnd.unit_pooling;
     assert_eq!(ablation.curriculum.empty_band, novelty::EmptyBand::Familiar);
     ablation.curriculum.empty_band = cpu.curriculum.empty_band;
-    // Pinned until the ablation is retrained under the cpu profile's reset drive.
-    assert_eq!(
-        ablation.learn_from_reset_drive,
-        ResetDriveLearning::AfterTimeOuts
-    );
-    ablation.learn_from_reset_drive = cpu.learn_from_reset_drive;
     assert_eq!(
         ablation, cpu,
         "profile-ablation.toml drifted from profile-cpu.toml"
