@@ -193,27 +193,16 @@ pub fn informative_table(records: &[RunRecord], non_informative: &[usize]) -> St
         } else {
             format!("{:.0} %", 100.0 * mean_std(&shares).0)
         };
-        let sr = if srs.is_empty() {
-            "–".to_owned()
-        } else {
-            format!(
-                "{:.2} ± {:.2} ({})",
-                mean_std(&srs).0,
-                ci95(&srs),
-                srs.len()
-            )
+        // Mean ± 95 % interval (seeds) to `digits` decimals, or – without a value.
+        let cell = |v: &[f64], digits: usize| {
+            if v.is_empty() {
+                "–".to_owned()
+            } else {
+                let (m, ci) = (mean_std(v).0, ci95(v));
+                format!("{m:.digits$} ± {ci:.digits$} ({})", v.len())
+            }
         };
-        let avg = if as_.is_empty() {
-            "–".to_owned()
-        } else {
-            format!(
-                "{:.0} ± {:.0} ({})",
-                mean_std(&as_).0,
-                ci95(&as_),
-                as_.len()
-            )
-        };
-        format!("{share} · {sr} · {avg}")
+        format!("{share} · {} · {}", cell(&srs, 2), cell(&as_, 0))
     })
 }
 
