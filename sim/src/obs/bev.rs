@@ -122,7 +122,8 @@ impl Env {
             CH_EGO,
         );
         // Where the ego would come to a stop braking at `bev-stopping-decel`: its route from
-        // the car's front to the stopping point, 3 px wide, in the ego channel.
+        // the car's centre to the stopping point (the stopping distance past its front), 3 px
+        // wide, in the ego channel.
         let decel = self.cfg.bev_stopping_decel;
         if decel > 0.0 {
             let v = self.ego.v.max(0.0);
