@@ -168,6 +168,7 @@ pub struct EpisodeRunner {
     counters: RunCounters,
     check_handovers: bool,
     spare_goal_m: f32,
+    preview_decel: f32,
 }
 
 impl EpisodeRunner {
@@ -198,6 +199,7 @@ impl EpisodeRunner {
             counters: RunCounters::new(n),
             check_handovers: false,
             spare_goal_m: 0.0,
+            preview_decel: 0.0,
         };
         r.current = brain.next_initial_state(n)?;
         r.env.reset(r.current, r.episode_seed())?;
@@ -219,6 +221,28 @@ impl EpisodeRunner {
     /// (`rnd.abort-spare-goal-m`; 0, the default, checks every forward state).
     pub fn spare_goal(&mut self, m: f32) {
         self.spare_goal_m = m;
+    }
+
+    /// The abort preview (`rnd.abort-preview-decel`; 0, the default, is off): a moving car's
+    /// abort check first judges the state at its stopping point at deceleration `a` (m/s²),
+    /// [`sim::Env::write_bev_ahead`] by `v² / 2a`, then its own state.
+    pub fn abort_preview(&mut self, a: f32) {
+        self.preview_decel = a;
+    }
+
+    /// How far ahead the abort preview looks now: the stopping distance, or 0 when off or
+    /// when the car would stop within a BEV pixel.
+    fn preview_ahead(&self) -> f32 {
+        if self.preview_decel <= 0.0 {
+            return 0.0;
+        }
+        let v = self.env.ego_speed().max(0.0);
+        let d = v * v / (2.0 * self.preview_decel);
+        if d > self.env.config().bev_resolution {
+            d
+        } else {
+            0.0
+        }
     }
 
     /// Counters so far.
@@ -266,10 +290,22 @@ impl EpisodeRunner {
         let mut collided = false;
         loop {
             if needs_bev {
-                self.env.write_bev(brain.forward_bev()?)?;
                 let spared =
                     self.spare_goal_m > 0.0 && self.env.distance_to_target() <= self.spare_goal_m;
-                if novelty && !spared && brain.should_abort()? {
+                let check = novelty && !spared;
+                // The preview first, so that the mask left in the buffer is the car's own
+                // unless the preview fired (then the predictor learns the preview's).
+                let ahead = if check { self.preview_ahead() } else { 0.0 };
+                let mut abort = false;
+                if ahead > 0.0 {
+                    self.env.write_bev_ahead(brain.forward_bev()?, ahead)?;
+                    abort = brain.should_abort()?;
+                }
+                if !abort {
+                    self.env.write_bev(brain.forward_bev()?)?;
+                    abort = check && brain.should_abort()?;
+                }
+                if abort {
                     out.aborted = true;
                     self.abort_obs.copy_from_slice(&self.obs);
                     brain.aborted_state(&AbortedState {

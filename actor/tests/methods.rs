@@ -701,6 +701,49 @@ fn no_abort_check_within_the_spared_stretch_before_the_goal() {
     );
 }
 
+/// `rnd.abort-preview-decel`: a moving car's abort check also judges its stopping point, so
+/// an episode that never aborts makes one check per state plus one per state the car was
+/// moving in; off, or with the car at rest, one per state. Every decision is checked against
+/// the novelty of the mask it was made on (`Counting`).
+#[test]
+fn the_abort_preview_judges_the_stopping_point_of_a_moving_car() {
+    let mut cfg = small();
+    cfg.rnd.lambda0 = 1e9;
+    cfg.env.max_steps = Some(120);
+    let mut checks = Vec::new();
+    for decel in [0.0, 3.0] {
+        let inner = LocalBrain::new(Task::ThreeWay, Method::Ours.strategies(), &cfg, 7).unwrap();
+        let mut brain = Counting::new(inner, Some((cfg.rnd.units, cfg.rnd.lambda0)));
+        let mut runner = three_way_runner(&cfg, Method::Ours, 7, &mut brain);
+        runner.abort_preview(decel);
+        let o = runner.run_episode(&mut brain).unwrap();
+        assert!(!o.aborted, "{o:?}");
+        assert!(brain.aborted.is_empty());
+        checks.push((brain.kept.len(), o.forward_steps as usize));
+    }
+    let ((off, steps_off), (on, steps_on)) = (checks[0], checks[1]);
+    assert_eq!(
+        steps_off, steps_on,
+        "never aborting, the preview changes nothing"
+    );
+    assert_eq!(off, steps_off, "off: one check per state");
+    assert!(on > steps_on, "on: {on} checks over {steps_on} states");
+    // With λ₀ = 0 the first check aborts the episode at its first state.
+    cfg.rnd.lambda0 = 0.0;
+    let inner = LocalBrain::new(Task::ThreeWay, Method::Ours.strategies(), &cfg, 7).unwrap();
+    let mut brain = Counting::new(inner, Some((cfg.rnd.units, 0.0)));
+    let mut runner = three_way_runner(&cfg, Method::Ours, 7, &mut brain);
+    runner.abort_preview(3.0);
+    let o = runner.run_episode(&mut brain).unwrap();
+    assert!(o.aborted && o.forward_steps == 0, "{o:?}");
+    assert_eq!(brain.aborted.len(), 1);
+    cfg.rnd.abort_preview_decel = -1.0;
+    assert!(
+        cfg.rnd.validate().is_err(),
+        "a negative deceleration is refused"
+    );
+}
+
 /// Forwards everything to the in-process brain and records what the runner hands SAC after
 /// an abort: the rule-based drive's steps and the bootstrapped hand-over transition.
 struct Recorder<'a> {

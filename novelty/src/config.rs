@@ -91,6 +91,14 @@ pub struct RndConfig {
     /// for probes: the states just before the goal are the last the predictor learns, so
     /// under the paper's rule the forward policy may never be shown the goal.
     pub abort_spare_goal_m: f32,
+    /// The abort preview: when above 0 (m/s²), a moving car's abort check also judges the
+    /// state at its stopping point at this deceleration (the BEV with the ego moved
+    /// `v² / 2a` on along its route, everything else where it is), and aborts if either
+    /// state reaches λ₀; the predictor then learns the state that fired. 0 (the default)
+    /// judges the car's own state alone, as the paper does. A documented deviation: a car
+    /// that comes at the abort frontier fast is past the point where it could stop short of
+    /// it (docs/RESULTS.md, "The late aborts come after the point of no return").
+    pub abort_preview_decel: f32,
 }
 
 impl Default for RndConfig {
@@ -111,6 +119,7 @@ impl Default for RndConfig {
             calibration_freeze_after: 0,
             lambda0: 1.4,
             abort_spare_goal_m: 0.0,
+            abort_preview_decel: 0.0,
             units: Units::Calibrated,
         }
     }
@@ -155,6 +164,12 @@ impl RndConfig {
             return Err(Error::Config(format!(
                 "abort-spare-goal-m must be a distance >= 0, got {}",
                 self.abort_spare_goal_m
+            )));
+        }
+        if !(self.abort_preview_decel.is_finite() && self.abort_preview_decel >= 0.0) {
+            return Err(Error::Config(format!(
+                "abort-preview-decel must be a deceleration >= 0 (m/s^2; 0 is off), got {}",
+                self.abort_preview_decel
             )));
         }
         Ok(())

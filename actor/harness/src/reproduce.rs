@@ -41,13 +41,13 @@ pub fn profile_digest(cfg: &LocalConfig, method: Method) -> String {
     if let Some(c) = v.get_mut("curves").and_then(|c| c.as_object_mut()) {
         c.remove("check-handovers");
     }
-    // A probe option at its off value: the runs trained before it existed stay valid.
-    if let Some(r) = v.get_mut("rnd").and_then(|r| r.as_object_mut())
-        && r.get("abort-spare-goal-m")
-            .and_then(serde_json::Value::as_f64)
-            == Some(0.0)
-    {
-        r.remove("abort-spare-goal-m");
+    // Probe options at their off values: the runs trained before they existed stay valid.
+    if let Some(r) = v.get_mut("rnd").and_then(|r| r.as_object_mut()) {
+        for key in ["abort-spare-goal-m", "abort-preview-decel"] {
+            if r.get(key).and_then(serde_json::Value::as_f64) == Some(0.0) {
+                r.remove(key);
+            }
+        }
     }
     // The BEV only ever reaches the RND: its stopping-distance overlay, at its off value or
     // for a method without novelty, leaves the runs trained before it existed valid.
@@ -426,6 +426,10 @@ mod tests {
         let mut stopping = cfg.clone();
         stopping.env.bev_stopping_decel = 3.0;
         read_by_aborting_methods_only(&stopping);
+        // The abort preview (off in the unchanged `cfg`).
+        let mut preview = cfg.clone();
+        preview.rnd.abort_preview_decel = 3.0;
+        read_by_aborting_methods_only(&preview);
         let mut changed = cfg.clone();
         changed.eval_episodes = 3;
         heard.lock().unwrap().clear();

@@ -53,6 +53,15 @@ impl View {
 impl Env {
     /// Writes the BEV mask of the current state into `out` (`BEV_LEN` bytes, HWC).
     pub fn write_bev(&self, out: &mut [u8]) -> Result<(), SimError> {
+        self.write_bev_ahead(out, 0.0)
+    }
+
+    /// Writes the BEV mask of the state with the ego moved `ahead` metres further along its
+    /// route, standing still there (its lateral offset from the route and its heading
+    /// relative to it kept), every other vehicle where it is now. `ahead = 0` is
+    /// [`Self::write_bev`]. The abort preview (`rnd.abort-preview-decel`) judges the state at
+    /// the ego's stopping point this way.
+    pub fn write_bev_ahead(&self, out: &mut [u8], ahead: Real) -> Result<(), SimError> {
         if out.len() != BEV_LEN {
             return Err(SimError::BufferLength {
                 what: "BEV",
@@ -60,8 +69,20 @@ impl Env {
                 got: out.len(),
             });
         }
+        if !(ahead.is_finite() && ahead >= 0.0) {
+            return Err(SimError::BadAhead(ahead));
+        }
         out.fill(0);
-        let (centre, heading) = self.ego_pose();
+        let path = &self.paths[self.ego_path];
+        let (mut centre, mut heading) = self.ego_pose();
+        let mut ego_s = self.ego_s;
+        let mut v = self.ego.v.max(0.0);
+        if ahead > 0.0 {
+            let s = (ego_s + ahead).min(path.length());
+            centre += path.point_at(s) - path.point_at(ego_s);
+            heading += path.heading_at(s) - path.heading_at(ego_s);
+            (ego_s, v) = (s, 0.0);
+        }
         let fwd = unit(heading);
         let view = View {
             centre,
@@ -83,13 +104,12 @@ impl Env {
             },
         );
         // Route ahead.
-        let path = &self.paths[self.ego_path];
-        let route_end = (self.ego_s + 40.0).min(path.length());
+        let route_end = (ego_s + 40.0).min(path.length());
         route_dots(
             out,
             &view,
             path,
-            (self.ego_s - 5.0).max(0.0),
+            (ego_s - 5.0).max(0.0),
             route_end,
             CH_ROUTE,
         );
@@ -126,10 +146,9 @@ impl Env {
         // wide, in the ego channel.
         let decel = self.cfg.bev_stopping_decel;
         if decel > 0.0 {
-            let v = self.ego.v.max(0.0);
-            let end = (self.ego_s + self.cfg.car.half_extents().x + v * v / (2.0 * decel))
-                .min(path.length());
-            route_dots(out, &view, path, self.ego_s, end, CH_EGO);
+            let end =
+                (ego_s + self.cfg.car.half_extents().x + v * v / (2.0 * decel)).min(path.length());
+            route_dots(out, &view, path, ego_s, end, CH_EGO);
         }
         if !self.informative {
             shuffle_pixels(out, mix_seed(&[self.step_count, self.initial_state as u64]));
@@ -316,6 +335,54 @@ mod tests {
             }
         }
         assert!(moving, "the car never moved");
+    }
+
+    /// The BEV ahead of the ego: at 0 m the plain mask; `d` m ahead, the road, route and ego
+    /// channels of the state the car reaches when it has driven `d` m on (to the pixel
+    /// rounding and the car's small lateral drift), and not those of the car where it is.
+    #[test]
+    fn the_bev_ahead_is_the_mask_where_the_car_will_be() {
+        let mut env = Env::new(Task::FourWay, EnvConfig::default());
+        env.reset(3, 1).unwrap_or_default();
+        for _ in 0..20 {
+            env.step(crate::Action::Go);
+        }
+        let now = env.clone();
+        for _ in 0..15 {
+            env.step(crate::Action::Go);
+        }
+        let d = env.ego_progress().0 - now.ego_progress().0;
+        assert!(d > 5.0, "the car drove {d} m");
+        let mut plain = vec![0u8; BEV_LEN];
+        let mut ahead = vec![0u8; BEV_LEN];
+        let mut later = vec![0u8; BEV_LEN];
+        now.write_bev(&mut plain).unwrap_or_default();
+        now.write_bev_ahead(&mut ahead, 0.0).unwrap_or_default();
+        assert_eq!(plain, ahead, "0 m ahead is the plain mask");
+        now.write_bev_ahead(&mut ahead, d).unwrap_or_default();
+        env.write_bev(&mut later).unwrap_or_default();
+        let differ = |a: &[u8], b: &[u8], ch: usize| {
+            let (mut diff, mut set) = (0usize, 0usize);
+            for (pa, pb) in a.chunks(BEV_CHANNELS).zip(b.chunks(BEV_CHANNELS)) {
+                diff += usize::from(pa[ch] != pb[ch]);
+                set += usize::from(pa[ch] == 255 || pb[ch] == 255);
+            }
+            diff as Real / set.max(1) as Real
+        };
+        for ch in [CH_ROAD, CH_ROUTE, CH_EGO] {
+            let near = differ(&ahead, &later, ch);
+            let far = differ(&plain, &later, ch);
+            // The route is 3 px wide: half a pixel of lateral drift moves it by a column.
+            assert!(near < 0.15, "channel {ch}: {near} of the pixels differ");
+            if ch == CH_ROAD {
+                assert!(
+                    far > 2.0 * near,
+                    "channel {ch}: {far} without the shift, {near} with"
+                );
+            }
+        }
+        assert!(now.write_bev_ahead(&mut ahead, -1.0).is_err());
+        assert!(now.write_bev_ahead(&mut ahead, Real::NAN).is_err());
     }
 
     /// The ablation's non-informative initial states: no traffic, and a BEV whose pixels are
