@@ -281,6 +281,8 @@ impl EpisodeRunner {
             manual_reset: None,
             next_initial_state: i,
             handover_escapable: None,
+            handover_speed: None,
+            preview_abort: false,
         };
         // RND needs the BEV of every forward state (abort check and predictor training).
         let novelty = s.abort == AbortRule::Novelty;
@@ -300,6 +302,7 @@ impl EpisodeRunner {
                 if ahead > 0.0 {
                     self.env.write_bev_ahead(brain.forward_bev()?, ahead)?;
                     abort = brain.should_abort()?;
+                    out.preview_abort = abort;
                 }
                 if !abort {
                     self.env.write_bev(brain.forward_bev()?)?;
@@ -358,6 +361,7 @@ impl EpisodeRunner {
             let mut e = self.env.clone();
             e.continue_to_goal();
             out.handover_escapable = Some(sim::eval::escapable(&e));
+            out.handover_speed = Some(self.env.ego_speed());
         }
         if collided || s.way_back == WayBack::Teleport {
             brain.forward_drive_ended(collided)?;

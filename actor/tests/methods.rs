@@ -611,6 +611,8 @@ fn hand_overs_are_checked_for_an_escape_without_changing_the_episodes() {
         assert!(outcomes.iter().any(|o| o.aborted), "some episode aborted");
         for o in &outcomes {
             assert_eq!(o.handover_escapable.is_some(), check && o.aborted, "{o:?}");
+            assert_eq!(o.handover_speed.is_some(), check && o.aborted, "{o:?}");
+            assert!(!o.preview_abort, "the preview is off");
         }
         runs.push(outcomes);
     }
@@ -618,6 +620,7 @@ fn hand_overs_are_checked_for_an_escape_without_changing_the_episodes() {
         v.iter()
             .map(|o| EpisodeOutcome {
                 handover_escapable: None,
+                handover_speed: None,
                 ..*o
             })
             .collect()
@@ -737,6 +740,7 @@ fn the_abort_preview_judges_the_stopping_point_of_a_moving_car() {
     let o = runner.run_episode(&mut brain).unwrap();
     assert!(o.aborted && o.forward_steps == 0, "{o:?}");
     assert_eq!(brain.aborted.len(), 1);
+
     cfg.rnd.abort_preview_decel = -1.0;
     assert!(
         cfg.rnd.validate().is_err(),

@@ -37,6 +37,12 @@ pub struct EpisodePoint {
     /// the goal from it ([`EpisodeOutcome::handover_escapable`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub escapable: Option<bool>,
+    /// Those hand-overs' speed (m/s; [`EpisodeOutcome::handover_speed`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub v: Option<f32>,
+    /// The abort preview fired the abort ([`EpisodeOutcome::preview_abort`]).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub preview: bool,
 }
 
 fn is_zero(x: &f32) -> bool {
@@ -136,6 +142,8 @@ impl Curves {
             anchored: n.anchored,
             set: n.set,
             escapable: o.handover_escapable,
+            v: o.handover_speed,
+            preview: o.preview_abort,
         });
     }
 }

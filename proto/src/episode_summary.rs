@@ -47,6 +47,14 @@ pub struct EpisodeOutcome {
     /// agent.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub handover_escapable: Option<bool>,
+    /// Aborted episodes of runs that check their hand-overs: the car's speed (m/s) at the
+    /// hand-over.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub handover_speed: Option<f32>,
+    /// The abort preview (`rnd.abort-preview-decel`) fired the abort: the state at the
+    /// car's stopping point was the novel one.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub preview_abort: bool,
 }
 
 /// An aborted episode whose way back ends in a manual reset within this many steps counts
