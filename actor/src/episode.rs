@@ -283,6 +283,7 @@ impl EpisodeRunner {
             handover_escapable: None,
             handover_speed: None,
             preview_abort: false,
+            reset_crash_bearing: None,
         };
         // RND needs the BEV of every forward state (abort check and predictor training).
         let novelty = s.abort == AbortRule::Novelty;
@@ -457,6 +458,7 @@ impl EpisodeRunner {
                         }
                     }
                     brain.forward_drive_ended(true)?;
+                    out.reset_crash_bearing = self.env.collision_bearing().map(|b| b.to_degrees());
                     out.manual_reset = Some(if r.truncated {
                         ManualReset::GoalFailure
                     } else {

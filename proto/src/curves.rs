@@ -43,6 +43,10 @@ pub struct EpisodePoint {
     /// The abort preview fired the abort ([`EpisodeOutcome::preview_abort`]).
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub preview: bool,
+    /// The rule-based drive's crash: the bearing of what the car hit (degrees;
+    /// [`EpisodeOutcome::reset_crash_bearing`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hit: Option<f32>,
 }
 
 fn is_zero(x: &f32) -> bool {
@@ -144,6 +148,7 @@ impl Curves {
             escapable: o.handover_escapable,
             v: o.handover_speed,
             preview: o.preview_abort,
+            hit: o.reset_crash_bearing,
         });
     }
 }

@@ -135,7 +135,8 @@ proptest! {
     ) {
         let outcome = EpisodeOutcome { initial_state, forward_steps, reset_steps, reached_goal,
             aborted, manual_reset, next_initial_state: 3, handover_escapable: aborted.then_some(reached_goal),
-            handover_speed: aborted.then_some(forward_steps as f32 / 8.0), preview_abort: aborted && reached_goal };
+            handover_speed: aborted.then_some(forward_steps as f32 / 8.0), preview_abort: aborted && reached_goal,
+            reset_crash_bearing: manual_reset.filter(|&m| m == ManualReset::Collision).map(|_| -170.0) };
         let e = EpisodeRecord { actor, incarnation, episode, outcome, policy_version: 9 };
         let line = serde_json::to_string(&e).unwrap();
         prop_assert!(!line.contains('\n'), "one line per record");

@@ -415,6 +415,40 @@ impl Env {
         self.finish_step(events)
     }
 
+    /// The pose and half extents of every surrounding vehicle on the road, then every
+    /// obstacle.
+    fn others(&self) -> impl Iterator<Item = (Iso2, nalgebra::Vector2<Real>)> + '_ {
+        let npcs = self.traffic.npcs.iter().filter(|n| n.active).map(|n| {
+            let c = self.npc_centre(n);
+            (Iso2::new(c.coords, self.npc_heading(n)), self.traffic.half)
+        });
+        let obstacles = self
+            .spec
+            .map
+            .obstacles
+            .iter()
+            .map(|o| (Iso2::new(o.centre.coords, o.heading), o.half));
+        npcs.chain(obstacles)
+    }
+
+    /// Where the ego was hit, if it overlaps a vehicle or an obstacle now: the bearing of
+    /// the first one's centre from the ego's heading, in radians (0 dead ahead, ±π behind,
+    /// positive to the left). For telling rear-end crashes from the others.
+    pub fn collision_bearing(&self) -> Option<Real> {
+        let car = &self.cfg.car;
+        let ego_iso = self.ego.iso(car);
+        let ego_shape = Cuboid::new(car.half_extents());
+        self.others().find_map(|(iso, half)| {
+            parry2d::query::intersection_test(&ego_iso, &ego_shape, &iso, &Cuboid::new(half))
+                .unwrap_or(false)
+                .then(|| {
+                    let d = iso.translation.vector - ego_iso.translation.vector;
+                    let b = d.y.atan2(d.x) - self.ego.heading;
+                    b.sin().atan2(b.cos())
+                })
+        })
+    }
+
     fn detect_events(&self) -> Events {
         let mut ev = Events::empty();
         let car = &self.cfg.car;
@@ -438,12 +472,8 @@ impl Env {
                 ev.insert(Events::UNSAFE_DISTANCE);
             }
         };
-        for n in self.traffic.npcs.iter().filter(|n| n.active) {
-            let c = self.npc_centre(n);
-            check(Iso2::new(c.coords, self.npc_heading(n)), self.traffic.half);
-        }
-        for o in &self.spec.map.obstacles {
-            check(Iso2::new(o.centre.coords, o.heading), o.half);
+        for (iso, half) in self.others() {
+            check(iso, half);
         }
         if self.over_centre_line() {
             ev.insert(Events::CENTRE_LINE);

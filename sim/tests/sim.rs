@@ -100,14 +100,29 @@ fn collision_with_a_placed_vehicle_is_detected_and_terminal() {
     )
     .unwrap();
     let mut hit = false;
+    assert_eq!(
+        env.collision_bearing(),
+        None,
+        "nothing touches the car at the start"
+    );
     for _ in 0..400 {
         let r = env.step(Action::Go);
         if r.events.contains(Events::COLLISION) {
             assert!(r.done);
             assert!(r.reward < -5.0);
+            // Driven into head-on: the car it hit lies ahead.
+            let b = env
+                .collision_bearing()
+                .expect("the car overlaps what it hit");
+            assert!(b.abs() < std::f32::consts::FRAC_PI_2, "bearing {b}");
             hit = true;
             break;
         }
+        assert_eq!(
+            env.collision_bearing(),
+            None,
+            "no overlap without a collision"
+        );
     }
     assert!(
         hit,
