@@ -169,6 +169,7 @@ pub struct EpisodeRunner {
     check_handovers: bool,
     spare_goal_m: f32,
     preview_decel: f32,
+    preview_traffic: bool,
 }
 
 impl EpisodeRunner {
@@ -200,6 +201,7 @@ impl EpisodeRunner {
             check_handovers: false,
             spare_goal_m: 0.0,
             preview_decel: 0.0,
+            preview_traffic: false,
         };
         r.current = brain.next_initial_state(n)?;
         r.env.reset(r.current, r.episode_seed())?;
@@ -226,23 +228,31 @@ impl EpisodeRunner {
     /// The abort preview (`rnd.abort-preview-decel`; 0, the default, is off): a moving car's
     /// abort check first judges the state at its stopping point at deceleration `a` (m/s²),
     /// [`sim::Env::write_bev_ahead`] by `v² / 2a`, then its own state.
-    pub fn abort_preview(&mut self, a: f32) {
+    /// With `traffic`, the preview also moves the other vehicles on for the stopping time
+    /// (`rnd.abort-preview-traffic`).
+    pub fn abort_preview(&mut self, a: f32, traffic: bool) {
         self.preview_decel = a;
+        self.preview_traffic = traffic;
     }
 
-    /// How far ahead the abort preview looks now: the stopping distance, or 0 when off or
-    /// when the car would stop within a BEV pixel.
-    fn preview_ahead(&self) -> f32 {
+    /// How far ahead the abort preview looks now, and how far on in time it moves the
+    /// traffic: the stopping distance and time, or 0 when off or when the car would stop
+    /// within a BEV pixel.
+    fn preview_ahead(&self) -> (f32, f32) {
         if self.preview_decel <= 0.0 {
-            return 0.0;
+            return (0.0, 0.0);
         }
         let v = self.env.ego_speed().max(0.0);
         let d = v * v / (2.0 * self.preview_decel);
-        if d > self.env.config().bev_resolution {
-            d
+        if d <= self.env.config().bev_resolution {
+            return (0.0, 0.0);
+        }
+        let t = if self.preview_traffic {
+            v / self.preview_decel
         } else {
             0.0
-        }
+        };
+        (d, t)
     }
 
     /// Counters so far.
@@ -298,10 +308,15 @@ impl EpisodeRunner {
                 let check = novelty && !spared;
                 // The preview first, so that the mask left in the buffer is the car's own
                 // unless the preview fired (then the predictor learns the preview's).
-                let ahead = if check { self.preview_ahead() } else { 0.0 };
+                let (ahead, traffic_s) = if check {
+                    self.preview_ahead()
+                } else {
+                    (0.0, 0.0)
+                };
                 let mut abort = false;
                 if ahead > 0.0 {
-                    self.env.write_bev_ahead(brain.forward_bev()?, ahead)?;
+                    self.env
+                        .write_bev_ahead(brain.forward_bev()?, ahead, traffic_s)?;
                     abort = brain.should_abort()?;
                     out.preview_abort = abort;
                 }

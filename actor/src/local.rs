@@ -616,7 +616,7 @@ pub fn train_local(
     let mut runner = EpisodeRunner::new(task, cfg.env.clone(), s, seed, &mut brain)?;
     runner.check_handovers(cfg.curves.check_handovers);
     runner.spare_goal(cfg.rnd.abort_spare_goal_m);
-    runner.abort_preview(cfg.rnd.abort_preview_decel);
+    runner.abort_preview(cfg.rnd.abort_preview_decel, cfg.rnd.abort_preview_traffic);
     let mut curves = Curves::default();
     let cc = &cfg.curves;
     for _ in 0..episodes {

@@ -718,7 +718,7 @@ fn the_abort_preview_judges_the_stopping_point_of_a_moving_car() {
         let inner = LocalBrain::new(Task::ThreeWay, Method::Ours.strategies(), &cfg, 7).unwrap();
         let mut brain = Counting::new(inner, Some((cfg.rnd.units, cfg.rnd.lambda0)));
         let mut runner = three_way_runner(&cfg, Method::Ours, 7, &mut brain);
-        runner.abort_preview(decel);
+        runner.abort_preview(decel, decel > 0.0);
         let o = runner.run_episode(&mut brain).unwrap();
         assert!(!o.aborted, "{o:?}");
         assert!(brain.aborted.is_empty());
@@ -736,7 +736,7 @@ fn the_abort_preview_judges_the_stopping_point_of_a_moving_car() {
     let inner = LocalBrain::new(Task::ThreeWay, Method::Ours.strategies(), &cfg, 7).unwrap();
     let mut brain = Counting::new(inner, Some((cfg.rnd.units, 0.0)));
     let mut runner = three_way_runner(&cfg, Method::Ours, 7, &mut brain);
-    runner.abort_preview(3.0);
+    runner.abort_preview(3.0, false);
     let o = runner.run_episode(&mut brain).unwrap();
     assert!(o.aborted && o.forward_steps == 0, "{o:?}");
     assert_eq!(brain.aborted.len(), 1);

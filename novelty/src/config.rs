@@ -99,6 +99,11 @@ pub struct RndConfig {
     /// that comes at the abort frontier fast is past the point where it could stop short of
     /// it (docs/RESULTS.md, "The late aborts come after the point of no return").
     pub abort_preview_decel: f32,
+    /// With the abort preview on: the preview also moves every other vehicle on along its
+    /// route at its present speed for the time the car takes to stop (`v / a`), so that the
+    /// state it judges is where the traffic will be when the car stands at its stopping
+    /// point (off by default: the traffic stays where it is).
+    pub abort_preview_traffic: bool,
 }
 
 impl Default for RndConfig {
@@ -120,6 +125,7 @@ impl Default for RndConfig {
             lambda0: 1.4,
             abort_spare_goal_m: 0.0,
             abort_preview_decel: 0.0,
+            abort_preview_traffic: false,
             units: Units::Calibrated,
         }
     }

@@ -39,7 +39,7 @@ pub enum SimError {
         /// Given length.
         got: usize,
     },
-    /// A BEV asked for ahead of the ego by a negative or non-finite distance.
-    #[error("a BEV ahead of the ego needs a distance >= 0 m, got {0}")]
+    /// A BEV asked for ahead of the ego by a negative or non-finite distance or time.
+    #[error("a BEV ahead of the ego needs a distance and a time >= 0, got {0}")]
     BadAhead(f32),
 }

@@ -48,6 +48,9 @@ pub fn profile_digest(cfg: &LocalConfig, method: Method) -> String {
                 r.remove(key);
             }
         }
+        if r.get("abort-preview-traffic") == Some(&serde_json::Value::Bool(false)) {
+            r.remove("abort-preview-traffic");
+        }
     }
     // The BEV only ever reaches the RND: its stopping-distance overlay, at its off value or
     // for a method without novelty, leaves the runs trained before it existed valid.
@@ -430,6 +433,9 @@ mod tests {
         let mut preview = cfg.clone();
         preview.rnd.abort_preview_decel = 3.0;
         read_by_aborting_methods_only(&preview);
+        let mut traffic = cfg.clone();
+        traffic.rnd.abort_preview_traffic = true;
+        read_by_aborting_methods_only(&traffic);
         let mut changed = cfg.clone();
         changed.eval_episodes = 3;
         heard.lock().unwrap().clear();

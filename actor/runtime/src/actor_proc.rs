@@ -611,7 +611,10 @@ fn run_episodes(
         Err(e) => return Err(e.into()),
     };
     runner.spare_goal(spec.training.rnd.abort_spare_goal_m);
-    runner.abort_preview(spec.training.rnd.abort_preview_decel);
+    runner.abort_preview(
+        spec.training.rnd.abort_preview_decel,
+        spec.training.rnd.abort_preview_traffic,
+    );
     while quota.is_none_or(|q| *done < q) {
         match runner.run_episode(brain) {
             Ok(o) => {

@@ -53,15 +53,21 @@ impl View {
 impl Env {
     /// Writes the BEV mask of the current state into `out` (`BEV_LEN` bytes, HWC).
     pub fn write_bev(&self, out: &mut [u8]) -> Result<(), SimError> {
-        self.write_bev_ahead(out, 0.0)
+        self.write_bev_ahead(out, 0.0, 0.0)
     }
 
     /// Writes the BEV mask of the state with the ego moved `ahead` metres further along its
     /// route, standing still there (its lateral offset from the route and its heading
-    /// relative to it kept), every other vehicle where it is now. `ahead = 0` is
+    /// relative to it kept), and every other vehicle moved on along its route at its
+    /// present speed for `traffic_s` seconds (obstacles stay). `(0, 0)` is
     /// [`Self::write_bev`]. The abort preview (`rnd.abort-preview-decel`) judges the state at
     /// the ego's stopping point this way.
-    pub fn write_bev_ahead(&self, out: &mut [u8], ahead: Real) -> Result<(), SimError> {
+    pub fn write_bev_ahead(
+        &self,
+        out: &mut [u8],
+        ahead: Real,
+        traffic_s: Real,
+    ) -> Result<(), SimError> {
         if out.len() != BEV_LEN {
             return Err(SimError::BufferLength {
                 what: "BEV",
@@ -71,6 +77,9 @@ impl Env {
         }
         if !(ahead.is_finite() && ahead >= 0.0) {
             return Err(SimError::BadAhead(ahead));
+        }
+        if !(traffic_s.is_finite() && traffic_s >= 0.0) {
+            return Err(SimError::BadAhead(traffic_s));
         }
         out.fill(0);
         let path = &self.paths[self.ego_path];
@@ -116,16 +125,15 @@ impl Env {
         // Vehicles and obstacles, then the ego.
         let reach = BEV_SIZE as Real * view.res * 0.75 + 5.0;
         for n in self.traffic.npcs.iter().filter(|n| n.active) {
-            let c = self.npc_centre(n);
+            let (c, h) = if traffic_s > 0.0 {
+                let p = &self.paths[n.path];
+                let s = (n.s + n.v.max(0.0) * traffic_s).min(p.length());
+                (p.point_at(s), p.heading_at(s))
+            } else {
+                (self.npc_centre(n), self.npc_heading(n))
+            };
             if (c - centre).norm() < reach {
-                fill_box(
-                    out,
-                    &view,
-                    c,
-                    self.npc_heading(n),
-                    self.traffic.half,
-                    CH_VEH,
-                );
+                fill_box(out, &view, c, h, self.traffic.half, CH_VEH);
             }
         }
         for o in &self.spec.map.obstacles {
@@ -357,9 +365,10 @@ mod tests {
         let mut ahead = vec![0u8; BEV_LEN];
         let mut later = vec![0u8; BEV_LEN];
         now.write_bev(&mut plain).unwrap_or_default();
-        now.write_bev_ahead(&mut ahead, 0.0).unwrap_or_default();
+        now.write_bev_ahead(&mut ahead, 0.0, 0.0)
+            .unwrap_or_default();
         assert_eq!(plain, ahead, "0 m ahead is the plain mask");
-        now.write_bev_ahead(&mut ahead, d).unwrap_or_default();
+        now.write_bev_ahead(&mut ahead, d, 0.0).unwrap_or_default();
         env.write_bev(&mut later).unwrap_or_default();
         let differ = |a: &[u8], b: &[u8], ch: usize| {
             let (mut diff, mut set) = (0usize, 0usize);
@@ -381,8 +390,24 @@ mod tests {
                 );
             }
         }
-        assert!(now.write_bev_ahead(&mut ahead, -1.0).is_err());
-        assert!(now.write_bev_ahead(&mut ahead, Real::NAN).is_err());
+        // Traffic moved on by the time the car took: its vehicles lie nearer those of the
+        // later state than the vehicles where they are now (when any are in view).
+        let t = 15.0 * now.config().dt;
+        let mut moved = vec![0u8; BEV_LEN];
+        now.write_bev_ahead(&mut moved, d, t).unwrap_or_default();
+        if channel_count(&later, CH_VEH) > 0 {
+            let (still, on) = (
+                differ(&ahead, &later, CH_VEH),
+                differ(&moved, &later, CH_VEH),
+            );
+            assert!(
+                on < still,
+                "vehicles: {on} of the pixels differ moved on, {still} not"
+            );
+        }
+        assert!(now.write_bev_ahead(&mut ahead, -1.0, 0.0).is_err());
+        assert!(now.write_bev_ahead(&mut ahead, Real::NAN, 0.0).is_err());
+        assert!(now.write_bev_ahead(&mut ahead, 0.0, -1.0).is_err());
     }
 
     /// The ablation's non-informative initial states: no traffic, and a BEV whose pixels are
