@@ -1,7 +1,7 @@
 //! Every run file committed under `results/` (every JSON file there: the runs behind the
 //! tables, the ablation, the smoke demonstration and the archives) loads through the typed
-//! [`proto::RunRecord`] (the probes under `results/probes/`, `actor local` summaries, through
-//! [`proto::LocalSummary`]), and nothing in it is lost on the way: every key and value of the
+//! [`proto::RunRecord`] (the probes under `results/probes/` outside a `runs` folder,
+//! `actor local` summaries, through [`proto::LocalSummary`]), and nothing in it is lost on the way: every key and value of the
 //! file is in the record written back.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // tests fail loudly by design
@@ -59,7 +59,14 @@ fn every_committed_run_file_loads_typed_and_loses_nothing() {
     for f in &files {
         let text = std::fs::read_to_string(f).unwrap();
         let original: Value = serde_json::from_str(&text).unwrap();
-        if f.components().any(|c| c.as_os_str() == "probes") {
+        // `reproduce` writes its run records into a `runs` folder wherever its `--out` is
+        // (a probe's `--config-dir` runs included); any other file under `probes/` is an
+        // `actor local --json` summary.
+        let in_runs = f
+            .parent()
+            .and_then(Path::file_name)
+            .is_some_and(|d| d == "runs");
+        if !in_runs && f.components().any(|c| c.as_os_str() == "probes") {
             // A probe is one `actor local --json` summary (named after what it probes).
             let s: proto::LocalSummary = match serde_json::from_str(&text) {
                 Ok(s) => s,
