@@ -55,8 +55,9 @@ pub struct EpisodeOutcome {
     /// car's stopping point was the novel one.
     #[serde(skip_serializing_if = "std::ops::Not::not")]
     pub preview_abort: bool,
-    /// The rule-based drive on to the goal ended in a collision: the bearing (degrees, 0 dead ahead, ±180
-    /// behind, positive to the left) of what the car hit (`sim::Env::collision_bearing`).
+    /// The rule-based drive on to the goal ended in a collision: the bearing (degrees, 0 dead
+    /// ahead, ±180 behind, positive to the left) of what the car hit
+    /// (`sim::Env::collision_bearing`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub reset_crash_bearing: Option<f32>,
 }

@@ -1,8 +1,8 @@
 //! Every run file committed under `results/` (every JSON file there: the runs behind the
 //! tables, the ablation, the smoke demonstration and the archives) loads through the typed
 //! [`proto::RunRecord`] (the probes under `results/probes/` outside a `runs` folder,
-//! `actor local` summaries, through [`proto::LocalSummary`]), and nothing in it is lost on the way: every key and value of the
-//! file is in the record written back.
+//! `actor local` summaries, through [`proto::LocalSummary`]), and nothing in it is lost on
+//! the way: every key and value of the file is in the record written back.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // tests fail loudly by design
 
