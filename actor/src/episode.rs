@@ -411,28 +411,34 @@ impl EpisodeRunner {
                     self.env.write_bev(brain.reset_bev()?)?;
                     brain.reset_state(i)?;
                 }
-                let a = self.rule_based.act(&self.env);
-                let r = self.env.step(a);
+                let command = self.rule_based.act(&self.env);
+                let r = self.env.step(command);
                 if let Some(gamma) = bootstrap {
-                    first.get_or_insert(a);
+                    if let Some(a) = command.action() {
+                        first.get_or_insert(a);
+                    }
                     ret += disc * r.reward;
                     disc *= gamma;
                 }
                 if learn {
                     self.env.write_policy_obs(&mut self.next_obs)?;
-                    brain.reset_drive_transition(&Step {
-                        obs: &self.obs,
-                        action: a,
-                        reward: r.reward,
-                        next_obs: &self.next_obs,
-                        done: r.done,
-                        truncated: r.truncated,
-                        collision: r.events.contains(Events::COLLISION),
-                        bev_rendered: false,
-                        episode: self.episode,
-                        step: out.forward_steps + out.reset_steps,
-                        initial_state: i,
-                    })?;
+                    // Backing up is no action of the policy's: SAC learns the steps around
+                    // it, not it.
+                    if let Some(action) = command.action() {
+                        brain.reset_drive_transition(&Step {
+                            obs: &self.obs,
+                            action,
+                            reward: r.reward,
+                            next_obs: &self.next_obs,
+                            done: r.done,
+                            truncated: r.truncated,
+                            collision: r.events.contains(Events::COLLISION),
+                            bev_rendered: false,
+                            episode: self.episode,
+                            step: out.forward_steps + out.reset_steps,
+                            initial_state: i,
+                        })?;
+                    }
                     std::mem::swap(&mut self.obs, &mut self.next_obs);
                 }
                 // A manual reset (a crash, or the step budget spent) or the goal.

@@ -12,7 +12,8 @@
 //! `cargo run --release -p sim --example abort_probe -- 400` (episodes per task and K).
 //! `FORWARD=rush` draws the forward actions from `go` and `crawl` only (a policy that has
 //! learned to make progress but not to wait: the hand-overs a learned policy gives the
-//! agent); `TASKS=detour,four-way` limits the tasks.
+//! agent); `TASKS=detour,four-way` limits the tasks; `BACK_UP=1` lets the agent back out of
+//! head-on standoffs (`EnvConfig::agent_backs_up`, for the drive and the escape check alike).
 use sim::eval::{Outcome, drive_phase, escapable};
 use sim::{Action, Env, EnvConfig, Events, Task};
 
@@ -33,12 +34,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .collect::<Result<_, _>>()?,
         Err(_) => Task::ALL.to_vec(),
     };
+    let backs_up = match std::env::var("BACK_UP").as_deref() {
+        Ok("1") => true,
+        Ok("0") | Err(_) => false,
+        Ok(other) => return Err(format!("BACK_UP={other}: expected 0 or 1").into()),
+    };
+    let cfg = EnvConfig {
+        agent_backs_up: backs_up,
+        ..EnvConfig::default()
+    };
     println!(
         "task        abort-at  handed | collided<=10 (doomed) collided (doomed) stuck (doomed)  ok"
     );
     for task in tasks {
         for k in [30u32, 60, 100, 150, 200] {
-            let mut env = Env::new(task, EnvConfig::default());
+            let mut env = Env::new(task, cfg.clone());
             let n = env.num_initial_states();
             let mut handed = 0;
             let mut fails = [[0u32; 2]; 3];

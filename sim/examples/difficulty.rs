@@ -35,7 +35,7 @@ fn main() {
                 let mut n = 0u32;
                 loop {
                     let a = match agent {
-                        AgentKind::Random => Action::ALL[rng.below(Action::COUNT)],
+                        AgentKind::Random => Action::ALL[rng.below(Action::COUNT)].into(),
                         _ => rule_based.act(&env),
                     };
                     let r = env.step(a);

@@ -69,10 +69,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 loop {
                     let a = match agent {
                         "rule" => rule_based.act(&env),
-                        "random" => Action::ALL[rng.below(Action::COUNT)],
-                        "go" => Action::Go,
-                        "crawl" => Action::Crawl,
-                        _ => Action::Stop,
+                        "random" => Action::ALL[rng.below(Action::COUNT)].into(),
+                        "go" => Action::Go.into(),
+                        "crawl" => Action::Crawl.into(),
+                        _ => Action::Stop.into(),
                     };
                     let r = env.step(a);
                     steps += 1;

@@ -11,7 +11,7 @@
 
 use crate::conflict::{Conflict, ConflictKind, merge_zones};
 use crate::env::{Env, FORWARD, Phase, RETURN};
-use crate::events::Action;
+use crate::events::{Action, Command};
 use crate::math::Real;
 use crate::traffic::{Held, TRAFFIC0};
 
@@ -46,6 +46,10 @@ pub struct AgentParams {
     /// Caught inside a conflict cluster it did not commit to: the margin by which it must be
     /// able to clear a zone before a vehicle reaches it to drive on rather than stop (s).
     pub escape_margin: Real,
+    /// Whether it backs out of a head-on standoff (`EnvConfig::agent_backs_up`).
+    pub backs_up: bool,
+    /// How long it stands, stopped by its own decision, before it judges a standoff (steps).
+    pub standoff_steps: u32,
 }
 
 impl Default for AgentParams {
@@ -63,6 +67,8 @@ impl Default for AgentParams {
             see_margin: 0.3,
             yield_margin: 3.0,
             escape_margin: 0.3,
+            backs_up: false,
+            standoff_steps: 20,
         }
     }
 }
@@ -81,12 +87,21 @@ pub struct RuleBasedAgent {
     commit: Real,
     /// The simulator's phase count when `commit` was last set.
     phase: u64,
+    /// Steps it has stood still by its own decision.
+    standing: u32,
+    /// While it backs out of a standoff: the arc length it backs up to.
+    back_to: Option<Real>,
 }
 
 impl RuleBasedAgent {
-    /// The agent with the default tuning, for `env`'s task.
+    /// The agent with the default tuning, for `env`'s task (backing out of standoffs if
+    /// `env`'s configuration says so).
     pub fn new(env: &Env) -> Self {
-        Self::with_params(env, AgentParams::default())
+        let params = AgentParams {
+            backs_up: env.cfg.agent_backs_up,
+            ..AgentParams::default()
+        };
+        Self::with_params(env, params)
     }
 
     /// The agent with explicit tuning, for `env`'s task.
@@ -108,19 +123,52 @@ impl RuleBasedAgent {
             clusters,
             commit: Real::NEG_INFINITY,
             phase: u64::MAX,
+            standing: 0,
+            back_to: None,
         }
     }
 
-    /// The agent's high-level action in `env`'s current state.
-    pub fn act(&mut self, env: &Env) -> Action {
+    /// The agent's command in `env`'s current state: a high-level action, or (only with
+    /// [`AgentParams::backs_up`]) backing up. A standoff is judged after it has stood, by
+    /// its own decision, for [`AgentParams::standoff_steps`]; it then backs up until its
+    /// footprint has left the oncoming zone (or something is behind it), forgets what it
+    /// had committed to, and decides afresh.
+    pub fn act(&mut self, env: &Env) -> Command {
         if self.phase != env.phases_begun {
             self.phase = env.phases_begun;
             self.commit = Real::NEG_INFINITY;
+            self.standing = 0;
+            self.back_to = None;
+        }
+        if let Some(to) = self.back_to {
+            if env.ego_s > to && env.clear_behind(to) {
+                return Command::BackUp;
+            }
+            self.back_to = None;
+        }
+        if env.ego.v < 0.0 {
+            // Still rolling back: stand first.
+            return Command::Act(Action::Stop);
         }
         let clusters = &self.clusters[env.ego_path];
         let (a, commit) = env.rule_based_decision(&self.params, clusters, self.commit);
         self.commit = commit;
-        a
+        if self.params.backs_up {
+            self.standing = if a == Action::Stop && env.ego.v < 0.1 {
+                self.standing + 1
+            } else {
+                0
+            };
+            if self.standing >= self.params.standoff_steps
+                && let Some(to) = env.head_on_standoff()
+            {
+                self.standing = 0;
+                self.commit = Real::NEG_INFINITY;
+                self.back_to = Some(to);
+                return Command::BackUp;
+            }
+        }
+        Command::Act(a)
     }
 }
 

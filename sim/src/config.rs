@@ -31,6 +31,12 @@ pub struct EnvConfig {
     /// can still stop short of a place from one that cannot. `0` (the default) draws the
     /// car alone, as the paper's mask does.
     pub bev_stopping_decel: Real,
+    /// The rule-based agent backs out of a head-on standoff (its nose in the oncoming lane,
+    /// a driver standing in front of it waiting for it to leave): it reverses along its route
+    /// until it has left the oncoming zone, so that the driver can pass (`standoff`). `false`
+    /// (the default) leaves it waiting, as every run before the option did: a standoff then
+    /// lasts until the step budget runs out, a manual reset in training.
+    pub agent_backs_up: bool,
     /// Reward weights.
     pub reward: RewardConfig,
     /// The ego car.
@@ -53,6 +59,7 @@ impl Default for EnvConfig {
             safe_distance: 1.0,
             bev_resolution: 0.5,
             bev_stopping_decel: 0.0,
+            agent_backs_up: false,
             reward: RewardConfig::default(),
             car: CarParams::default(),
             traffic: TrafficConfig::default(),

@@ -4,7 +4,7 @@
 //! package's tests do), so that a trajectory driven through a binding can be compared with
 //! `sim drive` on the same seed.
 
-use crate::events::{Action, StepResult};
+use crate::events::{Command, StepResult};
 
 const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
 const FNV_PRIME: u64 = 0x0000_0100_0000_01b3;
@@ -33,10 +33,11 @@ impl TrajectoryDigest {
         }
     }
 
-    /// Adds one step: `[action u8, reward f32, events u8, terminated u8, truncated u8]`
-    /// followed by the policy vector written after the step (f32 each), all little-endian.
-    pub fn push(&mut self, action: Action, r: &StepResult, policy_obs: &[f32]) {
-        self.bytes(&[action as u8]);
+    /// Adds one step: `[command u8, reward f32, events u8, terminated u8, truncated u8]`
+    /// followed by the policy vector written after the step (f32 each), all little-endian;
+    /// the command byte is the action's index, or 3 for backing up ([`Command::code`]).
+    pub fn push(&mut self, command: impl Into<Command>, r: &StepResult, policy_obs: &[f32]) {
+        self.bytes(&[command.into().code()]);
         self.bytes(&r.reward.to_le_bytes());
         self.bytes(&[r.events.bits(), r.done as u8, r.truncated as u8]);
         for x in policy_obs {
@@ -53,7 +54,7 @@ impl TrajectoryDigest {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::events::Events;
+    use crate::events::{Action, Events};
 
     #[test]
     fn is_fnv1a_over_the_documented_bytes() {

@@ -6,7 +6,7 @@
 use crate::config::EnvConfig;
 use crate::conflict::ConflictTable;
 use crate::error::SimError;
-use crate::events::{Action, Events, StepResult};
+use crate::events::{Action, Command, Events, StepResult};
 use crate::math::{Iso2, Point2, Real, Rng, cross, mix_seed, unit};
 use crate::reward;
 use crate::road::raster::MapRaster;
@@ -14,8 +14,11 @@ use crate::road::{LANE_WIDTH, Path, SpeedProfile};
 use crate::tasks::{Task, TaskSpec};
 use crate::traffic::rules::crossing_boxes;
 use crate::traffic::{EgoSeen, Held, Npc, Road, TRAFFIC0, Traffic};
-use crate::vehicle::{EgoState, corners, pure_pursuit, speed_control};
+use crate::vehicle::{EgoState, Gear, corners, pure_pursuit, reverse_pursuit, speed_control};
 use parry2d::shape::Cuboid;
+
+/// Speed at which the ego backs up ([`Command::BackUp`], m/s).
+pub const BACK_UP_SPEED: Real = 1.0;
 
 /// Index of the ego's forward path in [`Env::paths`].
 pub const FORWARD: usize = 0;
@@ -390,19 +393,26 @@ impl Env {
         }
     }
 
-    /// Advances the world by one step with the ego commanded by `action`.
-    pub fn step(&mut self, action: Action) -> StepResult {
+    /// Advances the world by one step with the ego commanded by `command` (an [`Action`],
+    /// or the rule-based agent's [`Command::BackUp`]).
+    pub fn step(&mut self, command: impl Into<Command>) -> StepResult {
         let dt = self.cfg.dt;
-        // Ego: low-level controllers track the route at the action's target speed.
-        let v_target = self.action_speed(action);
+        // Ego: low-level controllers track the route at the command's target speed.
+        let path = &self.paths[self.ego_path];
+        let (v_target, steer, gear) = match command.into() {
+            Command::Act(action) => (
+                self.action_speed(action),
+                pure_pursuit(&self.ego, &self.cfg.car, path, self.ego_s),
+                Gear::Forward,
+            ),
+            Command::BackUp => (
+                -BACK_UP_SPEED,
+                reverse_pursuit(&self.ego, &self.cfg.car, path, self.ego_s),
+                Gear::Reverse,
+            ),
+        };
         let accel = speed_control(self.ego.v, v_target);
-        let steer = pure_pursuit(
-            &self.ego,
-            &self.cfg.car,
-            &self.paths[self.ego_path],
-            self.ego_s,
-        );
-        self.ego.integrate(&self.cfg.car, accel, steer, dt);
+        self.ego.integrate(&self.cfg.car, accel, steer, dt, gear);
         let c = self.ego.centre(&self.cfg.car);
         self.ego_s = self.paths[self.ego_path].project(c, self.ego_s, 6.0).0;
         // Traffic sees the ego (with its drivers' reaction times) and moves.

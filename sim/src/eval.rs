@@ -116,9 +116,9 @@ pub fn drive(
         loop {
             let a = match agent {
                 AgentKind::RuleBased => rule_based.act(&env),
-                AgentKind::AlwaysGo => Action::Go,
-                AgentKind::AlwaysStop => Action::Stop,
-                AgentKind::Random => Action::ALL[rng.below(Action::COUNT)],
+                AgentKind::AlwaysGo => Action::Go.into(),
+                AgentKind::AlwaysStop => Action::Stop.into(),
+                AgentKind::Random => Action::ALL[rng.below(Action::COUNT)].into(),
             };
             let r = env.step(a);
             rep.steps += 1;

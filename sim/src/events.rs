@@ -119,6 +119,53 @@ impl Action {
     }
 }
 
+/// What the ego is told to do for one step: a high-level action (the policy's whole choice),
+/// or backing up along its route at a walking pace — the rule-based agent's way out of a
+/// head-on standoff (`EnvConfig::agent_backs_up`), never a policy's.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Command {
+    /// Drive forward at the action's target speed.
+    Act(Action),
+    /// Brake to a standstill if moving forward, then reverse along the route.
+    BackUp,
+}
+
+impl Command {
+    /// The high-level action, or `None` for backing up (no policy could have chosen it).
+    #[inline]
+    pub fn action(self) -> Option<Action> {
+        match self {
+            Command::Act(a) => Some(a),
+            Command::BackUp => None,
+        }
+    }
+
+    /// Its code: the action's index (0, 1, 2), or 3 for backing up.
+    #[inline]
+    pub fn code(self) -> u8 {
+        match self {
+            Command::Act(a) => a as u8,
+            Command::BackUp => Action::COUNT as u8,
+        }
+    }
+
+    /// The command with code `c` ([`Command::code`]).
+    pub fn from_code(c: u8) -> Option<Command> {
+        if usize::from(c) == Action::COUNT {
+            Some(Command::BackUp)
+        } else {
+            Action::from_index(c.into()).map(Command::Act)
+        }
+    }
+}
+
+impl From<Action> for Command {
+    #[inline]
+    fn from(a: Action) -> Self {
+        Command::Act(a)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

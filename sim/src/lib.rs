@@ -50,6 +50,8 @@ pub mod render;
 pub mod reward;
 /// Road networks and paths.
 pub mod road;
+/// Head-on standoffs, and the rule-based agent backing out of them.
+mod standoff;
 /// The five tasks.
 pub mod tasks;
 /// Surrounding traffic.
@@ -71,6 +73,6 @@ pub use agent::{AgentParams, RuleBasedAgent};
 pub use config::{EnvConfig, RewardConfig};
 pub use env::{Env, Phase, VehicleView};
 pub use error::SimError;
-pub use events::{Action, Events, StepResult};
+pub use events::{Action, Command, Events, StepResult};
 pub use obs::{BEV_CHANNELS, BEV_LEN, BEV_SIZE, K_NEAREST, POLICY_OBS_LEN};
 pub use tasks::{Task, UnknownTask};

@@ -61,7 +61,7 @@ fn same_seed_same_trajectory_bit_for_bit() {
         let mut bev = vec![0u8; BEV_LEN];
         for k in 0..400u64 {
             let a = if k % 7 == 3 {
-                Action::Crawl
+                Action::Crawl.into()
             } else {
                 rule_based.act(&env)
             };

@@ -87,6 +87,13 @@ pub fn profile_digest(cfg: &LocalConfig, method: Method) -> String {
     // abort hands over: oracle, lnt and random runs (and ours-wo-curr for the second) keep
     // their digests whatever the profile says.
     let hands_over = s.trains_policy() && s.way_back == WayBack::RuleBased;
+    // Whether the rule-based agent backs out of standoffs only acts where it drives, and
+    // at its off value leaves the runs trained before the option existed valid.
+    if let Some(e) = v.get_mut("env").and_then(|e| e.as_object_mut())
+        && (!hands_over || e.get("agent-backs-up") == Some(&serde_json::Value::Bool(false)))
+    {
+        e.remove("agent-backs-up");
+    }
     if !hands_over {
         unused.push("learn-from-reset-drive");
     } else if s.abort == AbortRule::Never
@@ -436,6 +443,16 @@ mod tests {
         let mut traffic = cfg.clone();
         traffic.rnd.abort_preview_traffic = true;
         read_by_aborting_methods_only(&traffic);
+        // The rule-based agent backing out of standoffs (off in the unchanged `cfg`): part of
+        // the runs of every method it drives for, and of no other method's.
+        let mut back_up = cfg.clone();
+        back_up.env.agent_backs_up = true;
+        for m in [Method::Random, Method::Oracle, Method::Lnt] {
+            assert_eq!(profile_digest(cfg, m), profile_digest(&back_up, m), "{m:?}");
+        }
+        for m in [Method::OursWoCurr, Method::Ours, Method::OursUniform] {
+            assert_ne!(profile_digest(cfg, m), profile_digest(&back_up, m), "{m:?}");
+        }
         let mut changed = cfg.clone();
         changed.eval_episodes = 3;
         heard.lock().unwrap().clear();

@@ -4,7 +4,7 @@ use crate::stream::EpisodeStream;
 use numpy::{PyArray1, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
 use sim::{
-    Action, BEV_CHANNELS, BEV_SIZE, Env, POLICY_OBS_LEN, Phase, RuleBasedAgent, SimError,
+    BEV_CHANNELS, BEV_SIZE, Command, Env, POLICY_OBS_LEN, Phase, RuleBasedAgent, SimError,
     StepResult,
 };
 
@@ -60,14 +60,15 @@ pub(crate) fn checked_index(i: i64, count: usize) -> PyResult<usize> {
     Ok(u)
 }
 
-/// The action with index `a` (0 go, 1 crawl, 2 stop).
-pub(crate) fn action(a: i64) -> PyResult<Action> {
-    usize::try_from(a)
+/// The command with code `a`: action 0 (go), 1 (crawl) or 2 (stop), or 3 (back up, which
+/// only the rule-based agent gives, and only with `agent-backs-up`).
+pub(crate) fn action(a: i64) -> PyResult<Command> {
+    u8::try_from(a)
         .ok()
-        .and_then(Action::from_index)
+        .and_then(Command::from_code)
         .ok_or_else(|| {
             value_error(format!(
-                "action {a} is not one of 0 (go), 1 (crawl), 2 (stop)"
+                "action {a} is not one of 0 (go), 1 (crawl), 2 (stop), 3 (back up)"
             ))
         })
 }
@@ -101,7 +102,7 @@ fn write_obs(
     env: &mut Env,
     policy: Option<&Bound<'_, PyArray1<f32>>>,
     bev: Option<&Bound<'_, PyArray3<u8>>>,
-    action: Option<Action>,
+    action: Option<Command>,
 ) -> PyResult<StepResult> {
     // SAFETY: both arrays were created by `new_obs` in this call, are C-contiguous and are
     // not yet visible to Python, so no other reference to their memory exists.
@@ -227,7 +228,7 @@ impl Sim {
         Ok((p, b))
     }
 
-    /// One step with action 0 (go), 1 (crawl) or 2 (stop). Returns the requested
+    /// One step with action 0 (go), 1 (crawl), 2 (stop) or 3 (back up). Returns the requested
     /// observations, the reward, the event bits, terminated and truncated. Raises
     /// `EpisodeOver` once the episode has ended.
     fn step<'py>(
@@ -247,9 +248,10 @@ impl Sim {
         Ok((p, b, r.reward, r.events.bits(), r.done, r.truncated))
     }
 
-    /// The rule-based driving agent's action (0, 1 or 2) for the current state.
+    /// The rule-based driving agent's command for the current state: action 0, 1 or 2, or
+    /// 3 (back up) when the configuration has `agent-backs-up` and it is in a standoff.
     fn rule_based_action(&mut self) -> u8 {
-        self.rule_based.act(&self.env) as u8
+        self.rule_based.act(&self.env).code()
     }
 
     /// After an abort: drive on to the goal on the same route (the reset step budget).

@@ -7,7 +7,7 @@ use numpy::{
     PyUntypedArrayMethods,
 };
 use pyo3::prelude::*;
-use sim::{Action, BEV_LEN, Env, POLICY_OBS_LEN, RuleBasedAgent, SimError, StepResult};
+use sim::{Action, BEV_LEN, Command, Env, POLICY_OBS_LEN, RuleBasedAgent, SimError, StepResult};
 
 /// `num_envs` environments of one task, stepped in one call with the GIL released, each
 /// writing into its row of caller-owned numpy arrays: the Python call is paid once per
@@ -23,7 +23,7 @@ pub(crate) struct VecSim {
     streams: Vec<EpisodeStream>,
     /// Environment `j` ended its episode on the last step and resets on the next.
     pending: Vec<bool>,
-    actions: Vec<Action>,
+    actions: Vec<Command>,
 }
 
 /// A caller array as one mutable slice of exactly `len` elements.
@@ -96,7 +96,7 @@ impl VecSim {
             envs,
             streams: (0..num_envs as u64).map(EpisodeStream::new).collect(),
             pending: vec![false; num_envs],
-            actions: vec![Action::Stop; num_envs],
+            actions: vec![Action::Stop.into(); num_envs],
         })
     }
 
@@ -259,7 +259,7 @@ impl VecSim {
             *slot = if p {
                 Action::Stop as i64
             } else {
-                agent.act(env) as i64
+                i64::from(agent.act(env).code())
             };
         }
         Ok(())
