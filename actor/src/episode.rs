@@ -13,7 +13,7 @@ use crate::method::{AbortRule, Driver, Strategies, WayBack};
 use crate::reset_drive::HandOverLearning;
 pub use proto::{EpisodeOutcome, Evaluation, LATE_ABORT_STEPS, ManualReset, RunCounters};
 use sim::math::{Rng, mix_seed};
-use sim::{Action, Env, EnvConfig, Events, POLICY_OBS_LEN, RuleBasedAgent, Task};
+use sim::{Action, Command, Env, EnvConfig, Events, POLICY_OBS_LEN, RuleBasedAgent, Task};
 
 /// One forward-phase step as the runner saw it. The BEV of `obs`'s state, when rendered,
 /// is in the brain's [`Brain::forward_bev`] buffer.
@@ -406,12 +406,14 @@ impl EpisodeRunner {
             // The hand-over's return, discounted from the aborted state on.
             let bootstrap = hand_over.abort_bootstrap().filter(|_| out.aborted);
             let (mut ret, mut disc, mut first) = (0.0f32, 1.0f32, None);
+            let mut backed_up = false;
             loop {
                 if collect {
                     self.env.write_bev(brain.reset_bev()?)?;
                     brain.reset_state(i)?;
                 }
                 let command = self.rule_based.act(&self.env);
+                backed_up |= command == Command::BackUp;
                 let r = self.env.step(command);
                 if let Some(gamma) = bootstrap {
                     if let Some(a) = command.action() {
@@ -460,24 +462,29 @@ impl EpisodeRunner {
                     })?;
                 }
                 out.reset_steps += 1;
-                if failed {
-                    if let (Some(reward), true) = (hand_over.failure_reward(), out.aborted) {
-                        for action in Action::ALL {
-                            brain.failed_hand_over(&Step {
-                                obs: &self.abort_obs,
-                                action,
-                                reward,
-                                next_obs: &self.abort_obs,
-                                done: true,
-                                truncated: false,
-                                collision: false,
-                                bev_rendered: false,
-                                episode: self.episode,
-                                step: out.forward_steps,
-                                initial_state: i,
-                            })?;
-                        }
+                // A hand-over that failed, or (if so configured) one the agent only saved by
+                // backing out of a standoff.
+                let learned_failed = failed || (arrived && backed_up && hand_over.back_up_fails());
+                if let (Some(reward), true, true) =
+                    (hand_over.failure_reward(), out.aborted, learned_failed)
+                {
+                    for action in Action::ALL {
+                        brain.failed_hand_over(&Step {
+                            obs: &self.abort_obs,
+                            action,
+                            reward,
+                            next_obs: &self.abort_obs,
+                            done: true,
+                            truncated: false,
+                            collision: false,
+                            bev_rendered: false,
+                            episode: self.episode,
+                            step: out.forward_steps,
+                            initial_state: i,
+                        })?;
                     }
+                }
+                if failed {
                     brain.forward_drive_ended(true)?;
                     out.reset_crash_bearing = self.env.collision_bearing().map(|b| b.to_degrees());
                     out.manual_reset = Some(if r.truncated {

@@ -76,6 +76,17 @@ pub struct LocalConfig {
     /// default and then left out of the settings digest.
     #[serde(skip_serializing_if = "is_zero")]
     pub hand_over_failure_reward: f32,
+    /// With the rule-based agent backing out of standoffs (`env.agent-backs-up`): a novelty
+    /// abort's hand-over in which it had to back up is learned as a failed one
+    /// (`hand-over-failure-reward`), though it reached the goal without a manual reset —
+    /// the abort came too late for any forward driver, as when the agent stood until its
+    /// budget ran out. `false` (the default) is left out of the settings digest.
+    #[serde(skip_serializing_if = "is_false")]
+    pub back_up_is_hand_over_failure: bool,
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
 }
 
 fn is_zero(x: &f32) -> bool {
@@ -138,6 +149,7 @@ impl LocalConfig {
             self.bootstrap_aborts,
             self.learner.sac.gamma,
             self.hand_over_failure_reward,
+            self.back_up_is_hand_over_failure,
         )
     }
 }
@@ -203,6 +215,7 @@ impl Default for LocalConfig {
             learn_from_reset_drive: ResetDriveLearning::Off,
             bootstrap_aborts: false,
             hand_over_failure_reward: 0.0,
+            back_up_is_hand_over_failure: false,
         }
     }
 }

@@ -54,12 +54,14 @@ pub struct HandOverLearning {
     reset_drive: ResetDriveLearning,
     abort_bootstrap: Option<f32>,
     failure_reward: Option<f32>,
+    back_up_fails: bool,
 }
 
 impl HandOverLearning {
     /// The settings of a run whose forward policy is trained (`learns`), else none:
     /// `reset_drive` (`learn-from-reset-drive`), `abort_bootstrap` (`bootstrap-aborts`, with
-    /// SAC's discount `gamma`) and `failure_reward` (`hand-over-failure-reward`, 0 = off).
+    /// SAC's discount `gamma`), `failure_reward` (`hand-over-failure-reward`, 0 = off) and
+    /// `back_up_fails` (`back-up-is-hand-over-failure`).
     /// [`crate::LocalConfig::hand_over_learning`] reads them from a configuration.
     pub fn new(
         learns: bool,
@@ -67,6 +69,7 @@ impl HandOverLearning {
         bootstrap_aborts: bool,
         gamma: f32,
         failure_reward: f32,
+        back_up_fails: bool,
     ) -> Self {
         if !learns {
             return Self::default();
@@ -75,7 +78,14 @@ impl HandOverLearning {
             reset_drive,
             abort_bootstrap: bootstrap_aborts.then_some(gamma),
             failure_reward: (failure_reward != 0.0).then_some(failure_reward),
+            back_up_fails,
         }
+    }
+
+    /// Whether a hand-over in which the rule-based agent backed out of a standoff is
+    /// learned as failed ([`HandOverLearning::failure_reward`]), though it reached the goal.
+    pub fn back_up_fails(&self) -> bool {
+        self.back_up_fails
     }
 
     /// Whether SAC learns the rule-based drive on to the goal that follows an abort
@@ -194,17 +204,19 @@ mod tests {
     #[test]
     fn a_run_that_trains_no_policy_learns_no_hand_over() {
         let (drive, gamma) = (ResetDriveLearning::AfterTimeOuts, 0.99);
-        let on = HandOverLearning::new(true, drive, true, gamma, -50.0);
+        let on = HandOverLearning::new(true, drive, true, gamma, -50.0, true);
         assert!(on.learns_from_reset_drive(false) && !on.learns_from_reset_drive(true));
         assert!(on.learns_any_reset_drive());
         assert_eq!(on.abort_bootstrap(), Some(gamma));
         assert_eq!(on.failure_reward(), Some(-50.0));
-        let off = HandOverLearning::new(false, drive, true, gamma, -50.0);
+        assert!(on.back_up_fails());
+        let off = HandOverLearning::new(false, drive, true, gamma, -50.0, true);
         assert_eq!(off, HandOverLearning::default());
         assert!(!off.learns_any_reset_drive() && !off.learns_from_reset_drive(false));
         assert_eq!((off.abort_bootstrap(), off.failure_reward()), (None, None));
+        assert!(!off.back_up_fails());
         // The off values are the paper's Algorithm 1: nothing but forward transitions.
-        let paper = HandOverLearning::new(true, ResetDriveLearning::Off, false, gamma, 0.0);
+        let paper = HandOverLearning::new(true, ResetDriveLearning::Off, false, gamma, 0.0, false);
         assert_eq!(paper, HandOverLearning::default());
     }
 

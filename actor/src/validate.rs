@@ -49,6 +49,15 @@ impl LocalConfig {
                 self.hand_over_failure_reward,
             ));
         }
+        if self.back_up_is_hand_over_failure
+            && !(self.env.agent_backs_up && self.hand_over_failure_reward != 0.0)
+        {
+            return Err(invalid(
+                "back-up-is-hand-over-failure",
+                "set only with env.agent-backs-up and a hand-over-failure-reward",
+                true,
+            ));
+        }
         if self.env.max_steps == Some(0) {
             return Err(invalid("env.max-steps", "at least 1", 0));
         }
@@ -169,7 +178,7 @@ mod tests {
     #[test]
     fn a_bad_value_is_named_by_its_key() {
         type Break = fn(&mut LocalConfig);
-        let cases: [(&str, Break); 10] = [
+        let cases: [(&str, Break); 11] = [
             ("learner.sac.net.hidden", |c| c.learner.sac.net.hidden = 0),
             ("learner.sac.lr", |c| c.learner.sac.lr = f32::NAN),
             ("lnt.reset.sac.batch-size", |c| {
@@ -185,6 +194,9 @@ mod tests {
             }),
             ("env.bev-stopping-decel", |c| {
                 c.env.bev_stopping_decel = -1.0
+            }),
+            ("back-up-is-hand-over-failure", |c| {
+                c.back_up_is_hand_over_failure = true
             }),
             ("runtime.batch-records", |c| c.runtime.batch_records = 0),
             ("runtime.checkpoint-every-s", |c| {

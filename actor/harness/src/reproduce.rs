@@ -104,7 +104,11 @@ pub fn profile_digest(cfg: &LocalConfig, method: Method) -> String {
         v["learn-from-reset-drive"] = "time-outs".into();
     }
     if !hands_over || s.abort != AbortRule::Novelty {
-        unused.extend(["bootstrap-aborts", "hand-over-failure-reward"]);
+        unused.extend([
+            "bootstrap-aborts",
+            "hand-over-failure-reward",
+            "back-up-is-hand-over-failure",
+        ]);
     }
     if let Some(o) = v.as_object_mut() {
         for k in unused {
@@ -431,6 +435,15 @@ mod tests {
         hand_over.hand_over_failure_reward = -50.0;
         hand_over.bootstrap_aborts = true;
         read_by_aborting_methods_only(&hand_over);
+        let mut backed_up = hand_over.clone();
+        backed_up.back_up_is_hand_over_failure = true;
+        for m in [Method::Ours, Method::OursUniform] {
+            assert_ne!(
+                profile_digest(&hand_over, m),
+                profile_digest(&backed_up, m),
+                "{m:?}"
+            );
+        }
         // The BEV's stopping-distance overlay, which only the RND reads (at its off value it
         // is no part of any run: the unchanged `cfg` has it off).
         let mut stopping = cfg.clone();
