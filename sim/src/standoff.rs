@@ -18,6 +18,20 @@ const BACK_UP_MARGIN: Real = 1.0;
 const MAX_BACK_UP: Real = 15.0;
 
 impl Env {
+    /// Whether one of the ego's routes runs head-on against a traffic route along a shared
+    /// stretch (an oncoming zone): only then can a head-on standoff happen, and so only then
+    /// can `agent_backs_up` change a trajectory.
+    pub fn has_oncoming_zones(&self) -> bool {
+        [crate::env::FORWARD, crate::env::RETURN].iter().any(|&e| {
+            (crate::traffic::TRAFFIC0..self.paths.len()).any(|t| {
+                self.conflicts
+                    .get(t, e)
+                    .iter()
+                    .any(|c| c.kind == ConflictKind::Opposite)
+            })
+        })
+    }
+
     /// If the ego stands in a head-on standoff now: the arc length on its route it must back
     /// up to (its footprint clear of every oncoming zone a standing driver waits for it to
     /// leave, by [`BACK_UP_MARGIN`]), provided that is within [`MAX_BACK_UP`] and nothing

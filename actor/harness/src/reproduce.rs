@@ -30,7 +30,7 @@ pub fn run_path(out: &Path, task: Task, method: Method, seed: u64) -> PathBuf {
 /// trained under the same settings and code behaviour, not merely under a profile of the
 /// same name — and retuning, say, the RND does not throw away the baselines, which never
 /// read it.
-pub fn profile_digest(cfg: &LocalConfig, method: Method) -> String {
+pub fn profile_digest(cfg: &LocalConfig, method: Method, task: Task) -> String {
     use actor::method::{AbortRule, NextInitialState, WayBack};
     let s = method.strategies();
     let mut v = serde_json::to_value(cfg).unwrap_or_default();
@@ -87,10 +87,13 @@ pub fn profile_digest(cfg: &LocalConfig, method: Method) -> String {
     // abort hands over: oracle, lnt and random runs (and ours-wo-curr for the second) keep
     // their digests whatever the profile says.
     let hands_over = s.trains_policy() && s.way_back == WayBack::RuleBased;
-    // Whether the rule-based agent backs out of standoffs only acts where it drives, and
-    // at its off value leaves the runs trained before the option existed valid.
+    // Whether the rule-based agent backs out of standoffs only acts where it drives and a
+    // standoff can happen (a task with an oncoming zone, `sim::Env::has_oncoming_zones`),
+    // and at its off value leaves the runs trained before the option existed valid.
     if let Some(e) = v.get_mut("env").and_then(|e| e.as_object_mut())
-        && (!hands_over || e.get("agent-backs-up") == Some(&serde_json::Value::Bool(false)))
+        && (!hands_over
+            || e.get("agent-backs-up") != Some(&serde_json::Value::Bool(true))
+            || !sim::Env::new(task, cfg.env.clone()).has_oncoming_zones())
     {
         e.remove("agent-backs-up");
     }
@@ -190,7 +193,7 @@ impl Plan<'_> {
     /// averaged into Table II.
     pub fn accepts(&self, r: &RunRecord) -> bool {
         r.profile == self.profile
-            && r.profile_digest == profile_digest(self.cfg, r.method)
+            && r.profile_digest == profile_digest(self.cfg, r.method, r.task)
             && r.episodes == self.episodes_of(r.task)
     }
 }
@@ -284,7 +287,7 @@ fn run_one(
         method: k.method,
         seed: k.seed,
         profile: plan.profile.into(),
-        profile_digest: profile_digest(plan.cfg, k.method),
+        profile_digest: profile_digest(plan.cfg, k.method, k.task),
         episodes: s.counters.episodes,
         manual_resets: s.counters.manual_resets,
         success_rate: s.success_rate,
@@ -383,35 +386,43 @@ mod tests {
         run_missing(&plan(&unused), &clock, &on).unwrap();
         assert!(heard.lock().unwrap().iter().all(|&(_, kept)| kept));
         assert_ne!(
-            profile_digest(cfg, Method::Ours),
-            profile_digest(&unused, Method::Ours)
+            profile_digest(cfg, Method::Ours, Task::Detour),
+            profile_digest(&unused, Method::Ours, Task::Detour)
         );
         assert_ne!(
-            profile_digest(cfg, Method::Oracle),
-            profile_digest(&unused, Method::Oracle)
+            profile_digest(cfg, Method::Oracle, Task::Detour),
+            profile_digest(&unused, Method::Oracle, Task::Detour)
         );
         // The reset drive's learning is no part of a run that never hands over to the
         // rule-based agent, and part of one that does.
         let mut drive = cfg.clone();
         drive.learn_from_reset_drive = actor::ResetDriveLearning::AfterTimeOuts;
         for m in [Method::Random, Method::Oracle, Method::Lnt] {
-            assert_eq!(profile_digest(cfg, m), profile_digest(&drive, m), "{m:?}");
+            assert_eq!(
+                profile_digest(cfg, m, Task::Detour),
+                profile_digest(&drive, m, Task::Detour),
+                "{m:?}"
+            );
         }
         for m in [Method::OursWoCurr, Method::Ours, Method::OursUniform] {
-            assert_ne!(profile_digest(cfg, m), profile_digest(&drive, m), "{m:?}");
+            assert_ne!(
+                profile_digest(cfg, m, Task::Detour),
+                profile_digest(&drive, m, Task::Detour),
+                "{m:?}"
+            );
         }
         // After aborts as well is the same run for a method that never aborts, another for
         // the methods that do.
         let mut every = cfg.clone();
         every.learn_from_reset_drive = actor::ResetDriveLearning::AfterAbortsAndTimeOuts;
         assert_eq!(
-            profile_digest(&drive, Method::OursWoCurr),
-            profile_digest(&every, Method::OursWoCurr)
+            profile_digest(&drive, Method::OursWoCurr, Task::Detour),
+            profile_digest(&every, Method::OursWoCurr, Task::Detour)
         );
         for m in [Method::Ours, Method::OursUniform] {
             assert_ne!(
-                profile_digest(&drive, m),
-                profile_digest(&every, m),
+                profile_digest(&drive, m, Task::Detour),
+                profile_digest(&every, m, Task::Detour),
                 "{m:?}"
             );
         }
@@ -424,10 +435,18 @@ mod tests {
                 Method::Lnt,
                 Method::OursWoCurr,
             ] {
-                assert_eq!(profile_digest(cfg, m), profile_digest(other, m), "{m:?}");
+                assert_eq!(
+                    profile_digest(cfg, m, Task::Detour),
+                    profile_digest(other, m, Task::Detour),
+                    "{m:?}"
+                );
             }
             for m in [Method::Ours, Method::OursUniform] {
-                assert_ne!(profile_digest(cfg, m), profile_digest(other, m), "{m:?}");
+                assert_ne!(
+                    profile_digest(cfg, m, Task::Detour),
+                    profile_digest(other, m, Task::Detour),
+                    "{m:?}"
+                );
             }
         };
         // What SAC learns from a novelty abort's hand-over.
@@ -439,8 +458,8 @@ mod tests {
         backed_up.back_up_is_hand_over_failure = true;
         for m in [Method::Ours, Method::OursUniform] {
             assert_ne!(
-                profile_digest(&hand_over, m),
-                profile_digest(&backed_up, m),
+                profile_digest(&hand_over, m, Task::Detour),
+                profile_digest(&backed_up, m, Task::Detour),
                 "{m:?}"
             );
         }
@@ -461,10 +480,24 @@ mod tests {
         let mut back_up = cfg.clone();
         back_up.env.agent_backs_up = true;
         for m in [Method::Random, Method::Oracle, Method::Lnt] {
-            assert_eq!(profile_digest(cfg, m), profile_digest(&back_up, m), "{m:?}");
+            assert_eq!(
+                profile_digest(cfg, m, Task::Detour),
+                profile_digest(&back_up, m, Task::Detour),
+                "{m:?}"
+            );
         }
         for m in [Method::OursWoCurr, Method::Ours, Method::OursUniform] {
-            assert_ne!(profile_digest(cfg, m), profile_digest(&back_up, m), "{m:?}");
+            assert_ne!(
+                profile_digest(cfg, m, Task::Detour),
+                profile_digest(&back_up, m, Task::Detour),
+                "{m:?}"
+            );
+            // On a task without an oncoming zone it can change nothing.
+            assert_eq!(
+                profile_digest(cfg, m, Task::FourWay),
+                profile_digest(&back_up, m, Task::FourWay),
+                "{m:?}"
+            );
         }
         let mut changed = cfg.clone();
         changed.eval_episodes = 3;
