@@ -10,11 +10,18 @@ use sim::{Action, Command, Env, EnvConfig, Events, RuleBasedAgent, SimError, Tas
 
 /// DETOUR after episode `ep`'s 100 random forward steps (the probe's draws), handed over.
 fn handed_over(ep: u64, backs_up: bool) -> Result<Env, SimError> {
+    let env = handed_over_on(Task::Detour, ep, backs_up)?;
+    Ok(env.unwrap_or_else(|| panic!("episode {ep}: the forward drive ended early")))
+}
+
+/// `task` after episode `ep`'s 100 random forward steps, handed over; `None` if the forward
+/// drive ended before.
+fn handed_over_on(task: Task, ep: u64, backs_up: bool) -> Result<Option<Env>, SimError> {
     let cfg = EnvConfig {
         agent_backs_up: backs_up,
         ..EnvConfig::default()
     };
-    let mut env = Env::new(Task::Detour, cfg);
+    let mut env = Env::new(task, cfg);
     env.reset(ep as usize % env.num_initial_states(), ep)?;
     let mut x = ep.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
     while env.steps_in_phase() < 100 {
@@ -22,13 +29,12 @@ fn handed_over(ep: u64, backs_up: bool) -> Result<Env, SimError> {
         x ^= x >> 7;
         x ^= x << 17;
         let r = env.step(Action::ALL[(x % 3) as usize]);
-        assert!(
-            !r.events.contains(Events::COLLISION) && !r.done && !r.truncated,
-            "episode {ep}: the forward drive ended early"
-        );
+        if r.events.contains(Events::COLLISION) || r.done || r.truncated {
+            return Ok(None);
+        }
     }
     env.continue_to_goal();
-    Ok(env)
+    Ok(Some(env))
 }
 
 const STANDOFFS: [u64; 3] = [16, 104, 193];
@@ -113,4 +119,33 @@ fn command_codes_round_trip() {
     assert_eq!(Command::BackUp.code(), 3);
     assert_eq!(Command::from_code(4), None);
     assert_eq!(Command::BackUp.action(), None);
+}
+
+#[test]
+fn backing_up_changes_nothing_on_a_task_without_an_oncoming_zone() {
+    // What lets `reproduce` keep such a task's runs whatever `agent-backs-up` says.
+    for task in Task::ALL {
+        let env = Env::new(task, EnvConfig::default());
+        assert_eq!(
+            env.has_oncoming_zones(),
+            matches!(task, Task::Detour | Task::FiveWay),
+            "{task}"
+        );
+        if env.has_oncoming_zones() {
+            continue;
+        }
+        for ep in 0..6 {
+            let (Some(mut a), Some(mut b)) = (
+                handed_over_on(task, ep, false).unwrap(),
+                handed_over_on(task, ep, true).unwrap(),
+            ) else {
+                continue;
+            };
+            let (mut sa, mut sb) = (0, 0);
+            let oa = drive_phase(&mut a, &mut sa);
+            let ob = drive_phase(&mut b, &mut sb);
+            assert_eq!((oa, sa), (ob, sb), "{task} episode {ep}");
+            assert_eq!(a.state_digest(), b.state_digest(), "{task} episode {ep}");
+        }
+    }
 }
