@@ -140,6 +140,9 @@ impl RuleBasedAgent {
             self.standing = 0;
             self.back_to = None;
         }
+        if !self.params.backs_up {
+            return Command::Act(self.decide(env));
+        }
         if let Some(to) = self.back_to {
             if env.ego_s > to && env.clear_behind(to) {
                 return Command::BackUp;
@@ -150,25 +153,30 @@ impl RuleBasedAgent {
             // Still rolling back: stand first.
             return Command::Act(Action::Stop);
         }
+        let a = self.decide(env);
+        self.standing = if a == Action::Stop && env.ego.v < 0.1 {
+            self.standing + 1
+        } else {
+            0
+        };
+        if self.standing >= self.params.standoff_steps
+            && let Some(to) = env.head_on_standoff()
+        {
+            self.standing = 0;
+            self.commit = Real::NEG_INFINITY;
+            self.back_to = Some(to);
+            return Command::BackUp;
+        }
+        Command::Act(a)
+    }
+
+    /// The gap-acceptance decision, remembering what it commits to.
+    #[inline]
+    fn decide(&mut self, env: &Env) -> Action {
         let clusters = &self.clusters[env.ego_path];
         let (a, commit) = env.rule_based_decision(&self.params, clusters, self.commit);
         self.commit = commit;
-        if self.params.backs_up {
-            self.standing = if a == Action::Stop && env.ego.v < 0.1 {
-                self.standing + 1
-            } else {
-                0
-            };
-            if self.standing >= self.params.standoff_steps
-                && let Some(to) = env.head_on_standoff()
-            {
-                self.standing = 0;
-                self.commit = Real::NEG_INFINITY;
-                self.back_to = Some(to);
-                return Command::BackUp;
-            }
-        }
-        Command::Act(a)
+        a
     }
 }
 

@@ -127,6 +127,7 @@ pub enum Gear {
 /// Steering for backing along `path` with the body centre at arc length `s`: pure pursuit
 /// of the point 5 m behind, led by the rear axle (which leads when reversing), with the
 /// curvature's sign flipped for the reversed direction of travel.
+#[cold]
 pub fn reverse_pursuit(ego: &EgoState, params: &CarParams, path: &Path, s: Real) -> Real {
     let target = path.point_at((s - 5.0).max(0.0));
     let d = target - ego.rear;
@@ -175,6 +176,16 @@ mod tests {
     use crate::math::pt;
     use crate::road::{Segment, SpeedProfile};
 
+    /// A path over `segs` at 8 m/s.
+    fn test_path(segs: &[Segment]) -> Path {
+        let profile = SpeedProfile {
+            v_limit: 8.0,
+            a_lat: 2.5,
+            decel: 2.0,
+        };
+        Path::from_segments(segs, 0.0, 1e9, profile)
+    }
+
     #[test]
     fn straight_driving_and_limits() {
         let p = CarParams::default();
@@ -216,16 +227,7 @@ mod tests {
             Segment::line(pt(0.0, 0.0), pt(20.0, 0.0)),
             Segment::arc_from_pose(pt(20.0, 0.0), 0.0, 15.0, 1.5),
         ];
-        let path = Path::from_segments(
-            &segs,
-            0.0,
-            1e9,
-            SpeedProfile {
-                v_limit: 8.0,
-                a_lat: 2.5,
-                decel: 2.0,
-            },
-        );
+        let path = test_path(&segs);
         let mut e = EgoState::at_centre(pt(0.0, 0.5), 0.0, &p);
         let mut s = 0.0;
         let mut worst: Real = 0.0;
@@ -281,16 +283,7 @@ mod tests {
     fn reverse_pursuit_backs_onto_the_path() {
         let p = CarParams::default();
         let segs = [Segment::line(pt(0.0, 0.0), pt(40.0, 0.0))];
-        let path = Path::from_segments(
-            &segs,
-            0.0,
-            1e9,
-            SpeedProfile {
-                v_limit: 8.0,
-                a_lat: 2.5,
-                decel: 2.0,
-            },
-        );
+        let path = test_path(&segs);
         // 0.8 m left of the path and angled 10 degrees further left, backing up.
         let mut e = EgoState::at_centre(pt(30.0, 0.8), 0.17, &p);
         let mut s = 30.0;
