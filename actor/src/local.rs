@@ -80,7 +80,8 @@ pub struct LocalConfig {
     /// abort's hand-over in which it had to back up is learned as a failed one
     /// (`hand-over-failure-reward`), though it reached the goal without a manual reset —
     /// the abort came too late for any forward driver, as when the agent stood until its
-    /// budget ran out. `false` (the default) is left out of the settings digest.
+    /// budget ran out. Needs `env.agent-backs-up`; inert while `hand-over-failure-reward` is
+    /// 0. `false` (the default) is left out of the settings digest.
     #[serde(skip_serializing_if = "is_false")]
     pub back_up_is_hand_over_failure: bool,
 }

@@ -49,12 +49,10 @@ impl LocalConfig {
                 self.hand_over_failure_reward,
             ));
         }
-        if self.back_up_is_hand_over_failure
-            && !(self.env.agent_backs_up && self.hand_over_failure_reward != 0.0)
-        {
+        if self.back_up_is_hand_over_failure && !self.env.agent_backs_up {
             return Err(invalid(
                 "back-up-is-hand-over-failure",
-                "set only with env.agent-backs-up and a hand-over-failure-reward",
+                "set only with env.agent-backs-up = true (no agent backs up otherwise)",
                 true,
             ));
         }

@@ -60,17 +60,18 @@ pub(crate) fn checked_index(i: i64, count: usize) -> PyResult<usize> {
     Ok(u)
 }
 
-/// The command with code `a`: action 0 (go), 1 (crawl) or 2 (stop), or 3 (back up, which
-/// only the rule-based agent gives, and only with `agent-backs-up`).
-pub(crate) fn action(a: i64) -> PyResult<Command> {
-    u8::try_from(a)
-        .ok()
-        .and_then(Command::from_code)
-        .ok_or_else(|| {
-            value_error(format!(
-                "action {a} is not one of 0 (go), 1 (crawl), 2 (stop), 3 (back up)"
-            ))
-        })
+/// The command with code `a`: action 0 (go), 1 (crawl) or 2 (stop), or, where the
+/// configuration has `agent-backs-up` (`backs_up`), 3: back up, the command the rule-based
+/// agent gives in a head-on standoff.
+pub(crate) fn action(a: i64, backs_up: bool) -> PyResult<Command> {
+    match u8::try_from(a).ok().and_then(Command::from_code) {
+        Some(c @ Command::Act(_)) => Ok(c),
+        Some(Command::BackUp) if backs_up => Ok(Command::BackUp),
+        _ => Err(value_error(format!(
+            "action {a} is not one of 0 (go), 1 (crawl), 2 (stop){}",
+            if backs_up { ", 3 (back up)" } else { "" }
+        ))),
+    }
 }
 
 /// The phase's name as Python sees it.
@@ -228,7 +229,8 @@ impl Sim {
         Ok((p, b))
     }
 
-    /// One step with action 0 (go), 1 (crawl), 2 (stop) or 3 (back up). Returns the requested
+    /// One step with action 0 (go), 1 (crawl) or 2 (stop) (or 3, back up, with
+    /// `agent-backs-up`). Returns the requested
     /// observations, the reward, the event bits, terminated and truncated. Raises
     /// `EpisodeOver` once the episode has ended.
     fn step<'py>(
@@ -238,7 +240,7 @@ impl Sim {
         policy: bool,
         bev: bool,
     ) -> PyResult<StepOut<'py>> {
-        let a = crate::single::action(action)?;
+        let a = crate::single::action(action, self.env.config().agent_backs_up)?;
         if self.over {
             return Err(episode_over());
         }

@@ -205,8 +205,9 @@ impl VecSim {
                 actions.len()
             )));
         }
+        let backs_up = self.envs.first().is_some_and(|e| e.config().agent_backs_up);
         for (slot, &a) in self.actions.iter_mut().zip(actions.as_array().iter()) {
-            *slot = action(a)?;
+            *slot = action(a, backs_up)?;
         }
         let mut out = self.obs_out(policy.as_mut(), bev.as_mut())?;
         let rew = rows("rewards", rewards.as_slice_mut(), n)?;

@@ -73,3 +73,15 @@ def test_begin_episode_away_from_the_initial_state() -> None:
         assert not (terminated or truncated)
     with pytest.raises(ValueError, match="m from initial state 0; drive there first"):
         env.unwrapped.begin_episode(0)
+
+
+def test_back_up_is_an_action_only_with_agent_backs_up() -> None:
+    # 3 (back up) is the rule-based agent's command in a head-on standoff, accepted only
+    # where the configuration lets the agent back up.
+    env = gym.make("avsim/Detour-v0", config={"agent-backs-up": True})
+    env.reset(seed=0)
+    for _ in range(5):
+        env.step(3)
+    assert env.unwrapped.sim.ego_speed < -0.3
+    with pytest.raises(ValueError, match="action 4 is not one of .*3 \\(back up\\)"):
+        env.step(4)

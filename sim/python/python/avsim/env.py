@@ -218,7 +218,8 @@ class AvSimEnv(gym.Env[dict, np.int64]):
         return self._sim.phase
 
     def rule_based_action(self) -> int:
-        """The rule-based driving agent's action (0 go, 1 crawl, 2 stop) for this state."""
+        """The rule-based driving agent's action (0 go, 1 crawl, 2 stop) for this state;
+        3 (back up) under ``config={"agent-backs-up": True}`` in a head-on standoff."""
         return self._sim.rule_based_action()
 
     def continue_to_goal(self) -> None:
