@@ -87,15 +87,18 @@ pub fn profile_digest(cfg: &LocalConfig, method: Method, task: Task) -> String {
     // abort hands over: oracle, lnt and random runs (and ours-wo-curr for the second) keep
     // their digests whatever the profile says.
     let hands_over = s.trains_policy() && s.way_back == WayBack::RuleBased;
-    // Whether the rule-based agent backs out of standoffs only acts where it drives and a
-    // standoff can happen (a task with an oncoming zone, `sim::Env::has_oncoming_zones`),
-    // and at its off value leaves the runs trained before the option existed valid.
-    if let Some(e) = v.get_mut("env").and_then(|e| e.as_object_mut())
-        && (!hands_over
-            || e.get("agent-backs-up") != Some(&serde_json::Value::Bool(true))
-            || !sim::Env::new(task, cfg.env.clone()).has_oncoming_zones())
-    {
-        e.remove("agent-backs-up");
+    // Whether the rule-based agent backs out of standoffs, and what SAC learns from a
+    // hand-over it saved that way, only act where it drives and a standoff can happen (a
+    // task with an oncoming zone, `sim::Env::has_oncoming_zones`); at their off values they
+    // leave the runs trained before the options existed valid.
+    let backs_up = hands_over
+        && cfg.env.agent_backs_up
+        && sim::Env::new(task, cfg.env.clone()).has_oncoming_zones();
+    if !backs_up {
+        if let Some(e) = v.get_mut("env").and_then(|e| e.as_object_mut()) {
+            e.remove("agent-backs-up");
+        }
+        unused.push("back-up-is-hand-over-failure");
     }
     if !hands_over {
         unused.push("learn-from-reset-drive");
@@ -455,11 +458,19 @@ mod tests {
         hand_over.bootstrap_aborts = true;
         read_by_aborting_methods_only(&hand_over);
         let mut backed_up = hand_over.clone();
-        backed_up.back_up_is_hand_over_failure = true;
+        backed_up.env.agent_backs_up = true;
+        let mut backed_up_failed = backed_up.clone();
+        backed_up_failed.back_up_is_hand_over_failure = true;
         for m in [Method::Ours, Method::OursUniform] {
             assert_ne!(
-                profile_digest(&hand_over, m, Task::Detour),
                 profile_digest(&backed_up, m, Task::Detour),
+                profile_digest(&backed_up_failed, m, Task::Detour),
+                "{m:?}"
+            );
+            // Where no agent backs up, learning from its backing up changes nothing.
+            assert_eq!(
+                profile_digest(&hand_over, m, Task::FourWay),
+                profile_digest(&backed_up_failed, m, Task::FourWay),
                 "{m:?}"
             );
         }
