@@ -464,7 +464,7 @@ impl EpisodeRunner {
                 out.reset_steps += 1;
                 // A hand-over that failed, or (if so configured) one the agent only saved by
                 // backing out of a standoff.
-                let learned_failed = failed || (arrived && backed_up && hand_over.back_up_fails());
+                let learned_failed = hand_over.learned_as_failed(failed, arrived && backed_up);
                 if let (Some(reward), true, true) =
                     (hand_over.failure_reward(), out.aborted, learned_failed)
                 {

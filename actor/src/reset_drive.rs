@@ -88,6 +88,13 @@ impl HandOverLearning {
         self.back_up_fails
     }
 
+    /// Whether a novelty abort's hand-over is learned as failed: it ended in a manual reset
+    /// (`manual_reset`), or the agent reached the goal only by backing out of a standoff
+    /// (`saved_by_backing_up`) and [`HandOverLearning::back_up_fails`].
+    pub fn learned_as_failed(&self, manual_reset: bool, saved_by_backing_up: bool) -> bool {
+        manual_reset || (saved_by_backing_up && self.back_up_fails)
+    }
+
     /// Whether SAC learns the rule-based drive on to the goal that follows an abort
     /// (`after_abort`) or a time-out (`!after_abort`).
     pub fn learns_from_reset_drive(&self, after_abort: bool) -> bool {
@@ -218,6 +225,17 @@ mod tests {
         // The off values are the paper's Algorithm 1: nothing but forward transitions.
         let paper = HandOverLearning::new(true, ResetDriveLearning::Off, false, gamma, 0.0, false);
         assert_eq!(paper, HandOverLearning::default());
+    }
+
+    #[test]
+    fn a_hand_over_saved_by_backing_up_is_learned_as_failed_only_when_asked() {
+        let drive = ResetDriveLearning::AfterAbortsAndTimeOuts;
+        for back_up_fails in [false, true] {
+            let h = HandOverLearning::new(true, drive, false, 0.99, -50.0, back_up_fails);
+            assert!(h.learned_as_failed(true, false) && h.learned_as_failed(true, true));
+            assert!(!h.learned_as_failed(false, false));
+            assert_eq!(h.learned_as_failed(false, true), back_up_fails);
+        }
     }
 
     #[test]
