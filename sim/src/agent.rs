@@ -7,7 +7,9 @@
 //! vehicle behaviour it counts on: a vehicle held by the ego (waiting at the box of a zone
 //! the ego occupies, or queued behind or at such a vehicle; `Traffic::held_by_ego`) stays
 //! put until the ego has cleared the zone that holds it — without that, a car stopped in a
-//! junction and the queue it caused waited for each other for ever.
+//! junction and the queue it caused waited for each other for ever. The one thing it does
+//! that no policy can: with `EnvConfig::agent_backs_up` it backs out of a head-on standoff
+//! (`standoff`).
 
 use crate::conflict::{Conflict, ConflictKind, merge_zones};
 use crate::env::{Env, FORWARD, Phase, RETURN};
