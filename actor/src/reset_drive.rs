@@ -82,15 +82,10 @@ impl HandOverLearning {
         }
     }
 
-    /// Whether a hand-over in which the rule-based agent backed out of a standoff is
-    /// learned as failed ([`HandOverLearning::failure_reward`]), though it reached the goal.
-    pub fn back_up_fails(&self) -> bool {
-        self.back_up_fails
-    }
-
-    /// Whether a novelty abort's hand-over is learned as failed: it ended in a manual reset
-    /// (`manual_reset`), or the agent reached the goal only by backing out of a standoff
-    /// (`saved_by_backing_up`) and [`HandOverLearning::back_up_fails`].
+    /// Whether a novelty abort's hand-over is learned as failed
+    /// ([`HandOverLearning::failure_reward`]): it ended in a manual reset (`manual_reset`),
+    /// or the agent reached the goal only by backing out of a standoff
+    /// (`saved_by_backing_up`) and `back-up-is-hand-over-failure` is on.
     pub fn learned_as_failed(&self, manual_reset: bool, saved_by_backing_up: bool) -> bool {
         manual_reset || (saved_by_backing_up && self.back_up_fails)
     }
@@ -216,12 +211,12 @@ mod tests {
         assert!(on.learns_any_reset_drive());
         assert_eq!(on.abort_bootstrap(), Some(gamma));
         assert_eq!(on.failure_reward(), Some(-50.0));
-        assert!(on.back_up_fails());
+        assert!(on.learned_as_failed(false, true));
         let off = HandOverLearning::new(false, drive, true, gamma, -50.0, true);
         assert_eq!(off, HandOverLearning::default());
         assert!(!off.learns_any_reset_drive() && !off.learns_from_reset_drive(false));
         assert_eq!((off.abort_bootstrap(), off.failure_reward()), (None, None));
-        assert!(!off.back_up_fails());
+        assert!(!off.learned_as_failed(false, true));
         // The off values are the paper's Algorithm 1: nothing but forward transitions.
         let paper = HandOverLearning::new(true, ResetDriveLearning::Off, false, gamma, 0.0, false);
         assert_eq!(paper, HandOverLearning::default());
