@@ -200,7 +200,7 @@ impl Env {
         self.steps_in_phase
     }
 
-    /// Ego speed (m/s).
+    /// Ego speed along its heading (m/s; negative while the rule-based agent backs up).
     pub fn ego_speed(&self) -> Real {
         self.ego.v
     }

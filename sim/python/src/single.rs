@@ -187,7 +187,7 @@ impl Sim {
         self.over
     }
 
-    /// Ego speed (m/s).
+    /// Ego speed along its heading (m/s; negative while the rule-based agent backs up).
     #[getter]
     fn ego_speed(&self) -> f32 {
         self.env.ego_speed()
